@@ -346,3 +346,27 @@ def test_bad_retime_and_rate_keys(seg_run, tmp_path):
         run(_cfg(seg_run[0], "regen.retime.period_tol=2"), tmp_path / "r")
     with pytest.raises(ConfigError, match="regen.rate_cost"):
         run(_cfg(seg_run[0], "regen.rate_cost=-1"), tmp_path / "r")
+
+
+def test_simulator_lookahead_predicts_what_the_run_records(replay):
+    """The perfect-predictor reference: its one-step prediction for the chosen candidate is the gyro the run
+    then records (same state, same command ramp, deterministic MuJoCo), and it does choose."""
+    from hoapexp.regen.execute import run_policy
+    from hoapexp.regen.lookahead import SimulatorLookahead
+
+    sim, rp = replay
+    step = rp.phase_rate * 0.01
+    pol = SimulatorLookahead(sim, rp, step, lo=0.5, hi=1.5, n_candidates=3, horizon=2)
+    run = run_policy(sim, rp, pol, 0.3, "lookahead", blend_s=0.2)
+    n_blend = 20
+    rec = run.recording.gyro
+    pred = np.array(pol.predicted_)
+    assert pred.shape == (30, 3)
+    # the reading taken after walking step k is stored at the start of step k + 1
+    np.testing.assert_allclose(pred[:-1], rec[n_blend + 1 : n_blend + 30], rtol=0, atol=1e-12)
+    steps = np.diff(run.extras["theta"][n_blend - 1 :]) / step
+    np.testing.assert_allclose(steps, pol.chosen_, atol=1e-9)
+    assert set(np.round(pol.chosen_, 9)) <= {0.5, 1.0, 1.5}
+    assert len(set(np.round(pol.chosen_, 9))) > 1  # it does choose, not just take one candidate
+    with pytest.raises(ConfigError):
+        SimulatorLookahead(sim, rp, step, horizon=0)

@@ -101,19 +101,39 @@ class ConstantRate(Policy):
 
 
 class RandomRate(Policy):
-    """Exploration: theta advances by a random step in (0, eps_theta] (uniform, seeded)."""
+    """Exploration: theta advances by a random step in (low, eps_theta] (uniform, seeded), a new step drawn
+    every ``hold`` control steps (1: every step; longer holds let F see what a sustained change of rate
+    does, which a receding-horizon objective asks of it)."""
 
-    def __init__(self, eps_theta: float, seed: int, low: float = 0.0):
-        self.eps_theta, self.seed, self.low = float(eps_theta), int(seed), float(low)
+    def __init__(self, eps_theta: float, seed: int, low: float = 0.0, hold: int = 1):
+        if not (isinstance(hold, int) and hold >= 1):
+            raise ConfigError("regen.explore_hold_steps", hold, "an integer >= 1")
+        self.eps_theta, self.seed, self.low, self.hold = float(eps_theta), int(seed), float(low), hold
 
     def reset(self, theta0: float) -> None:
         self.theta = float(theta0)
         self.rng = np.random.default_rng(self.seed)
 
     def command(self, gyro_hist, k):
-        # uniform on (low, eps]: 1 - U[0, 1) is in (0, 1]
-        self.theta += self.low + (self.eps_theta - self.low) * (1.0 - self.rng.random())
+        if k % self.hold == 0:
+            # uniform on (low, eps]: 1 - U[0, 1) is in (0, 1]
+            self.step = self.low + (self.eps_theta - self.low) * (1.0 - self.rng.random())
+        self.theta += self.step
         return self.theta, None, {}
+
+
+def substep_targets(
+    prev_cmd: np.ndarray, cmd: np.ndarray, applied: np.ndarray, n_sub: int, vmax: float
+) -> np.ndarray:
+    """(n_sub, J) position targets of one control step's physics steps: the command ramped linearly from
+    ``prev_cmd`` to ``cmd``, each target moving at most ``vmax`` (rad per physics step) from the one the
+    actuators hold (``applied``, then the previous row)."""
+    out = np.empty((n_sub, len(cmd)))
+    for j in range(n_sub):
+        target = prev_cmd + (cmd - prev_cmd) * (j + 1) / n_sub
+        applied = applied + np.clip(target - applied, -vmax, vmax)
+        out[j] = applied
+    return out
 
 
 def run_policy(
@@ -187,10 +207,10 @@ def run_policy(
         ex["fallback"].append(bool(info.get("fallback_used", False)))
         ex["nlp_success"].append(bool(info.get("success", True)))
         status.append(str(info.get("status", "")))
-        for j in range(n_sub):
-            target = prev_cmd + (cmd - prev_cmd) * (j + 1) / n_sub
-            applied = applied + np.clip(target - applied, -vmax, vmax)
-            obs = sim.step(applied)
+        targets = substep_targets(prev_cmd, cmd, applied, n_sub, vmax)
+        for target in targets:
+            obs = sim.step(target)
+        applied = targets[-1]
         prev_cmd = cmd
         gyro_hist = [obs.gyro.copy()] + gyro_hist[:-1]
     dt = control_dt

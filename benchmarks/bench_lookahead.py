@@ -1,0 +1,105 @@
+"""How far can the phase alone lower the gyro on the default walk, with a perfect predictor?
+
+    python benchmarks/bench_lookahead.py --run DIR        # DIR from python -m hoapexp +experiment=walk_opt
+    python benchmarks/bench_lookahead.py --run DIR --duration 20 --speedups 3
+
+The learned controllers of walk_opt predict the gyro with the RBF model F. Here F is replaced by the
+simulator itself (:class:`hoapexp.regen.lookahead.SimulatorLookahead`: every candidate phase step is
+simulated ahead on a copy of the MuJoCo state), which separates the two things that limit the learned
+result: the objective and the interval (which this measures) and F's fidelity (which it removes). Rows:
+
+- the plain replay (the baseline) at each speed;
+- horizon 1: the papers' one-step objective, Gamma of the next reading only, with an exact prediction;
+- horizon H: the sum of Gamma over the next H control steps (the later steps at the nominal rate).
+
+Each row is measured in this run, on the same replay, and printed as ratios to the baseline at the same
+speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 steps, one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+
+def load_replay(run: Path):
+    """The walk_opt replay of a run folder (its config and its segmentation), built as the task builds it."""
+    import numpy as np
+    from omegaconf import OmegaConf
+
+    from hoapexp.models_io import load_models
+    from hoapexp.sim.simulator import Simulator
+    from hoapexp.tasks.regen import build_replay, choose_action, command_pipeline, regen_settings
+
+    cfg_file = run / ".hydra" / "config.yaml"
+    if not cfg_file.is_file():
+        sys.exit(f"error: {cfg_file} not found: pass --run a folder written by +experiment=walk_opt")
+    cfg = OmegaConf.load(cfg_file)
+    s = regen_settings(cfg)
+    folder = Path(s["segmentation_run"]) if s["segmentation_run"] else run / "segmentation"
+    models = load_models(folder / "models.npz")
+    Z = np.asarray(np.load(folder / "latent.npz")["Z"], float)
+    action = choose_action(models, s["action"], folder)
+    sim = Simulator(cfg.robot.name if "name" in cfg.robot else "hoap2")
+    replay = build_replay(models, Z, action, sim, models.pipeline, s["retime"], int(cfg.seed))
+    if s["command_decoder"]:
+        pipe = command_pipeline(cfg, models, Z, action, replay, int(s["retime"]["decoder_iters"]))
+        replay = dataclasses.replace(replay, pipeline=pipe)
+    return sim, replay, s, cfg
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--run", type=Path, required=True, help="a walk_opt run folder")
+    ap.add_argument("--duration", type=float, default=10.0, help="seconds walked per row (default 10)")
+    ap.add_argument("--horizons", type=int, nargs="+", default=[1, 10])
+    ap.add_argument("--candidates", type=int, default=5)
+    ap.add_argument("--lo", type=float, default=0.8, help="smallest candidate step / nominal step")
+    ap.add_argument("--hi", type=float, default=1.2, help="largest candidate step / nominal step")
+    ap.add_argument("--lambdas", type=float, nargs=3, default=[1.0, 1.0, 1.0])
+    ap.add_argument("--speedups", type=float, nargs="*", default=[3.0])
+    a = ap.parse_args(argv)
+
+    import numpy as np
+    from tabulate import tabulate
+
+    from hoapexp.regen.execute import ConstantRate, run_policy
+    from hoapexp.regen.lookahead import SimulatorLookahead
+    from hoapexp.regen.walk_metrics import walk_metrics
+
+    sim, replay, s, _ = load_replay(a.run)
+    dt = float(s["control_dt"])
+    rows = []
+    for speed in [1.0, *a.speedups]:
+        step = replay.phase_rate * dt * speed
+        kw = dict(control_dt=dt, blend_s=float(s["blend_s"]))
+        base = walk_metrics(sim, run_policy(sim, replay, ConstantRate(step), a.duration, "baseline", **kw))
+        gb = np.array(base["gyro_rms"])
+
+        def row(name, m, secs, chosen=None, speed=speed, gb=gb, base=base):
+            g = np.array(m["gyro_rms"])
+            dist = m["distance_m"]
+            rows.append([f"x{speed:g}", name, *g, *(g / gb), dist, dist / base["distance_m"],
+                         "yes" if m["fell"] else "no", m["angmom_rms"] / base["angmom_rms"],
+                         "" if chosen is None else f"{np.mean(chosen):.3f}", secs])
+
+        row("baseline", base, 0.0)
+        for H in a.horizons:
+            pol = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt)
+            t0 = time.perf_counter()
+            m = walk_metrics(sim, run_policy(sim, replay, pol, a.duration, f"lookahead_h{H}", **kw))
+            row(f"lookahead H={H}", m, time.perf_counter() - t0, pol.chosen_)
+            print(f"done: x{speed:g} H={H} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+    print(f"run {a.run}; {a.duration:g} s walked per row; candidates {a.candidates} in [{a.lo}, {a.hi}] x "
+          f"the nominal step; lambdas {a.lambdas}")
+    head = ["speed", "controller", "gyro x", "gyro y", "gyro z", "ratio x", "ratio y", "ratio z", "dist m",
+            "dist ratio", "fell", "L ratio", "mean step", "compute s"]
+    print(tabulate(rows, headers=head, floatfmt=".3f"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,106 @@
+"""A reference phase controller with a perfect predictor: it looks ahead in a copy of the MuJoCo state.
+
+This is not one of the learned controllers and nothing in ``walk_opt`` uses it. It answers a question the
+learned ones cannot: *how far can choosing the phase alone lower the gyro on this walk, if the prediction
+were exact?* Each control step, every candidate phase step ``c`` in ``n_candidates`` even values of
+[lo, hi] x the nominal step is simulated ``horizon`` control steps ahead on a scratch copy of the simulator's
+state (the same command ramp and joint-speed limit as :func:`~hoapexp.regen.execute.run_policy`, the later
+steps at the nominal rate), scored by sum_h Gamma(gyro_{t+h}) with Gamma = lx w_x^2 + ly w_y^2 + lz w_z^2,
+and the best candidate is sent. ``horizon=1`` is the papers' one-step objective (Eq 9) with F replaced by
+the simulator itself.
+
+Because MuJoCo is deterministic, the gyro it predicts for the chosen candidate one step ahead is exactly
+the gyro the run then records (``predicted_``; tested). Cost: ``n_candidates * horizon`` control steps of
+physics per step (5 x 10 at 10 ms: about 4 s of computing per second walked on one core).
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from hoapexp.errors import ConfigError
+from hoapexp.regen.execute import Policy, substep_targets
+
+
+class SimulatorLookahead(Policy):
+    """Pick each step's phase by simulating the candidates ahead (see the module docstring).
+
+    Parameters: ``sim`` the :class:`~hoapexp.sim.simulator.Simulator` the run executes on; ``replay`` the
+    :class:`~hoapexp.regen.replay.ActionReplay`; ``step`` the nominal phase step per control step (rad);
+    ``lo``, ``hi`` the candidate steps as fractions of it; ``n_candidates``; ``horizon`` control steps;
+    ``lambdas``; ``control_dt`` and ``max_joint_speed`` as in :func:`~hoapexp.regen.execute.run_policy`.
+    """
+
+    def __init__(
+        self,
+        sim,
+        replay,
+        step: float,
+        lo: float = 0.8,
+        hi: float = 1.2,
+        n_candidates: int = 5,
+        horizon: int = 10,
+        lambdas=(1.0, 1.0, 1.0),
+        control_dt: float = 0.01,
+        max_joint_speed: float = 5.0,
+    ):
+        if not step > 0:
+            raise ConfigError("lookahead.step", step, "a positive phase step")
+        if not 0 < lo <= hi:
+            raise ConfigError("lookahead.lo/hi", (lo, hi), "0 < lo <= hi")
+        if not (isinstance(n_candidates, int) and n_candidates >= 1):
+            raise ConfigError("lookahead.n_candidates", n_candidates, "an integer >= 1")
+        if not (isinstance(horizon, int) and horizon >= 1):
+            raise ConfigError("lookahead.horizon", horizon, "an integer >= 1")
+        lam = np.asarray(lambdas, float)
+        if lam.shape != (3,) or not (np.isfinite(lam).all() and (lam >= 0).all()):
+            raise ConfigError("lookahead.lambdas", lambdas, "three numbers >= 0")
+        self.sim, self.replay = sim, replay
+        self.step, self.horizon, self.lambdas = float(step), horizon, lam
+        self.candidates = np.linspace(lo, hi, n_candidates) * self.step
+        self.n_sub = int(round(control_dt / sim.sim_dt))
+        self.vmax = max_joint_speed * sim.sim_dt
+
+    def reset(self, theta0: float) -> None:
+        self.theta = float(theta0)
+        # run_policy's last blend command is the curve's point at theta0
+        self.prev = self.replay.targets_from_theta([self.theta])[0]
+        self._scratch = mujoco.MjData(self.sim.model)
+        self.predicted_: list[np.ndarray] = []
+        self.chosen_: list[float] = []
+
+    def _score(self, targets: np.ndarray) -> tuple[float, np.ndarray]:
+        """Simulate (H, 25) commands from the simulator's current state -> (cost, first step's gyro)."""
+        sim, d, m = self.sim, self._scratch, self.sim.model
+        mujoco.mj_copyData(d, m, sim.data)
+        act, gs = sim._act, sim._gyro
+        applied, prev, cost, first = d.ctrl[act].copy(), self.prev, 0.0, None
+        for cmd in targets:
+            sub = substep_targets(prev, cmd, applied, self.n_sub, self.vmax)
+            for target in sub:
+                d.ctrl[act] = target
+                mujoco.mj_step2(m, d)
+                mujoco.mj_step1(m, d)
+            prev, applied = cmd, sub[-1]
+            w = d.sensordata[gs]
+            first = w.copy() if first is None else first
+            cost += float(self.lambdas @ (w * w))
+        return cost, first
+
+    def command(self, gyro_hist: np.ndarray, k: int):
+        t0 = time.perf_counter()
+        H, K = self.horizon, len(self.candidates)
+        # candidate c now, then the nominal step: thetas (K, H), decoded in one call
+        thetas = self.theta + self.candidates[:, None] + self.step * np.arange(H)[None, :]
+        targets = self.replay.targets_from_theta(thetas.ravel()).reshape(K, H, -1)
+        scored = [self._score(targets[i]) for i in range(K)]
+        best = int(np.argmin([c for c, _ in scored]))
+        self.theta += float(self.candidates[best])
+        self.prev = targets[best, 0]
+        self.predicted_.append(scored[best][1])
+        self.chosen_.append(float(self.candidates[best] / self.step))
+        info = {"solve_time_s": time.perf_counter() - t0, "objective": scored[best][0], "status": "lookahead"}
+        return self.theta, None, info
