@@ -240,3 +240,42 @@ def test_compiled_phase_optimiser_gives_the_same_answer(phase_setup):
         assert info_j["success"]
         assert info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-6, abs=1e-12)
         assert th_j == pytest.approx(th_p, abs=1e-4)
+
+
+@pytest.mark.parametrize("order,shift", [(2, 0.0), (3, 0.04)])
+def test_phase_horizon_objective_is_the_rolled_out_model(order, shift):
+    """horizon H: the objective is sum_h Gamma of F rolled out H steps (theta_t, then the rollout step;
+    predictions fed back as the newest gyro), the model's past phases carrying history_shift; and the
+    answer is still the interval's best."""
+    from hoapexp.regen.policies import ShiftedPhaseModel
+
+    runs = phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
+    model = TimeDelayRBF(order=order, seed=0).fit(runs)
+    H, step, lam = 6, 0.05, np.array([1.0, 2.0, 0.5])
+    opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H)
+    opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
+    rng = np.random.default_rng(3)
+    g, th = runs[0]
+    for t in rng.integers(order, len(g), size=8):
+        gh = np.concatenate([g[t - i] for i in range(order)])
+        true_past = [th[t - 1 - i] for i in range(order - 1)]  # theta_{t-1}, ... as the model saw them
+        thh = np.array(true_past) + shift  # the optimiser's coordinates (the policy adds the floor)
+        cand = thh[0] + 0.2 * np.array([0.1, 0.5, 1.0])
+        want = []
+        for c in cand:
+            G, us, total, cur = gh.copy(), list(true_past), 0.0, c
+            for _ in range(H):
+                w = model.predict(G, np.array([cur, *us[: order - 1]]))
+                total += float(lam @ (w * w))
+                G = np.concatenate([w, G[:-3]])
+                us = [cur, *us]
+                cur = cur + step
+            want.append(total)
+        np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
+        theta, info = opt.step(gh, thh)
+        _, f_dense = opt.dense_search(gh, thh)
+        assert info["objective"] <= f_dense * (1 + 1e-6) + 1e-14
+    with pytest.raises(ConfigError, match="rollout_step"):
+        PhaseOptimiser(horizon=3).setup(model)
+    with pytest.raises(ConfigError, match="horizon"):
+        PhaseOptimiser(horizon=0)

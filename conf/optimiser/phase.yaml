@@ -12,3 +12,7 @@ tol: 1.0e-08
 s_min: 1.0e-06
 hessian: limited-memory
 qpsol: qrqp
+# control steps F is rolled out over (theta_t, then the gait's nominal step): 1 is the papers' one-step
+# objective; more sums Gamma over the predicted readings (benchmarks/bench_lookahead.py: with an exact
+# predictor, horizon 1 falls on the default walk)
+horizon: 1

@@ -33,7 +33,8 @@ class LoopSettings:
     """duration_s of each optimised/baseline run's walk; explore_duration_s of each exploration run (None:
     duration_s); control_dt, blend_s, max_joint_speed of the execution; seed of the exploration;
     check_every: compare the optimiser with its dense grid every this many steps (0: never); rate_cost:
-    lambda_rate of :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser` (0: the papers' objective)."""
+    lambda_rate of :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser` (0: the papers' objective);
+    explore_hold_steps: control steps each random exploration step is held for (1: a new one every step)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -46,8 +47,11 @@ class LoopSettings:
     check_every: int = 20
     progress: bool = False
     rate_cost: float = 0.0
+    explore_hold_steps: int = 1
 
     def __post_init__(self):
+        if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
+            raise ConfigError("regen.explore_hold_steps", self.explore_hold_steps, "an integer >= 1")
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
             raise ConfigError("regen.iterations", self.iterations, "an integer >= 1")
         if not (isinstance(self.exploration_runs, int) and self.exploration_runs >= 0):
@@ -108,7 +112,7 @@ def exploration(
         execute(
             sim,
             replay,
-            RandomRate(eps_theta + delta, s.seed + seed_offset + i, low=delta),
+            RandomRate(eps_theta + delta, s.seed + seed_offset + i, low=delta, hold=s.explore_hold_steps),
             f"{prefix}{i}",
             s,
             s.explore_duration_s,
@@ -128,7 +132,7 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
 
             optimiser = RatePhaseOptimiser.like(optimiser, lambda_rate=rate_cost, step_nominal=step_nominal,
                                                 delta=delta)
-        optimiser.setup(ShiftedPhaseModel(model, delta))
+        optimiser.setup(ShiftedPhaseModel(model, delta), rollout_step=step_nominal, history_shift=delta)
         return PhasePolicy(optimiser, check_every, delta)
     lo, hi = replay.channel_limits()
     p = replay.pipeline

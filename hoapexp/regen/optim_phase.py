@@ -64,8 +64,11 @@ class PhaseOptimiser:
         s_min: float = 1e-6,
         hessian: str = "limited-memory",
         qpsol: str = "qrqp",
+        horizon: int = 1,
     ):
         check_common(eps_theta, lambdas, solver, n_grid)
+        if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= 200):
+            raise ConfigError("optimiser.horizon", horizon, "an integer in [1, 200] (1: the papers' Gamma)")
         if hessian not in ("exact", "limited-memory"):
             raise ConfigError("optimiser.hessian", hessian, "'exact' or 'limited-memory' (sqpmethod)")
         if qpsol not in QPSOLS:
@@ -86,15 +89,26 @@ class PhaseOptimiser:
         self.s_min = s_min
         self.hessian = hessian
         self.qpsol = qpsol
+        self.horizon = horizon
 
     # ------------------------------------------------------------------ construction
-    def setup(self, model) -> PhaseOptimiser:
+    def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0) -> PhaseOptimiser:
         """Build the CasADi objects once for a fitted ``TimeDelayRBF(input="theta")`` (or any object with
-        ``order``, ``input`` and ``to_casadi()`` of the same signature). Resets the per-step records."""
+        ``order``, ``input`` and ``to_casadi()`` of the same signature). Resets the per-step records.
+
+        With ``horizon`` > 1 the objective also needs ``rollout_step``, the phase step of the steps after
+        theta_t (the gait's nominal step), and ``history_shift``: what the model adds back to the past
+        phases it is given (the policy's floor delta of
+        :class:`~hoapexp.regen.policies.ShiftedPhaseModel`; 0 for a plain F)."""
         if getattr(model, "input", None) != "theta":
             raise ConfigError(
                 "sensorimotor.input", getattr(model, "input", None), "'theta' for optimiser=phase"
             )
+        ok_step = rollout_step is not None and np.isfinite(rollout_step) and rollout_step > 0
+        if self.horizon > 1 and not ok_step:
+            raise ConfigError("optimiser.horizon", self.horizon, "horizon > 1 needs setup(rollout_step > 0)")
+        self.rollout_step_ = float(rollout_step or 0.0)
+        self.history_shift_ = float(history_shift)
         self.order_ = int(model.order)
         self.F_ = model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
@@ -126,13 +140,28 @@ class PhaseOptimiser:
         return self.solver == "sqpmethod" and self.qpsol == "qrqp"
 
     def _gamma_expr(self, s, p):
+        """Gamma of F's prediction at theta_t = p[0] + eps s; with ``horizon`` H > 1 the sum of Gamma over
+        F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each predicted reading
+        fed back as the newest gyro (a receding-horizon objective; still one variable)."""
         o = self.order_
         theta = p[0] + self.eps_theta * s
         gyro_hist = p[2 : 2 + 3 * o]
         past = p[2 + 3 * o : 2 + 3 * o + o - 1]
-        w = self.F_(gyro_hist, casadi.vertcat(theta, past))
         lam = casadi.DM(self.lambdas)
-        return casadi.sum1(lam * w**2)
+        w = self.F_(gyro_hist, casadi.vertcat(theta, past))
+        total = casadi.sum1(lam * w**2)
+        if self.horizon > 1:
+            # the model's past phases carry history_shift; the rollout's own past phases get it added
+            shift = self.history_shift_
+            past_list = [past[i] for i in range(o - 1)]
+            g, th = gyro_hist, theta
+            for _ in range(self.horizon - 1):
+                past_list = ([th + shift] + past_list)[: o - 1]
+                g = casadi.vertcat(w, g[: 3 * (o - 1)])
+                th = th + self.rollout_step_
+                w = self.F_(g, casadi.vertcat(th, *past_list))
+                total = total + casadi.sum1(lam * w**2)
+        return total
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
