@@ -57,6 +57,8 @@ regen:
   iterations: 3
   # iteration 0: replays with random phase steps in (floor, floor + eps_theta]
   exploration_runs: 2
+  # each random step held for this many control steps (1: a new one every step)
+  explore_hold_steps: 1
   # lower end of the phase interval, as a fraction of the action's own phase step (0: the papers' interval)
   phase_floor: 0.8
   optimisers: [phase, latent3d]

@@ -22,28 +22,14 @@ from hoapexp.paths import CONF_DIR
 
 log = logging.getLogger("hoapexp")
 
-REGEN_DEFAULTS = {
-    "segmentation_run": None,
-    "action": None,
-    "duration_s": 20.0,
-    "iterations": 3,
-    "exploration_runs": 2,
-    "explore_duration_s": None,
-    "speedups": [1.5, 2, 3],
-    "speedup_duration_s": None,
-    "optimisers": ["phase", "latent3d"],
-    "frames": False,
-    "n_frames": 4,
-    "blend_s": 1.0,
-    "control_dt": 0.01,
-    "phase_floor": 0.8,
-    "latent_eps_theta": None,
-    "check_every": 20,
-    "command_decoder": True,
-    "latent": {},
-    "rate_cost": 0.0,
-    "retime": {"enabled": True, "margin_s": 1.5, "hidden": 12, "period_tol": 0.1, "decoder_iters": 300},
-}
+
+def _regen_defaults() -> dict:
+    """The ``regen:`` block of ``conf/config.yaml``: the keys and defaults a run's ``regen`` may override."""
+    node = OmegaConf.load(CONF_DIR / "config.yaml").get("regen")
+    return OmegaConf.to_container(node, resolve=True)
+
+
+REGEN_DEFAULTS = _regen_defaults()
 _TARGETS = {
     "phase": "hoapexp.regen.optim_phase.PhaseOptimiser",
     "latent3d": "hoapexp.regen.optim_latent.Latent3DOptimiser",
@@ -229,6 +215,7 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         check_every=int(s["check_every"]),
         progress=bool(cfg.progress),
         rate_cost=float(s["rate_cost"]),
+        explore_hold_steps=s["explore_hold_steps"],
     )
     if s["segmentation_run"] is not None:
         _segmentation(cfg, s, out)  # checks the folder before the segmentation or anything heavy
