@@ -3,10 +3,15 @@
     python benchmarks/bench_walk_opt.py --run DIR         # DIR from python -m hoapexp +experiment=walk_opt
     python benchmarks/bench_walk_opt.py                   # runs walk_opt first (a few minutes)
 
-Targets: optimised / baseline gyro RMS <= 0.71 on Y and < 1 on X and Z, distance >= baseline's, no fall,
+Targets: optimised / baseline gyro RMS <= 0.71 on the vertical axis and < 1 on the other two, distance >=
+baseline's, no fall,
 lower angular-momentum RMS; at 3x speed the optimised walk keeps walking where the baseline fails; per-step
 solve median <= 1 ms (phase) and <= 5 ms (latent3d), matching the dense grid; Pinocchio against MuJoCo
 angular momentum below 1e-6 relative.
+
+Which axis: paper 2 reports its "Y-axis gyroscope (vertical direction)" (0.3221 against 0.4509) and reads a
+lower value as "walk straighter forward with less unexpected turn": its simulator's Y is up, so the
+axis is the yaw rate. Our IMU frame is the torso's, z up, so the 0.71 target is checked on gyro z.
 """
 
 from __future__ import annotations
@@ -42,8 +47,8 @@ def report(m: dict) -> str:
             f"y {g[1]:.4f} z {g[2]:.4f}; ratio x {r[0]:.3f} y {r[1]:.3f} z {r[2]:.3f}"
         )
         lines.append(
-            f"  {_mark(r[1] <= 0.71)} Y ratio <= 0.71 (by {r[1] - 0.71:+.3f})   "
-            f"{_mark(r[0] < 1)} X lower   {_mark(r[2] < 1)} Z lower"
+            f"  {_mark(r[2] <= 0.71)} Z (vertical) ratio <= 0.71 (by {r[2] - 0.71:+.3f})   "
+            f"{_mark(r[0] < 1)} X lower   {_mark(r[1] < 1)} Y lower"
         )
         lines.append(
             f"  {_mark(f['distance_m'] >= b['distance_m'])} distance {f['distance_m']:.3f} m "
@@ -61,9 +66,9 @@ def report(m: dict) -> str:
             f"{100 * dc.get('matches_dense', float('nan')):.0f}% (worst rel gap "
             f"{dc.get('worst_rel_gap', float('nan')):+.2e})"
         )
-        hist = [round(it["gyro_rms"][1], 4) for it in v["iterations"]]
-        held = [round(it["model_held_out_rms"][1], 4) for it in v["iterations"]]
-        lines.append(f"  per iteration: gyro y {hist}; F held-out one-step RMS (y) {held}")
+        hist = [[round(x, 3) for x in it["gyro_rms_ratio"]] for it in v["iterations"]]
+        held = [[round(x, 3) for x in it["model_held_out_rms"]] for it in v["iterations"]]
+        lines.append(f"  per iteration: gyro ratios (x, y, z) {hist}; F held-out one-step RMS {held}")
     for k, e in m.get("speedups", {}).items():
         parts = []
         for name, f in e.items():

@@ -101,8 +101,8 @@ def study(sweep_dir: Path) -> tuple[Path, Path, str]:
                 eps,
                 [x[2 + i] for x in r],
                 mark,
-                alpha=0.4 + 0.3 * (i == 1),
-                label=f"{kind} {ax_name}" if kind != "baseline" or i == 1 else None,
+                alpha=0.4 + 0.3 * (i == 2),  # z: the vertical axis paper 2 reports
+                label=f"{kind} {ax_name}" if kind != "baseline" or i == 2 else None,
             )
         axes[1].plot(eps, [x[6] for x in r], mark, label=kind)
         axes[2].plot(eps, [x[7] for x in r], mark, label=kind)

@@ -125,7 +125,7 @@ def regenerate(
                 f"x{k:g}",
                 "baseline",
                 entry["baseline"]["distance_m"],
-                entry["baseline"]["gyro_rms"][1],
+                *entry["baseline"]["gyro_rms"],
                 "yes" if entry["baseline"]["fell"] else "no",
             ]
         )
@@ -156,13 +156,14 @@ def regenerate(
             m = walk_metrics(sim, res[-1]["run"])
             entry[kind] = {**m, "eps_theta": eps_k}
             speed_rows.append(
-                [f"x{k:g}", kind, m["distance_m"], m["gyro_rms"][1], "yes" if m["fell"] else "no"]
+                [f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"]
             )
         metrics["speedups"][f"x{k:g}"] = entry
     if speed_rows:
         log.info(
             "faster gaits:\n%s",
-            tabulate(speed_rows, headers=["speed", "controller", "dist m", "gyro y", "fell"], floatfmt=".3f"),
+            tabulate(speed_rows, headers=["speed", "run", "dist m", "gyro x", "gyro y", "gyro z", "fell"],
+                     floatfmt=".3f"),
         )
     metrics["dynamics_check"] = _dynamics(metrics)
     if s.get("figures", True):
