@@ -230,10 +230,12 @@ def test_other_orders_step(order):
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
-def test_compiled_phase_optimiser_gives_the_same_answer(phase_setup):
+def test_compiled_phase_optimiser_gives_the_same_answer(phase_setup, tmp_path, monkeypatch):
     model, run = phase_setup
+    monkeypatch.chdir(tmp_path)
     plain = PhaseOptimiser(eps_theta=0.5).setup(model)
     jit = PhaseOptimiser(eps_theta=0.5, compile=True).setup(model)
+    assert list(tmp_path.iterdir()) == []  # CasADi's C files and objects go to a temporary folder
     for gh, thh in _phase_steps(run, 5, seed=7):
         th_p, info_p = plain.step(gh, thh)
         th_j, info_j = jit.step(gh, thh)

@@ -39,11 +39,44 @@ def check_common(eps_theta: float, lambdas, solver: str, n_grid: int) -> None:
         raise ConfigError("optimiser.n_grid", n_grid, "an integer >= 2")
 
 
+_JIT_DIR: list[str] = []
+
+
+def _jit_dir() -> str:
+    if not _JIT_DIR:
+        import tempfile
+
+        _JIT_DIR.append(tempfile.mkdtemp(prefix="hoapexp_jit_") + os.sep)
+    return _JIT_DIR[0]
+
+
 def jit_options(compile: bool) -> dict:
-    """Options that compile a CasADi function with the system C compiler (gcc), or nothing."""
+    """Options that compile a CasADi function with the system C compiler (gcc), or nothing. Build the
+    function inside :func:`compiling`."""
     if not compile:
         return {}
-    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}}
+    return {
+        "jit": True,
+        "compiler": "shell",
+        "jit_temp_suffix": True,
+        "jit_options": {"flags": ["-O2"], "verbose": False, "directory": _jit_dir()},
+    }
+
+
+@contextlib.contextmanager
+def compiling(compile: bool):
+    """Build compiled CasADi functions here: CasADi writes its generated C files into the working
+    directory (and leaves them there when the process is killed mid-compile), so for the duration the
+    working directory is one temporary folder per process."""
+    if not compile:
+        yield
+        return
+    cwd = os.getcwd()
+    os.chdir(_jit_dir())
+    try:
+        yield
+    finally:
+        os.chdir(cwd)
 
 
 def nlp_solver(
@@ -99,7 +132,8 @@ def nlp_solver(
     else:
         raise ConfigError("optimiser.solver", solver, "sqpmethod or ipopt for an NLP")
     quiet = _c_stdout_silenced() if solver == "sqpmethod" and qpsol == "qpoases" else contextlib.nullcontext()
-    with quiet:  # qpOASES prints its licence banner from C at every construction; printLevel does not stop it
+    # qpOASES prints its licence banner from C at every construction; printLevel does not stop it
+    with quiet, compiling(compile):
         return casadi.nlpsol(name, solver, nlp, opts)
 
 

@@ -30,7 +30,7 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import QPSOLS, check_common, jit_options, nlp_solver
+from hoapexp.regen.nlp_options import QPSOLS, check_common, compiling, jit_options, nlp_solver
 from hoapexp.regen.nlpca_casadi import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
 
 log = logging.getLogger(__name__)
@@ -172,7 +172,8 @@ class Latent3DOptimiser:
         n = len(s_values)
         p = casadi.MX.sym("p", self.on_curve_.size1_in(1))
         g, v = self.on_curve_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
-        return casadi.Function(name, [p], [g, v], jit_options(compile))
+        with compiling(compile):
+            return casadi.Function(name, [p], [g, v], jit_options(compile))
 
     # ------------------------------------------------------------------ per step
     def _params(self, gyro_hist, z_hist, theta_prev) -> np.ndarray:

@@ -23,7 +23,7 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import QPSOLS, check_common, jit_options, nlp_solver
+from hoapexp.regen.nlp_options import QPSOLS, check_common, compiling, jit_options, nlp_solver
 
 log = logging.getLogger(__name__)
 
@@ -167,7 +167,8 @@ class PhaseOptimiser:
         n = len(s_values)
         p = casadi.MX.sym("p", self.gamma_.size1_in(1))
         vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
-        return casadi.Function(name, [p], [vals], jit_options(compile))
+        with compiling(compile):
+            return casadi.Function(name, [p], [vals], jit_options(compile))
 
     # ------------------------------------------------------------------ per step
     def _params(self, gyro_hist: np.ndarray, theta_hist: np.ndarray) -> np.ndarray:
