@@ -20,14 +20,19 @@ def phase_model(phase_data):
     return TimeDelayRBF(order=2, n_centres=60, seed=0).fit(phase_data[:4])
 
 
-@pytest.mark.parametrize("order,input", [(1, "theta"), (2, "theta"), (3, "theta"), (2, "z")])
-def test_to_casadi_equals_predict(order, input):
+@pytest.mark.parametrize(
+    "order,input,steps",
+    [(1, "theta", False), (2, "theta", False), (3, "theta", False), (2, "z", False), (3, "theta", True)],
+)
+def test_to_casadi_equals_predict(order, input, steps):
     rng = np.random.default_rng(order)
     if input == "theta":
         runs = phase_runs(n_runs=2, T=150, seed=order)
     else:
         runs, _ = latent_runs(latent_curve(0), n_runs=2, T=150, seed=order)
-    m = TimeDelayRBF(order=order, n_centres=20, input=input, seed=1).fit(runs)
+    m = TimeDelayRBF(order=order, n_centres=20, input=input, seed=1, phase_steps=steps).fit(runs)
+    n_u = 2 * order + (order - 1) * steps if input == "theta" else 3 * order
+    assert m.n_features_in_ == 3 * order + n_u
     F = m.to_casadi()
     assert F.name_in() == ["gyro_hist", "u_hist"] and F.size1_in(0) == 3 * order
     assert F.size1_in(1) == m.u_dim == order * (1 if input == "theta" else 3)
@@ -57,6 +62,16 @@ def test_fits_latent_system_held_out():
     m = TimeDelayRBF(input="z", seed=0).fit(runs[:4])
     err = m.one_step_error(runs[4:])
     assert np.all(err < 0.1 * runs[4][0].std(axis=0)), err
+
+
+def test_phase_steps_input_helps_where_the_rate_matters():
+    """The synthetic phase system is driven by sin(theta_t - theta_{t-1}) among others: with the step as an
+    input of its own the held-out error is lower than with the (cos, sin) pairs alone."""
+    runs = phase_runs(n_runs=5, T=400, eps_theta=0.3, seed=2)
+    plain = TimeDelayRBF(order=2, n_centres=40, seed=0).fit(runs[:4]).one_step_error(runs[4:])
+    steps = TimeDelayRBF(order=2, n_centres=40, seed=0, phase_steps=True).fit(runs[:4])
+    steps = steps.one_step_error(runs[4:])
+    assert np.all(steps < plain), (steps, plain)
 
 
 def test_theta_is_continuous_across_two_pi(phase_model):

@@ -6,3 +6,5 @@ width_scale: 1.0
 ridge: 1.0e-06
 input: theta
 seed: ${seed}
+# theta only: also give F the phase steps theta_t - theta_{t-1}, ... as inputs (beyond the papers)
+phase_steps: false

@@ -97,7 +97,9 @@ class TimeDelayRBF:
 
     Parameters: ``order`` (delays of gyro and command, 2 in the paper), ``n_centres`` (k-means centres),
     ``width_scale`` (multiplies each centre's nearest-centre distance), ``ridge`` (ridge penalty on the
-    output weights), ``input`` ("theta" or "z"), ``seed`` (k-means seed).
+    output weights), ``input`` ("theta" or "z"), ``seed`` (k-means seed), ``phase_steps`` (theta only,
+    order >= 2: also give the network the phase steps theta_t - theta_{t-1}, ... as inputs of their own,
+    not only as the small difference of two neighbouring (cos, sin) points; beyond the papers).
     """
 
     def __init__(
@@ -108,7 +110,9 @@ class TimeDelayRBF:
         ridge: float = 1e-6,
         input: str = "theta",
         seed: int = 0,
+        phase_steps: bool = False,
     ):
+        self.phase_steps = phase_steps
         self.order = order
         self.n_centres = n_centres
         self.width_scale = width_scale
@@ -132,6 +136,8 @@ class TimeDelayRBF:
             raise ConfigError("sensorimotor.width_scale", self.width_scale, "a positive number")
         if not self.ridge >= 0:
             raise ConfigError("sensorimotor.ridge", self.ridge, "a number >= 0")
+        if not isinstance(self.phase_steps, bool | np.bool_):
+            raise ConfigError("sensorimotor.phase_steps", self.phase_steps, "true or false")
 
     @property
     def u_dim(self) -> int:
@@ -142,8 +148,13 @@ class TimeDelayRBF:
         """Raw network input (N, D): gyro history then the command history (theta as cos, sin pairs)."""
         if self.input == "theta":
             cs = np.stack([np.cos(U), np.sin(U)], axis=2).reshape(len(U), -1)  # [c_t, s_t, c_t-1, s_t-1..]
+            if self._steps():
+                cs = np.concatenate([cs, U[:, :-1] - U[:, 1:]], axis=1)  # [theta_t - theta_t-1, ...]
             return np.concatenate([G, cs], axis=1)
         return np.concatenate([G, U], axis=1)
+
+    def _steps(self) -> bool:
+        return bool(self.phase_steps) and self.input == "theta" and self.order >= 2
 
     def _design(self, Xs: np.ndarray) -> np.ndarray:
         diff = Xs[:, None, :] - self.centres_[None, :, :]
@@ -223,6 +234,8 @@ class TimeDelayRBF:
             parts = []
             for k in range(self.order):
                 parts += [casadi.cos(u_hist[k]), casadi.sin(u_hist[k])]
+            if self._steps():
+                parts += [u_hist[k] - u_hist[k + 1] for k in range(self.order - 1)]
             x = casadi.vertcat(gyro_hist, *parts)
         else:
             x = casadi.vertcat(gyro_hist, u_hist)
