@@ -14,6 +14,13 @@ result: the objective and the interval (which this measures) and F's fidelity (w
 
 Each row is measured in this run, on the same replay, and printed as ratios to the baseline at the same
 speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 steps, one core.
+
+``--model-check`` then asks how much of that F knows: F is fitted as walk_opt fits it, on the run folder's
+1x recordings (``runs/baseline.npz``, ``explore*.npz``, ``phase_iter*.npz``), and at every 10th step of a
+plain replay the same candidates are scored twice, by the exact lookahead and by the phase optimiser's
+own objective with F rolled out over the same horizon. Printed: the mean rank correlation of the two
+scores (1: F orders the candidates as physics does, 0: no relation), the regret of F's pick (0: the
+exact best, 1: the exact worst; random picks average about 0.5) and how often the two picks agree.
 """
 
 from __future__ import annotations
@@ -61,6 +68,7 @@ def main(argv=None) -> int:
     ap.add_argument("--hi", type=float, default=1.2, help="largest candidate step / nominal step")
     ap.add_argument("--lambdas", type=float, nargs=3, default=[1.0, 1.0, 1.0])
     ap.add_argument("--speedups", type=float, nargs="*", default=[3.0])
+    ap.add_argument("--model-check", action="store_true", help="compare F's ranking of the candidates")
     a = ap.parse_args(argv)
 
     import numpy as np
@@ -98,7 +106,66 @@ def main(argv=None) -> int:
     head = ["speed", "controller", "gyro x", "gyro y", "gyro z", "ratio x", "ratio y", "ratio z", "dist m",
             "dist ratio", "fell", "L ratio", "mean step", "compute s"]
     print(tabulate(rows, headers=head, floatfmt=".3f"))
+    if a.model_check:
+        for H in a.horizons:
+            print(model_check(a.run, sim, replay, s, H, a))
     return 0
+
+
+def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
+    """F's ranking of the lookahead's candidates against the exact one, on a plain replay."""
+    import numpy as np
+    from omegaconf import OmegaConf
+    from scipy.stats import spearmanr
+
+    from hoapexp.config_check import instantiate_checked
+    from hoapexp.regen.execute import Policy, Run, run_policy
+    from hoapexp.regen.lookahead import SimulatorLookahead
+    from hoapexp.regen.loop import training_pairs
+    from hoapexp.regen.optim_phase import PhaseOptimiser
+
+    cfg = OmegaConf.load(run_dir / ".hydra" / "config.yaml")
+    files = sorted(run_dir.glob("runs/*.npz"))
+    names = [f for f in files if "_x" not in f.stem and not f.stem.startswith("latent3d")]
+    if not names:
+        return f"model check: no 1x recordings under {run_dir / 'runs'}"
+    data = [Run.load(f) for f in names]
+    F = instantiate_checked("sensorimotor", cfg.sensorimotor, input="theta")
+    F.fit(training_pairs(data, "theta"))
+    dt = float(s["control_dt"])
+    step = replay.phase_rate * dt
+    look = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt)
+    opt = PhaseOptimiser(eps_theta=1.0, lambdas=tuple(a.lambdas), horizon=H, solver="grid")
+    opt.setup(F, rollout_step=step)
+    out = []
+
+    class Probe(Policy):
+        order = F.order
+
+        def reset(self, theta0):
+            self.hist = [float(theta0)] * max(1, F.order - 1)
+            look.reset(theta0)
+
+        def command(self, gyro_hist, k):
+            if k >= 50 and k % 10 == 0:
+                look.theta, look.prev = self.hist[0], replay.targets_from_theta([self.hist[0]])[0]
+                thetas = look.theta + look.candidates[:, None] + step * np.arange(H)[None, :]
+                tg = replay.targets_from_theta(thetas.ravel()).reshape(len(look.candidates), H, -1)
+                exact = np.array([look._score(t)[0] for t in tg])
+                pred = opt.objective(np.asarray(gyro_hist).ravel(), np.array(self.hist), thetas[:, 0])
+                rho = spearmanr(exact, pred)[0]
+                regret = (exact[np.argmin(pred)] - exact.min()) / max(exact.max() - exact.min(), 1e-12)
+                out.append((rho, regret, np.argmin(pred) == np.argmin(exact)))
+            theta = self.hist[0] + step
+            self.hist = [theta] + self.hist[:-1]
+            return theta, None, {}
+
+    run_policy(sim, replay, Probe(), a.duration, "model_check", control_dt=dt, blend_s=float(s["blend_s"]))
+    r = np.array(out, float)
+    return (f"model check, H={H}: F ({F.n_centres} centres, order {F.order}) fitted on {len(data)} "
+            f"recordings ({', '.join(f.stem for f in names)}); {len(r)} probe steps: rank correlation with the exact "
+            f"scores mean {np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick "
+            f"mean {r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%")
 
 
 if __name__ == "__main__":
