@@ -162,10 +162,11 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
 
     run_policy(sim, replay, Probe(), a.duration, "model_check", control_dt=dt, blend_s=float(s["blend_s"]))
     r = np.array(out, float)
+    used = ", ".join(f.stem for f in names)
     return (f"model check, H={H}: F ({F.n_centres} centres, order {F.order}) fitted on {len(data)} "
-            f"recordings ({', '.join(f.stem for f in names)}); {len(r)} probe steps: rank correlation with the exact "
-            f"scores mean {np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick "
-            f"mean {r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%")
+            f"recordings ({used}); {len(r)} probe steps: rank correlation with the exact scores mean "
+            f"{np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick mean "
+            f"{r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%")
 
 
 if __name__ == "__main__":
