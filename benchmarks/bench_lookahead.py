@@ -20,7 +20,11 @@ speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 s
 plain replay the same candidates are scored twice, by the exact lookahead and by the phase optimiser's
 own objective with F rolled out over the same horizon. Printed: the mean rank correlation of the two
 scores (1: F orders the candidates as physics does, 0: no relation), the regret of F's pick (0: the
-exact best, 1: the exact worst; random picks average about 0.5) and how often the two picks agree.
+exact best, 1: the exact worst; random picks average about 0.5) and how often the two picks agree. And
+F's open-loop rollout error on the last of those recordings (held out from this fit): F run h steps ahead
+on the recorded phases, its predictions fed back, against the recorded gyro, beside two references: the
+gyro's own RMS (predicting zero) and a phase-locked mean (the gyro averaged per phase bin of the other
+recordings, which ignores the gyro history altogether).
 """
 
 from __future__ import annotations
@@ -112,6 +116,34 @@ def main(argv=None) -> int:
     return 0
 
 
+def rollout_check(F, pairs: list, H: int) -> str:
+    """F fitted on all but the last pair, rolled out on the last: RMS error (3,) at h = 1, H/2, H."""
+    import numpy as np
+
+    train, (g, th) = pairs[:-1], pairs[-1]
+    F.fit(train)
+    o, hs = F.order, sorted({1, max(1, H // 2), H})
+    starts = np.arange(o - 1, len(g) - H - 1, 5)
+    G = np.stack([np.concatenate([g[t - i] for i in range(o)]) for t in starts])
+    err = {}
+    for h in range(1, H + 1):
+        U = np.stack([[th[t + h - 1 - i] for i in range(o)] for t in starts])
+        w = F.predict_batch(G, U)
+        err[h] = np.sqrt(np.mean((w - g[starts + h]) ** 2, axis=0))
+        G = np.concatenate([w, G[:, :-3]], axis=1)
+    # the phase-locked mean of the training recordings, 64 bins
+    bins = 64
+    tr_g = np.concatenate([p[0] for p in train])
+    tr_b = (np.mod(np.concatenate([p[1] for p in train]), 2 * np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    mean = np.array([tr_g[tr_b == b].mean(axis=0) if np.any(tr_b == b) else np.zeros(3) for b in range(bins)])
+    hb = (np.mod(th, 2 * np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    locked = np.sqrt(np.mean((g - mean[hb]) ** 2, axis=0))
+    zero = np.sqrt(np.mean(g**2, axis=0))
+    parts = "; ".join(f"h={h} {np.round(err[h], 3).tolist()}" for h in hs)
+    return (f"F rollout on a held-out recording (x, y, z RMS): {parts}; predicting zero "
+            f"{np.round(zero, 3).tolist()}; phase-locked mean {np.round(locked, 3).tolist()}")
+
+
 def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     """F's ranking of the lookahead's candidates against the exact one, on a plain replay."""
     import numpy as np
@@ -131,6 +163,7 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
         return f"model check: no 1x recordings under {run_dir / 'runs'}"
     data = [Run.load(f) for f in names]
     F = instantiate_checked("sensorimotor", cfg.sensorimotor, input="theta")
+    lines = [rollout_check(F, training_pairs(data, "theta"), H)] if len(data) > 1 else []
     F.fit(training_pairs(data, "theta"))
     dt = float(s["control_dt"])
     step = replay.phase_rate * dt
@@ -163,10 +196,13 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     run_policy(sim, replay, Probe(), a.duration, "model_check", control_dt=dt, blend_s=float(s["blend_s"]))
     r = np.array(out, float)
     used = ", ".join(f.stem for f in names)
-    return (f"model check, H={H}: F ({F.n_centres} centres, order {F.order}) fitted on {len(data)} "
-            f"recordings ({used}); {len(r)} probe steps: rank correlation with the exact scores mean "
-            f"{np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick mean "
-            f"{r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%")
+    lines.append(
+        f"model check, H={H}: F ({F.n_centres} centres, order {F.order}) fitted on {len(data)} "
+        f"recordings ({used}); {len(r)} probe steps: rank correlation with the exact scores mean "
+        f"{np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick mean "
+        f"{r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%"
+    )
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
