@@ -30,7 +30,6 @@ recordings, which ignores the gyro history altogether).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -38,12 +37,9 @@ from pathlib import Path
 
 def load_replay(run: Path):
     """The walk_opt replay of a run folder (its config and its segmentation), built as the task builds it."""
-    import numpy as np
     from omegaconf import OmegaConf
 
-    from hoapexp.models_io import load_models
-    from hoapexp.sim.simulator import Simulator
-    from hoapexp.tasks.regen import build_replay, choose_action, command_pipeline, regen_settings
+    from hoapexp.tasks.regen import action_replay, regen_settings
 
     cfg_file = run / ".hydra" / "config.yaml"
     if not cfg_file.is_file():
@@ -51,14 +47,7 @@ def load_replay(run: Path):
     cfg = OmegaConf.load(cfg_file)
     s = regen_settings(cfg)
     folder = Path(s["segmentation_run"]) if s["segmentation_run"] else run / "segmentation"
-    models = load_models(folder / "models.npz")
-    Z = np.asarray(np.load(folder / "latent.npz")["Z"], float)
-    action = choose_action(models, s["action"], folder)
-    sim = Simulator(cfg.robot.name if "name" in cfg.robot else "hoap2")
-    replay = build_replay(models, Z, action, sim, models.pipeline, s["retime"], int(cfg.seed))
-    if s["command_decoder"]:
-        pipe = command_pipeline(cfg, models, Z, action, replay, int(s["retime"]["decoder_iters"]))
-        replay = dataclasses.replace(replay, pipeline=pipe)
+    _, _, sim, replay = action_replay(cfg, s, folder)
     return sim, replay, s, cfg
 
 
@@ -171,6 +160,7 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     opt = PhaseOptimiser(eps_theta=1.0, lambdas=tuple(a.lambdas), horizon=H, solver="grid")
     opt.setup(F, rollout_step=step)
     out = []
+    skip = min(50, int(a.duration / dt) // 2)  # the first half second is the start from the blend
 
     class Probe(Policy):
         order = F.order
@@ -180,7 +170,7 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
             look.reset(theta0)
 
         def command(self, gyro_hist, k):
-            if k >= 50 and k % 10 == 0:
+            if k >= skip and k % 10 == 0:
                 look.theta, look.prev = self.hist[0], replay.targets_from_theta([self.hist[0]])[0]
                 thetas = look.theta + look.candidates[:, None] + step * np.arange(H)[None, :]
                 tg = replay.targets_from_theta(thetas.ravel()).reshape(len(look.candidates), H, -1)
@@ -194,6 +184,9 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
             return theta, None, {}
 
     run_policy(sim, replay, Probe(), a.duration, "model_check", control_dt=dt, blend_s=float(s["blend_s"]))
+    if not out:
+        lines.append(f"model check, H={H}: no probe steps in {a.duration:g} s (walk longer)")
+        return "\n".join(lines)
     r = np.array(out, float)
     used = ", ".join(f.stem for f in names)
     lines.append(

@@ -6,6 +6,8 @@ segmentation run folder, so the tests do not need the whole soccer segmentation.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -223,6 +225,30 @@ def test_walk_opt_smoke(seg_run, tmp_path):
     assert metrics["dynamics_check"]["angmom_max_rel_diff"] < 1e-6
     assert set(metrics["speedups"]["x3"]) == {"baseline", "phase", "latent3d"}
     assert metrics["action"]["id"] == 0 and metrics["action"]["label"] == "walk"
+
+
+def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):
+    """benchmarks/bench_lookahead.py reads a run folder (its config and recordings) and prints its table."""
+    import importlib.util
+
+    from omegaconf import OmegaConf
+
+    from hoapexp.app import run
+
+    out = tmp_path / "walk"
+    cfg = _cfg(seg_run[0], "regen.speedups=[]", "regen.optimisers=[phase]")
+    run(cfg, out)
+    (out / ".hydra").mkdir()
+    OmegaConf.save(cfg, out / ".hydra" / "config.yaml")
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_lookahead.py"
+    spec = importlib.util.spec_from_file_location("bench_lookahead", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    argv = ["--run", str(out), "--duration", "1", "--horizons", "2", "--candidates", "2", "--speedups"]
+    assert bench.main([*argv, "--model-check"]) == 0
+    text = capsys.readouterr().out
+    assert "lookahead H=2" in text and "baseline" in text
+    assert "model check, H=2" in text and "F rollout on a held-out recording" in text
 
 
 @pytest.mark.parametrize("eps", ["0", "7.0", "-0.1"])

@@ -186,11 +186,27 @@ def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime:
                        models.rate_hz, names, r.joint_vector(r.home_qpos()), jr[:, 0], jr[:, 1], retime=rt)
 
 
-def run_regen(cfg: DictConfig, out: Path) -> dict:
+def action_replay(cfg: DictConfig, s: dict, folder: Path):
+    """The chosen action of a segmentation ``folder`` (models.npz, latent.npz), its simulator and its
+    :class:`~hoapexp.regen.replay.ActionReplay` (re-timed, with the command decoder, as ``s`` says)
+    -> (models, action, sim, replay)."""
     from hoapexp.models_io import load_models
+    from hoapexp.sim.simulator import Simulator
+
+    models = load_models(folder / "models.npz")
+    Z = np.asarray(np.load(folder / "latent.npz")["Z"], float)
+    action = choose_action(models, s["action"], folder)
+    sim = Simulator(cfg.robot.name if "name" in cfg.robot else "hoap2")
+    replay = build_replay(models, Z, action, sim, models.pipeline, s["retime"], int(cfg.seed))
+    if s["command_decoder"]:
+        pipe = command_pipeline(cfg, models, Z, action, replay, int(s["retime"]["decoder_iters"]))
+        replay = dataclasses.replace(replay, pipeline=pipe)
+    return models, action, sim, replay
+
+
+def run_regen(cfg: DictConfig, out: Path) -> dict:
     from hoapexp.regen.loop import LoopSettings
     from hoapexp.regen.walk_opt import regenerate
-    from hoapexp.sim.simulator import Simulator
 
     s = regen_settings(cfg)
     # every component is built (and its config checked) before the heavy work
@@ -220,14 +236,7 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     if s["segmentation_run"] is not None:
         _segmentation(cfg, s, out)  # checks the folder before the segmentation or anything heavy
     folder = _segmentation(cfg, s, out)
-    models = load_models(folder / "models.npz")
-    Z = np.asarray(np.load(folder / "latent.npz")["Z"], float)
-    action = choose_action(models, s["action"], folder)
-    sim = Simulator(cfg.robot.name if "name" in cfg.robot else "hoap2")
-    replay = build_replay(models, Z, action, sim, models.pipeline, s["retime"], int(cfg.seed))
-    if s["command_decoder"]:
-        pipe = command_pipeline(cfg, models, Z, action, replay, int(s["retime"]["decoder_iters"]))
-        replay = dataclasses.replace(replay, pipeline=pipe)
+    models, action, sim, replay = action_replay(cfg, s, folder)
     log.info(
         "regen: action %d (%s), phase rate %.3f rad/s, start phase %.3f",
         action,
