@@ -10,7 +10,9 @@ result: the objective and the interval (which this measures) and F's fidelity (w
 
 - the plain replay (the baseline) at each speed;
 - horizon 1: the papers' one-step objective, Gamma of the next reading only, with an exact prediction;
-- horizon H: the sum of Gamma over the next H control steps (the later steps at the nominal rate).
+- horizon H: the sum of Gamma over the next H control steps (the later steps at the nominal rate);
+- with ``--tube r``: the same with the latent point also moved off the curve (the latent3d optimiser's
+  freedom), a coarse search over 7 offsets per phase candidate.
 
 Each row is measured in this run, on the same replay, and printed as ratios to the baseline at the same
 speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 steps, one core.
@@ -61,6 +63,8 @@ def main(argv=None) -> int:
     ap.add_argument("--hi", type=float, default=1.2, help="largest candidate step / nominal step")
     ap.add_argument("--lambdas", type=float, nargs=3, default=[1.0, 1.0, 1.0])
     ap.add_argument("--speedups", type=float, nargs="*", default=[3.0])
+    ap.add_argument("--tube", type=float, default=0.0,
+                    help="also move the latent point off the curve, up to this radius (0: phase only)")
     ap.add_argument("--model-check", action="store_true", help="compare F's ranking of the candidates")
     a = ap.parse_args(argv)
 
@@ -89,10 +93,12 @@ def main(argv=None) -> int:
 
         row("baseline", base, 0.0)
         for H in a.horizons:
-            pol = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt)
+            pol = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt,
+                                     tube_radius=a.tube)
             t0 = time.perf_counter()
             m = walk_metrics(sim, run_policy(sim, replay, pol, a.duration, f"lookahead_h{H}", **kw))
-            row(f"lookahead H={H}", m, time.perf_counter() - t0, pol.chosen_)
+            name = f"lookahead H={H}" + (f" tube {a.tube:g}" if a.tube > 0 else "")
+            row(name, m, time.perf_counter() - t0, pol.chosen_)
             print(f"done: x{speed:g} H={H} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
     print(f"run {a.run}; {a.duration:g} s walked per row; candidates {a.candidates} in [{a.lo}, {a.hi}] x "
           f"the nominal step; lambdas {a.lambdas}")

@@ -396,3 +396,22 @@ def test_simulator_lookahead_predicts_what_the_run_records(replay):
     assert len(set(np.round(pol.chosen_, 9))) > 1  # it does choose, not just take one candidate
     with pytest.raises(ConfigError):
         SimulatorLookahead(sim, rp, step, horizon=0)
+
+
+def test_simulator_lookahead_in_the_tube(replay):
+    """With a tube the candidates leave the curve (|offset| <= r); the gyro predicted is still recorded."""
+    from hoapexp.regen.execute import run_policy
+    from hoapexp.regen.lookahead import SimulatorLookahead
+
+    sim, rp = replay
+    step = rp.phase_rate * 0.01
+    r = 0.1  # latent units; the fixture's curve spans about 10 (a jump of 0.5 at once costs more here)
+    pol = SimulatorLookahead(sim, rp, step, lo=0.8, hi=1.2, n_candidates=2, horizon=2, tube_radius=r)
+    run = run_policy(sim, rp, pol, 0.2, "lookahead_tube", blend_s=0.2)
+    pred, rec = np.array(pol.predicted_), run.recording.gyro
+    np.testing.assert_allclose(pred[:-1], rec[21:40], rtol=0, atol=1e-12)
+    offs = np.array(pol.offsets_)
+    assert np.all(np.linalg.norm(offs, axis=1) <= r + 1e-12)
+    assert np.linalg.norm(offs, axis=1).max() > 0.1 * r  # it does move off the curve
+    z = run.extras["z"][20:]
+    np.testing.assert_allclose(z - rp.z_of_theta(run.extras["theta"][20:]), offs, atol=1e-12)

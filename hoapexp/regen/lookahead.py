@@ -12,6 +12,11 @@ the simulator itself.
 Because MuJoCo is deterministic, the gyro it predicts for the chosen candidate one step ahead is exactly
 the gyro the run then records (``predicted_``; tested). Cost: ``n_candidates * horizon`` control steps of
 physics per step (5 x 10 at 10 ms: about 4 s of computing per second walked on one core).
+
+With ``tube_radius`` r > 0 it is the same reference for the 3-D latent optimiser: the candidates are also
+moved off the curve, z = curve(theta) + o, with o one of {0, +-r e_x, +-r e_y, +-r e_z} added to
+``offset_decay`` times the last step's offset and kept inside the tube |o| <= r (the same offset over the
+horizon): 7 x ``n_candidates`` candidates a step, a coarse search rather than an exhaustive one.
 """
 
 from __future__ import annotations
@@ -46,6 +51,8 @@ class SimulatorLookahead(Policy):
         lambdas=(1.0, 1.0, 1.0),
         control_dt: float = 0.01,
         max_joint_speed: float = 5.0,
+        tube_radius: float = 0.0,
+        offset_decay: float = 0.5,
     ):
         if not step > 0:
             raise ConfigError("lookahead.step", step, "a positive phase step")
@@ -58,6 +65,15 @@ class SimulatorLookahead(Policy):
         lam = np.asarray(lambdas, float)
         if lam.shape != (3,) or not (np.isfinite(lam).all() and (lam >= 0).all()):
             raise ConfigError("lookahead.lambdas", lambdas, "three numbers >= 0")
+        if not (np.isfinite(tube_radius) and tube_radius >= 0):
+            raise ConfigError("lookahead.tube_radius", tube_radius, "a number >= 0 (0: on the curve)")
+        if not 0 <= offset_decay <= 1:
+            raise ConfigError("lookahead.offset_decay", offset_decay, "in [0, 1]")
+        self.tube_radius, self.offset_decay = float(tube_radius), float(offset_decay)
+        base = [np.zeros(3)]
+        if tube_radius > 0:
+            base += [sign * tube_radius * e for e in np.eye(3) for sign in (-1.0, 1.0)]
+        self._offsets = np.array(base)
         self.sim, self.replay = sim, replay
         self.step, self.horizon, self.lambdas = float(step), horizon, lam
         self.candidates = np.linspace(lo, hi, n_candidates) * self.step
@@ -69,8 +85,10 @@ class SimulatorLookahead(Policy):
         # run_policy's last blend command is the curve's point at theta0
         self.prev = self.replay.targets_from_theta([self.theta])[0]
         self._scratch = mujoco.MjData(self.sim.model)
+        self.offset = np.zeros(3)
         self.predicted_: list[np.ndarray] = []
         self.chosen_: list[float] = []
+        self.offsets_: list[np.ndarray] = []
 
     def _score(self, targets: np.ndarray) -> tuple[float, np.ndarray]:
         """Simulate (H, 25) commands from the simulator's current state -> (cost, first step's gyro)."""
@@ -90,17 +108,29 @@ class SimulatorLookahead(Policy):
             cost += float(self.lambdas @ (w * w))
         return cost, first
 
+    def _candidate_offsets(self) -> np.ndarray:
+        o = self.offset_decay * self.offset[None, :] + self._offsets
+        n = np.linalg.norm(o, axis=1, keepdims=True)
+        r = self.tube_radius
+        return np.where(n > r, o * (r / np.maximum(n, 1e-300)), o) if r > 0 else np.zeros((1, 3))
+
     def command(self, gyro_hist: np.ndarray, k: int):
         t0 = time.perf_counter()
-        H, K = self.horizon, len(self.candidates)
-        # candidate c now, then the nominal step: thetas (K, H), decoded in one call
+        H, S = self.horizon, len(self.candidates)
+        offs = self._candidate_offsets()
+        # candidate step c now, then the nominal step; each with each offset: thetas (S, H), z (S*O, H, 3)
         thetas = self.theta + self.candidates[:, None] + self.step * np.arange(H)[None, :]
-        targets = self.replay.targets_from_theta(thetas.ravel()).reshape(K, H, -1)
-        scored = [self._score(targets[i]) for i in range(K)]
+        z = self.replay.z_of_theta(thetas.ravel()).reshape(S, 1, H, 3) + offs[None, :, None, :]
+        targets = self.replay.targets_from_z(z.reshape(-1, 3)).reshape(S * len(offs), H, -1)
+        scored = [self._score(t) for t in targets]
         best = int(np.argmin([c for c, _ in scored]))
-        self.theta += float(self.candidates[best])
+        i_step, i_off = divmod(best, len(offs))
+        self.theta += float(self.candidates[i_step])
+        self.offset = offs[i_off].copy()
         self.prev = targets[best, 0]
         self.predicted_.append(scored[best][1])
-        self.chosen_.append(float(self.candidates[best] / self.step))
+        self.chosen_.append(float(self.candidates[i_step] / self.step))
+        self.offsets_.append(self.offset.copy())
         info = {"solve_time_s": time.perf_counter() - t0, "objective": scored[best][0], "status": "lookahead"}
-        return self.theta, None, info
+        z_cmd = None if self.tube_radius == 0 else z[i_step, i_off, 0].copy()
+        return self.theta, z_cmd, info
