@@ -155,6 +155,10 @@ def check_config(cfg: DictConfig) -> None:
         if node is None:
             raise ConfigError(group, None, "a config group option: " + ", ".join(group_options(group)))
         check_component(group, node)
+    if cfg.get("task") == "regen":
+        from hoapexp.tasks.regen import check_regen
+
+        check_regen(cfg)
 
 
 def check_component(group: str, node: DictConfig) -> object:

@@ -57,6 +57,25 @@ def test_bad_value_in_a_sweep_is_caught_before_launch():
     assert "segmenter.alpha" in str(e.value) and "1.5" in str(e.value)
 
 
+@pytest.mark.parametrize(
+    "override,key",
+    [
+        ("regen.explore_hold_steps=0", "regen.explore_hold_steps"),
+        ("regen.rate_cost=-1", "regen.rate_cost"),
+        ("regen.latent_eps_theta=9", "regen.latent_eps_theta"),
+        ("optimiser.horizon=0", "optimiser.horizon"),
+        ("+regen.bogus=1", "regen.bogus"),
+    ],
+)
+def test_bad_regen_settings_stop_before_the_run_folder(override, key, tmp_path):
+    """regen's own checks run in the precheck too, so a bad value leaves no run folder behind."""
+    with pytest.raises(ConfigError, match=key):
+        precheck_command_line(["+experiment=walk_opt", override])
+    out = tmp_path / "run"
+    r = _cli("+experiment=walk_opt", override, f"hydra.run.dir={out}")
+    assert r.returncode == 2 and key in r.stderr and not out.exists(), r.stderr
+
+
 def test_unknown_task():
     with pytest.raises(ConfigError, match="task"):
         precheck_command_line(["task=dance"])

@@ -262,7 +262,7 @@ def test_bad_eps_theta(seg_run, tmp_path, eps):
 def test_bad_latent_eps(seg_run, tmp_path):
     from hoapexp.app import run
 
-    with pytest.raises(ConfigError, match="eps_theta"):
+    with pytest.raises(ConfigError, match="regen.latent_eps_theta"):
         run(_cfg(seg_run[0], "regen.latent_eps_theta=10"), tmp_path / "e")
 
 

@@ -204,23 +204,11 @@ def action_replay(cfg: DictConfig, s: dict, folder: Path):
     return models, action, sim, replay
 
 
-def run_regen(cfg: DictConfig, out: Path) -> dict:
+def loop_settings(cfg: DictConfig, s: dict):
+    """The learning loop's settings from the checked ``regen`` block ``s`` (ConfigError on a bad value)."""
     from hoapexp.regen.loop import LoopSettings
-    from hoapexp.regen.walk_opt import regenerate
 
-    s = regen_settings(cfg)
-    # every component is built (and its config checked) before the heavy work
-    opt_nodes = {}
-    eps = float(cfg.optimiser.eps_theta) if "eps_theta" in cfg.optimiser else None
-    for kind in s["optimisers"]:
-        e = s["latent_eps_theta"] if kind == "latent3d" and s["latent_eps_theta"] is not None else eps
-        node = optimiser_node(cfg, kind, e, s["latent"] if kind == "latent3d" else None)
-        instantiate_checked("optimiser", node)
-        opt_nodes[kind] = node
-    sm = cfg.sensorimotor
-    for inp in ("theta", "z"):
-        instantiate_checked("sensorimotor", sm, input=inp)
-    settings = LoopSettings(
+    return LoopSettings(
         duration_s=float(s["duration_s"]),
         iterations=s["iterations"],
         exploration_runs=s["exploration_runs"],
@@ -233,6 +221,36 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         rate_cost=float(s["rate_cost"]),
         explore_hold_steps=s["explore_hold_steps"],
     )
+
+
+def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
+    """Every check of a regen run that needs no files (the precheck runs it before Hydra makes the run
+    folder): the ``regen`` block, each optimiser as it will be built, F for both inputs, the loop's
+    settings -> (regen settings, optimiser nodes by kind, LoopSettings)."""
+    s = regen_settings(cfg)
+    opt_nodes = {}
+    eps = float(cfg.optimiser.eps_theta) if "eps_theta" in cfg.optimiser else None
+    for kind in s["optimisers"]:
+        e = s["latent_eps_theta"] if kind == "latent3d" and s["latent_eps_theta"] is not None else eps
+        node = optimiser_node(cfg, kind, e, s["latent"] if kind == "latent3d" else None)
+        try:
+            instantiate_checked("optimiser", node)
+        except ConfigError as exc:
+            if kind == "latent3d" and exc.key == "optimiser.eps_theta" and s["latent_eps_theta"] is not None:
+                raise ConfigError("regen.latent_eps_theta", exc.value, exc.allowed) from None
+            raise
+        opt_nodes[kind] = node
+    for inp in ("theta", "z"):
+        instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
+    return s, opt_nodes, loop_settings(cfg, s)
+
+
+def run_regen(cfg: DictConfig, out: Path) -> dict:
+    from hoapexp.regen.walk_opt import regenerate
+
+    # every component is built (and its config checked) before the heavy work
+    s, opt_nodes, settings = check_regen(cfg)
+    sm = cfg.sensorimotor
     if s["segmentation_run"] is not None:
         _segmentation(cfg, s, out)  # checks the folder before the segmentation or anything heavy
     folder = _segmentation(cfg, s, out)
