@@ -106,8 +106,7 @@ class RandomRate(Policy):
     does, which a receding-horizon objective asks of it)."""
 
     def __init__(self, eps_theta: float, seed: int, low: float = 0.0, hold: int = 1):
-        if not (isinstance(hold, int) and hold >= 1):
-            raise ConfigError("regen.explore_hold_steps", hold, "an integer >= 1")
+        # hold is checked where it comes from: LoopSettings (regen.explore_hold_steps)
         self.eps_theta, self.seed, self.low, self.hold = float(eps_theta), int(seed), float(low), hold
 
     def reset(self, theta0: float) -> None:

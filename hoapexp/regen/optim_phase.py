@@ -97,8 +97,8 @@ class PhaseOptimiser:
         ``order``, ``input`` and ``to_casadi()`` of the same signature). Resets the per-step records.
 
         With ``horizon`` > 1 the objective also needs ``rollout_step``, the phase step of the steps after
-        theta_t (the gait's nominal step), and ``history_shift``: what the model adds back to the past
-        phases it is given (the policy's floor delta of
+        theta_t (the gait's nominal step), and ``history_shift``: the offset the past phases given to the
+        model carry, which the model takes off again (the policy's floor delta of
         :class:`~hoapexp.regen.policies.ShiftedPhaseModel`; 0 for a plain F)."""
         if getattr(model, "input", None) != "theta":
             raise ConfigError(
