@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
 from hoapexp.errors import HoapexpError  # noqa: E402
+from hoapexp.plots import save_figure  # noqa: E402
 from hoapexp.study import collect, get, study_main, write_table  # noqa: E402
 
 KINDS = ("baseline", "phase", "latent3d")
@@ -115,9 +116,7 @@ def study(sweep_dir: Path) -> tuple[Path, Path, str]:
         ax.legend(fontsize=7)
     fig.suptitle(f"eps_theta sweep, 1-D phase against 3-D latent optimiser: {sweep_dir}", fontsize=9)
     fig.tight_layout()
-    png = sweep_dir / "eps_sweep.png"
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    png = save_figure(fig, sweep_dir / "eps_sweep.png")
     return sweep_dir / "eps_sweep.csv", png, text
 
 

@@ -14,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from hoapexp.plots import save_figure  # noqa: E402
 from hoapexp.study import collect, get, study_main, write_table  # noqa: E402
 
 COLUMNS = {
@@ -53,9 +54,7 @@ def study(sweep_dir: Path) -> tuple[Path, Path, str]:
     a2.legend(fontsize=8)
     fig.suptitle(f"segmentation sweep: {sweep_dir}")
     fig.tight_layout()
-    png = sweep_dir / "seg_sweep.png"
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    png = save_figure(fig, sweep_dir / "seg_sweep.png")
     return sweep_dir / "seg_sweep.csv", png, text
 
 

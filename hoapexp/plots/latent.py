@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hoapexp.plots import save_figure  # noqa: E402
 from hoapexp.segment.base import Segment  # noqa: E402
 
 
@@ -41,7 +42,4 @@ def plot_latent_actions(Z: np.ndarray, segments: list[Segment], path: str | Path
         ax2 = fig.add_subplot(1, 2, 2, projection="3d")
         _scatter3d(ax2, Z, np.asarray(labels), list(label_names or []), "true behaviours")
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hoapexp.data.recording import Recording  # noqa: E402
+from hoapexp.plots import save_figure  # noqa: E402
 
 _CMAP = plt.get_cmap("tab10")
 
@@ -63,9 +64,7 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
     axes[-1, 0].set_xlabel("time (s)")
     axes[0, 0].set_title("joint angles by behaviour")
     fig.tight_layout()
-    paths.append(out / "joints.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(save_figure(fig, out / "joints.png"))
 
     if rec.gyro is not None:
         fig, ax = plt.subplots(figsize=(14, 3.5))
@@ -77,9 +76,7 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
         ax.legend(loc="upper right", fontsize=7, ncol=5)
         ax.set_title("trunk gyroscope by behaviour")
         fig.tight_layout()
-        paths.append(out / "gyro.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(save_figure(fig, out / "gyro.png"))
 
     if rec.base_pos is not None:
         fig, ax = plt.subplots(figsize=(7, 6))
@@ -99,7 +96,5 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
         ax.set_title("base path seen from above")
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        paths.append(out / "base_path.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(save_figure(fig, out / "base_path.png"))
     return paths

@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hoapexp.errors import HoapexpError  # noqa: E402
+from hoapexp.plots import save_figure  # noqa: E402
 
 
 def _walk(run):
@@ -38,9 +39,7 @@ def plot_gyro(base, opt: dict, path: Path) -> Path:
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("gyro: plain replay against optimised (paper 2 Fig 10)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_phase_curve(replay, run, path: Path, title: str = "") -> Path:
@@ -68,9 +67,7 @@ def plot_phase_curve(replay, run, path: Path, title: str = "") -> Path:
     )
     a2.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def _frames_here(robot: str, npzs: list[str], names: list[str], path: str, n: int) -> None:
@@ -105,8 +102,7 @@ def _frames_here(robot: str, npzs: list[str], names: list[str], path: str, n: in
             axes[row, col].set_title(f"{name} t={rec.t[i]:.1f}s x={rec.base_pos[i, 0]:.2f}", fontsize=7)
     ren.close()
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)
 
 
 def plot_frames(robot: str, base, opt: dict, path: Path, n: int = 4) -> Path:

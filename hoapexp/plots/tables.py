@@ -13,6 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hoapexp.plots import save_figure  # noqa: E402
+
 
 def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[str], path: str | Path,
               title: str, ylabel: str) -> Path:
@@ -30,7 +32,7 @@ def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[s
     ax.set_title(title)
     ax.legend(fontsize=7, ncol=min(C, 4))
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def heatmap_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[str], path: str | Path,
@@ -52,7 +54,7 @@ def heatmap_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequen
     fig.colorbar(im, ax=ax)
     ax.set_title(title)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "") -> list[Path]:
@@ -80,11 +82,3 @@ def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "") -
         paths.append(heatmap_table(dist, actions, labels, out / f"{prefix}distance_heatmap.png",
                                    "Distance (rows: automatic actions)", cmap="viridis_r"))
     return paths
-
-
-def _save(fig, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
