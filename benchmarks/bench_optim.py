@@ -44,6 +44,49 @@ def _ms(x) -> str:
     return f"{1e3 * float(x):.3f}"
 
 
+def _run_settings(settings, compile: bool, n_cols: int, build, cases, step, dense, ratio_fmt: str = ".1f",
+                  extra=None) -> list[list]:
+    """One row per solver setting: ``build(kw)`` the optimiser, then for every case ``step(opt, case)`` ->
+    info and ``dense(opt, case)`` -> the dense grid's objective, timed in the same loop. ``extra(infos,
+    f_refs)`` -> (columns before the fallbacks, columns after them)."""
+    rows = []
+    for name, kw in settings:
+        if kw.get("compile") and not compile:
+            continue
+        t0 = time.perf_counter()
+        try:
+            opt = build(kw)
+        except Exception as exc:  # noqa: BLE001 - e.g. no working C compiler: report it, go on
+            rows.append([name, f"setup failed: {exc}"] + [""] * (n_cols - 2))
+            continue
+        build_s = time.perf_counter() - t0
+        t_opt, t_ref, infos, f_refs = [], [], [], []
+        for case in cases:
+            info = step(opt, case)
+            t1 = time.perf_counter()
+            f_refs.append(dense(opt, case))
+            t_ref.append(time.perf_counter() - t1)
+            t_opt.append(info["solve_time_s"])
+            infos.append(info)
+        gaps = [i["objective"] - f for i, f in zip(infos, f_refs, strict=True)]
+        before, after = extra(infos, f_refs) if extra else ([], [])
+        rows.append(
+            [
+                name,
+                f"{build_s:.2f}",
+                _ms(np.median(t_opt)),
+                _ms(np.percentile(t_opt, 95)),
+                _ms(np.median(t_ref)),
+                f"{np.median(t_ref) / np.median(t_opt):{ratio_fmt}}",
+                f"{max(gaps):.2e}",
+                *before,
+                sum(bool(i["fallback_used"]) for i in infos),
+                *after,
+            ]
+        )
+    return rows
+
+
 def bench_phase(steps: int, eps: float, compile: bool) -> list[list]:
     runs = phase_runs(n_runs=5, T=max(400, steps + 3), eps_theta=0.3, seed=0)
     model = TimeDelayRBF(seed=0).fit(runs[:4])
@@ -57,39 +100,13 @@ def bench_phase(steps: int, eps: float, compile: bool) -> list[list]:
         (np.concatenate([g[t], g[t - 1]]), np.array([th[t - 1], th[t - 1] - rng.uniform(0, 0.3)]))
         for t in range(2, 2 + steps)
     ]
-    rows = []
-    for name, kw in PHASE_SETTINGS:
-        if kw.get("compile") and not compile:
-            continue
-        t0 = time.perf_counter()
-        try:
-            opt = PhaseOptimiser(eps_theta=eps, **kw).setup(model)
-        except Exception as exc:  # noqa: BLE001 - e.g. no working C compiler: report it, go on
-            rows.append([name, f"setup failed: {exc}"] + [""] * 6)
-            continue
-        build = time.perf_counter() - t0
-        t_opt, t_ref, gaps, fb = [], [], [], 0
-        for gh, thh in cases:
-            _, info = opt.step(gh, thh)
-            t1 = time.perf_counter()
-            _, f_ref = opt.dense_search(gh, thh)
-            t_ref.append(time.perf_counter() - t1)
-            t_opt.append(info["solve_time_s"])
-            gaps.append(info["objective"] - f_ref)
-            fb += info["fallback_used"]
-        rows.append(
-            [
-                name,
-                f"{build:.2f}",
-                _ms(np.median(t_opt)),
-                _ms(np.percentile(t_opt, 95)),
-                _ms(np.median(t_ref)),
-                f"{np.median(t_ref) / np.median(t_opt):.1f}",
-                f"{max(gaps):.2e}",
-                fb,
-            ]
-        )
-    return rows
+    return _run_settings(
+        PHASE_SETTINGS, compile, 8,
+        build=lambda kw: PhaseOptimiser(eps_theta=eps, **kw).setup(model),
+        cases=cases,
+        step=lambda opt, c: opt.step(*c)[1],
+        dense=lambda opt, c: opt.dense_search(*c)[1],
+    )
 
 
 def bench_latent(steps: int, eps: float, compile: bool) -> list[list]:
@@ -101,45 +118,23 @@ def bench_latent(steps: int, eps: float, compile: bool) -> list[list]:
     g, z = runs[4]
     th = thetas[4]
     cases = [(np.concatenate([g[t], g[t - 1]]), z[t - 1], th[t - 1]) for t in range(2, 2 + steps)]
-    rows = []
-    for name, kw in LATENT_SETTINGS:
-        if kw.get("compile") and not compile:
-            continue
-        t0 = time.perf_counter()
-        try:
-            opt = Latent3DOptimiser(eps_theta=eps, tube_radius=0.1, **kw).setup(
-                model, curve, dec, xm, xs, lo, hi
-            )
-        except Exception as exc:  # noqa: BLE001
-            rows.append([name, f"setup failed: {exc}"] + [""] * 8)
-            continue
-        build = time.perf_counter() - t0
-        t_opt, t_ref, gaps, rel, fb, worst = [], [], [], [], 0, 0.0
-        for gh, zh, tp in cases:
-            _, _, info = opt.step(gh, zh, tp)
-            t1 = time.perf_counter()
-            _, _, f_ref = opt.dense_search(gh, zh, tp)
-            t_ref.append(time.perf_counter() - t1)
-            t_opt.append(info["solve_time_s"])
-            gaps.append(info["objective"] - f_ref)
-            rel.append(info["objective"] / max(f_ref, 1e-300))
-            fb += info["fallback_used"]
-            worst = max(worst, info["tube_distance"] - 0.1, info["joint_violation"])
-        rows.append(
-            [
-                name,
-                f"{build:.2f}",
-                _ms(np.median(t_opt)),
-                _ms(np.percentile(t_opt, 95)),
-                _ms(np.median(t_ref)),
-                f"{np.median(t_ref) / np.median(t_opt):.2f}",
-                f"{max(gaps):.2e}",
-                f"{np.mean(rel):.3f}",
-                fb,
-                f"{worst:.1e}",
-            ]
-        )
-    return rows
+
+    def extra(infos, f_refs):
+        rel = [i["objective"] / max(f, 1e-300) for i, f in zip(infos, f_refs, strict=True)]
+        worst = max([0.0] + [max(i["tube_distance"] - 0.1, i["joint_violation"]) for i in infos])
+        return [f"{np.mean(rel):.3f}"], [f"{worst:.1e}"]
+
+    return _run_settings(
+        LATENT_SETTINGS, compile, 10,
+        build=lambda kw: Latent3DOptimiser(eps_theta=eps, tube_radius=0.1, **kw).setup(
+            model, curve, dec, xm, xs, lo, hi
+        ),
+        cases=cases,
+        step=lambda opt, c: opt.step(*c)[2],
+        dense=lambda opt, c: opt.dense_search(*c)[2],
+        ratio_fmt=".2f",
+        extra=extra,
+    )
 
 
 def main() -> None:
