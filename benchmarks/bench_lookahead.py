@@ -115,20 +115,21 @@ def rollout_check(F, pairs: list, H: int) -> str:
     """F fitted on all but the last pair, rolled out on the last: RMS error (3,) at h = 1, H/2, H."""
     import numpy as np
 
-    train, (g, th) = pairs[:-1], pairs[-1]
+    train, (g, th) = pairs[:-1], pairs[-1]  # g: the sensory state (T, ns), gyro first
     F.fit(train)
-    o, hs = F.order, sorted({1, max(1, H // 2), H})
+    o, hs, ns = F.order, sorted({1, max(1, H // 2), H}), g.shape[1]
     starts = np.arange(o - 1, len(g) - H - 1, 5)
     G = np.stack([np.concatenate([g[t - i] for i in range(o)]) for t in starts])
     err = {}
     for h in range(1, H + 1):
         U = np.stack([[th[t + h - 1 - i] for i in range(o)] for t in starts])
         w = F.predict_batch(G, U)
-        err[h] = np.sqrt(np.mean((w - g[starts + h]) ** 2, axis=0))
-        G = np.concatenate([w, G[:, :-3]], axis=1)
+        err[h] = np.sqrt(np.mean((w[:, :3] - g[starts + h, :3]) ** 2, axis=0))
+        G = np.concatenate([w, G[:, :-ns]], axis=1)
     # the phase-locked mean of the training recordings, 64 bins
     bins = 64
-    tr_g = np.concatenate([p[0] for p in train])
+    tr_g = np.concatenate([p[0][:, :3] for p in train])
+    g = g[:, :3]
     tr_b = (np.mod(np.concatenate([p[1] for p in train]), 2 * np.pi) / (2 * np.pi) * bins).astype(int) % bins
     mean = np.array([tr_g[tr_b == b].mean(axis=0) if np.any(tr_b == b) else np.zeros(3) for b in range(bins)])
     hb = (np.mod(th, 2 * np.pi) / (2 * np.pi) * bins).astype(int) % bins
@@ -158,8 +159,9 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
         return f"model check: no 1x recordings under {run_dir / 'runs'}"
     data = [Run.load(f) for f in names]
     F = instantiate_checked("sensorimotor", cfg.sensorimotor, input="theta")
-    lines = [rollout_check(F, training_pairs(data, "theta"), H)] if len(data) > 1 else []
-    F.fit(training_pairs(data, "theta"))
+    sensors = F.sensors
+    lines = [rollout_check(F, training_pairs(data, "theta", sensors), H)] if len(data) > 1 else []
+    F.fit(training_pairs(data, "theta", sensors))
     dt = float(s["control_dt"])
     step = replay.phase_rate * dt
     look = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt)
@@ -170,6 +172,7 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
 
     class Probe(Policy):
         order = F.order
+        sensors = F.sensors
 
         def reset(self, theta0):
             self.hist = [float(theta0)] * max(1, F.order - 1)

@@ -244,15 +244,22 @@ def test_compiled_phase_optimiser_gives_the_same_answer(phase_setup, tmp_path, m
         assert th_j == pytest.approx(th_p, abs=1e-4)
 
 
-@pytest.mark.parametrize("order,shift", [(2, 0.0), (3, 0.04)])
-def test_phase_horizon_objective_is_the_rolled_out_model(order, shift):
+@pytest.mark.parametrize("order,shift,rich", [(2, 0.0, False), (3, 0.04, False), (2, 0.02, True)])
+def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
     """horizon H: the objective is sum_h Gamma of F rolled out H steps (theta_t, then the rollout step;
-    predictions fed back as the newest gyro), the model's past phases carrying history_shift; and the
-    answer is still the interval's best."""
+    predictions fed back as the newest gyro, or with rich=True the newest whole sensory state [gyro,
+    tilt], Gamma on its gyro part), the model's past phases carrying history_shift; and the answer is
+    still the interval's best."""
     from hoapexp.regen.policies import ShiftedPhaseModel
+    from hoapexp.regen.synthetic import tilt_phase_runs
 
-    runs = phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
-    model = TimeDelayRBF(order=order, seed=0).fit(runs)
+    if rich:
+        runs = tilt_phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
+        model = TimeDelayRBF(order=order, seed=0, sensors=["gyro", "tilt"]).fit(runs)
+    else:
+        runs = phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
+        model = TimeDelayRBF(order=order, seed=0).fit(runs)
+    ns = model.state_dim
     H, step, lam = 6, 0.05, np.array([1.0, 2.0, 0.5])
     opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H)
     opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
@@ -268,8 +275,8 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift):
             G, us, total, cur = gh.copy(), list(true_past), 0.0, c
             for _ in range(H):
                 w = model.predict(G, np.array([cur, *us[: order - 1]]))
-                total += float(lam @ (w * w))
-                G = np.concatenate([w, G[:-3]])
+                total += float(lam @ (w[:3] * w[:3]))
+                G = np.concatenate([w, G[:-ns]])
                 us = [cur, *us]
                 cur = cur + step
             want.append(total)
@@ -281,3 +288,23 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift):
         PhaseOptimiser(horizon=3).setup(model)
     with pytest.raises(ConfigError, match="horizon"):
         PhaseOptimiser(horizon=0)
+
+
+def test_latent_with_a_sensory_state_scores_the_predicted_gyro():
+    """sensors=[gyro, tilt] with input z: the latent optimiser takes (5*order,) states and its Gamma is on
+    the gyro part of F's prediction."""
+    curve = latent_curve(0)
+    runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
+    runs = [(np.concatenate([g, np.cumsum(0.1 * g[:, :2], axis=0)], axis=1), z) for g, z in runs]
+    model = TimeDelayRBF(input="z", n_centres=20, seed=0, sensors=["gyro", "tilt"]).fit(runs[:2])
+    opt = Latent3DOptimiser(eps_theta=0.3).setup(model, curve, *latent_problem(curve))
+    assert opt.sensors_ == ("gyro", "tilt")
+    (x, zs), th = runs[2], thetas[2]
+    for t in (40, 90, 150):
+        gh, zh = np.concatenate([x[t], x[t - 1]]), zs[t - 1]
+        z, theta, info = opt.step(gh, zh, th[t - 1])
+        assert info["success"] and th[t - 1] < theta <= th[t - 1] + 0.3 + 1e-12
+        w = model.predict(gh, np.concatenate([z, zh]))
+        assert info["objective"] == pytest.approx(float(np.sum(w[:3] ** 2)), rel=1e-7)
+    with pytest.raises(DataError, match="5\\*order"):
+        opt.step(np.zeros(6), zs[0], 0.0)

@@ -111,3 +111,64 @@ def test_predict_shape_errors(phase_model):
         phase_model.predict(np.zeros(3), np.zeros(2))
     with pytest.raises(DataError):
         phase_model.predict(np.zeros(6), np.zeros(3))
+
+
+def _rollout_error(m, runs, H: int, ns: int) -> float:
+    """RMS gyro error of m rolled out H steps on the recorded phases, its predictions fed back."""
+    errs = []
+    for x, th in runs:
+        o = m.order
+        st = np.arange(o - 1, len(x) - H - 1, 3)
+        G = np.stack([np.concatenate([x[t - i, :ns] for i in range(o)]) for t in st])
+        for h in range(1, H + 1):
+            U = np.stack([[th[t + h - 1 - i] for i in range(o)] for t in st])
+            w = m.predict_batch(G, U)
+            G = np.concatenate([w, G[:, :-ns]], axis=1)
+        errs.append(w[:, :3] - x[st + H, :3])
+    return float(np.sqrt(np.mean(np.concatenate(errs) ** 2)))
+
+
+def test_sensory_state_f_rolls_out_better_where_the_gyro_hides_the_state():
+    """sensors=[gyro, tilt]: F predicts the whole state (its CasADi twin too); on a system whose tilt
+    the gyro alone does not show, its 10-step rollout of the gyro beats the gyro-only F's."""
+    from hoapexp.regen.synthetic import tilt_phase_runs
+
+    runs = tilt_phase_runs(n_runs=5, T=400, seed=0)
+    rich = TimeDelayRBF(order=2, n_centres=60, seed=0, sensors=["gyro", "tilt"]).fit(runs[:4])
+    gyro = TimeDelayRBF(order=2, n_centres=60, seed=0).fit([(x[:, :3], t) for x, t in runs[:4]])
+    assert rich.state_dim == 5 and rich.sensors == ("gyro", "tilt")
+    assert rich.train_rms_.shape == (3,) and rich.one_step_error(runs[4:]).shape == (3,)
+    F = rich.to_casadi()
+    assert F.size1_in(0) == 10 and F.size1_out(0) == 5
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        g, u = rng.normal(size=10), rng.uniform(-7, 7, size=2)
+        np.testing.assert_allclose(np.asarray(F(g, u)).ravel(), rich.predict(g, u), rtol=0, atol=1e-10)
+    e_rich = _rollout_error(rich, runs[4:], 10, 5)
+    e_gyro = _rollout_error(gyro, [(x[:, :3], t) for x, t in runs[4:]], 10, 3)
+    assert e_rich < 0.7 * e_gyro, (e_rich, e_gyro)
+    with pytest.raises(DataError, match="expected \\(T, 5\\)"):
+        TimeDelayRBF(order=2, n_centres=10, sensors=["gyro", "tilt"]).fit([(x[:, :3], t) for x, t in runs])
+    with pytest.raises(DataError, match="5\\*order"):
+        rich.predict(np.zeros(6), np.zeros(2))
+
+
+@pytest.mark.parametrize("bad", [["tilt", "gyro"], ["gyro", "gyro"], ["gyro", "sonar"], "gyro", []])
+def test_bad_sensors(bad):
+    with pytest.raises(ConfigError, match="sensorimotor.sensors"):
+        TimeDelayRBF(sensors=bad).check_params()
+
+
+def test_tilt_from_quat_and_state_layout():
+    from hoapexp.regen.sensors import sensor_state, tilt_from_quat
+
+    def quat(axis, a):
+        return np.concatenate([[np.cos(a / 2)], np.sin(a / 2) * np.asarray(axis, float)])
+
+    np.testing.assert_allclose(tilt_from_quat(quat([1, 0, 0], 0.3)), [0.3, 0.0], atol=1e-12)
+    np.testing.assert_allclose(tilt_from_quat(quat([0, 1, 0], -0.2)), [0.0, -0.2], atol=1e-12)
+    # yaw is not tilt
+    np.testing.assert_allclose(tilt_from_quat(quat([0, 0, 1], 1.0)), [0.0, 0.0], atol=1e-12)
+    q = np.stack([quat([1, 0, 0], 0.1), quat([0, 1, 0], 0.2)])
+    s = sensor_state(np.ones((2, 3)), q, 10 * np.ones((2, 3)), ["gyro", "acc", "tilt"])
+    np.testing.assert_allclose(s, [[1, 1, 1, 1, 1, 1, 0.1, 0], [1, 1, 1, 1, 1, 1, 0, 0.2]], atol=1e-12)

@@ -415,3 +415,40 @@ def test_simulator_lookahead_in_the_tube(replay):
     assert np.linalg.norm(offs, axis=1).max() > 0.1 * r  # it does move off the curve
     z = run.extras["z"][20:]
     np.testing.assert_allclose(z - rp.z_of_theta(run.extras["theta"][20:]), offs, atol=1e-12)
+
+
+def test_run_policy_gives_the_policy_its_sensory_state(replay):
+    """A policy with sensors [gyro, tilt, acc] gets (order, 8) states, newest first, equal to what the
+    run records (the state at the start of each control step); training_pairs builds the same states."""
+    from hoapexp.regen.execute import Policy, run_policy
+    from hoapexp.regen.loop import training_pairs
+    from hoapexp.regen.sensors import recording_state
+
+    sim, rp = replay
+    sensors = ("gyro", "tilt", "acc")
+
+    class Probe(Policy):
+        order = 2
+
+        def __init__(self):
+            self.sensors, self.seen = sensors, []
+
+        def reset(self, theta0):
+            self.theta = theta0
+
+        def command(self, gyro_hist, k):
+            self.seen.append(np.array(gyro_hist))
+            self.theta += rp.phase_rate * 0.01
+            return self.theta, None, {}
+
+    pol = Probe()
+    run = run_policy(sim, rp, pol, 0.3, "probe")
+    state = recording_state(run.recording, sensors)
+    walk = np.flatnonzero(run.extras["walking"])
+    seen = np.array(pol.seen)
+    assert seen.shape == (len(walk), 2, 8)
+    np.testing.assert_allclose(seen[:, 0], state[walk], atol=1e-12)
+    np.testing.assert_allclose(seen[1:, 1], state[walk[:-1]], atol=1e-12)
+    assert np.abs(state[walk, 3:5]).max() > 1e-4  # the torso does tilt
+    (pair,) = training_pairs([run], "theta", sensors)
+    assert pair[0].shape[1] == 8

@@ -8,3 +8,6 @@ input: theta
 seed: ${seed}
 # theta only: also give F the phase steps theta_t - theta_{t-1}, ... as inputs (beyond the papers)
 phase_steps: false
+# the sensory state F predicts: [gyro] (the papers), or also tilt (torso roll, pitch) and acc; see
+# hoapexp/regen/sensors.py. More than the gyro lets F be rolled out over an optimiser.horizon
+sensors: [gyro]

@@ -26,6 +26,7 @@ from hoapexp.data.recording import Recording
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.io import save_npz
 from hoapexp.regen.replay import ActionReplay
+from hoapexp.regen.sensors import check_sensors, observation_state
 from hoapexp.sim.simulator import Simulator
 
 #: arrays saved beside the Recording's keys in runs/*.npz
@@ -73,9 +74,12 @@ class Run:
 
 class Policy:
     """What picks each control step's phase. ``reset(theta0)`` once, then ``command(gyro_hist, k)``:
-    gyro_hist (order, 3) readings, newest first -> (theta_k, z_k or None, info dict)."""
+    gyro_hist (order, ns) sensory states, newest first -> (theta_k, z_k or None, info dict). The state's
+    channels are the policy's ``sensors`` (:mod:`hoapexp.regen.sensors`; the gyro alone, ns = 3, unless
+    the policy's F senses more)."""
 
     order: int = 2
+    sensors: tuple[str, ...] = ("gyro",)
 
     def reset(self, theta0: float) -> None:
         raise NotImplementedError
@@ -167,11 +171,12 @@ def run_policy(
     q_first = replay.targets_from_z(z0[None])[0]
     home = replay.home
     order = int(getattr(policy, "order", 2))
+    sensors = check_sensors(getattr(policy, "sensors", ("gyro",)), "policy sensors")
 
     rec = {k: [] for k in ("q", "q_cmd", "gyro", "acc", "base_pos", "base_quat", "foot_force")}
     ex = {k: [] for k in ("qpos", "qvel", "theta", "z", "walking", "solve_time_s", "fallback", "nlp_success")}
     status: list[str] = []
-    gyro_hist = [obs.gyro.copy() for _ in range(order)]  # newest first
+    gyro_hist = [observation_state(obs, sensors) for _ in range(order)]  # newest first
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
     for k in tqdm(range(T), disable=not progress, desc=name, unit="step", mininterval=2.0):
@@ -211,7 +216,7 @@ def run_policy(
             obs = sim.step(target)
         applied = targets[-1]
         prev_cmd = cmd
-        gyro_hist = [obs.gyro.copy()] + gyro_hist[:-1]
+        gyro_hist = [observation_state(obs, sensors)] + gyro_hist[:-1]
     dt = control_dt
     recording = Recording(
         t=np.arange(T) * dt,

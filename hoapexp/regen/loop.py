@@ -19,6 +19,7 @@ from hoapexp.errors import ConfigError
 from hoapexp.regen.execute import ConstantRate, RandomRate, Run, run_policy
 from hoapexp.regen.policies import LatentPolicy, PhasePolicy, ShiftedPhaseModel, check_summary
 from hoapexp.regen.replay import ActionReplay
+from hoapexp.regen.sensors import recording_state
 from hoapexp.regen.walk_metrics import walking_window
 from hoapexp.sim.simulator import Simulator
 
@@ -62,15 +63,18 @@ class LoopSettings:
             raise ConfigError("regen.rate_cost", self.rate_cost, "a number >= 0")
 
 
-def training_pairs(runs: list[Run], input: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Each run's walking part as (gyro (T, 3), theta (T,) or z (T, 3)) for ``TimeDelayRBF.fit``."""
+def training_pairs(
+    runs: list[Run], input: str, sensors: tuple[str, ...] = ("gyro",)
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each run's walking part as (sensory state (T, ns), theta (T,) or z (T, 3)) for ``TimeDelayRBF.fit``
+    (the state of :func:`hoapexp.regen.sensors.recording_state`; the gyro (T, 3) by default)."""
     out = []
     for r in runs:
         idx = walking_window(r)
         if len(idx) < 4:
             continue
         u = r.extras["theta"][idx] if input == "theta" else r.extras["z"][idx]
-        out.append((r.recording.gyro[idx], u))
+        out.append((recording_state(r.recording, sensors)[idx], u))
     return out
 
 
@@ -166,11 +170,13 @@ def learning_loop(
     prefix = prefix or kind
     out = []
     for it in range(1, (iterations or s.iterations) + 1):
-        model = make_model(INPUT_OF[kind]).fit(training_pairs(data, INPUT_OF[kind]))
+        model = make_model(INPUT_OF[kind])
+        sensors = tuple(getattr(model, "sensors", ("gyro",)))
+        model.fit(training_pairs(data, INPUT_OF[kind], sensors))
         policy = make_policy(kind, make_optimiser(), model, replay, s.check_every, delta, s.rate_cost,
                              replay.phase_rate * s.control_dt * speed)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s)
-        held = training_pairs([run], INPUT_OF[kind])
+        held = training_pairs([run], INPUT_OF[kind], sensors)
         held_rms = model.one_step_error(held).tolist() if held else [float("nan")] * 3
         res = {
             "run": run,

@@ -16,7 +16,8 @@ falls back to the grid's best (``info['fallback_used']``); ``step`` never raises
 
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
 
-- ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``;
+- ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
+  sensory states, gyro first; Gamma is on the predicted gyro);
 - ``z_hist`` (>= 3*(order-1),) = ``[z_{t-1} (3), z_{t-2} (3), ...]``: the latent points already sent;
   F gets ``[z_t, z_hist[:3*(order-1)]]``; ``theta_prev`` = theta_{t-1}, the interval's left end.
 """
@@ -120,6 +121,8 @@ class Latent3DOptimiser:
         self.x_mean_, self.x_std_ = arrs["x_mean"], arrs["x_std"]
         self.q_lower_, self.q_upper_ = arrs["q_lower"], arrs["q_upper"]
         self.order_ = int(model.order)
+        self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
+        self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
         self.F_ = model.to_casadi()
         n_past = 3 * (self.order_ - 1)
         self.n_past_ = n_past
@@ -128,11 +131,12 @@ class Latent3DOptimiser:
         # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
         # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
         x = casadi.SX.sym("x", 4)
-        p = casadi.SX.sym("p", 2 + 3 * self.order_ + n_past)  # [theta_{t-1}, scale, gyro_hist, z_hist]
+        n_g = self.ns_ * self.order_
+        p = casadi.SX.sym("p", 2 + n_g + n_past)  # [theta_{t-1}, scale, gyro_hist, z_hist]
         e, s = x[:3], x[3]
         z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
-        w = self.F_(p[2 : 2 + 3 * self.order_], casadi.vertcat(z, p[2 + 3 * self.order_ :]))
-        gamma = casadi.sum1(casadi.DM(self.lambdas) * w**2)
+        w = self.F_(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g :]))
+        gamma = casadi.sum1(casadi.DM(self.lambdas) * w[:3] ** 2)
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
         # on-curve grid (e = 0): Gamma and the worst joint-limit violation at z = curve(theta_k)
@@ -181,8 +185,10 @@ class Latent3DOptimiser:
             raise DataError("Latent3DOptimiser", "is not set up", "call setup(...) first")
         g = np.asarray(gyro_hist, dtype=float).ravel()
         zh = np.asarray(z_hist, dtype=float).ravel()
-        if g.size != 3 * self.order_:
-            raise DataError("gyro_hist", f"has {g.size} values, expected 3*order = {3 * self.order_}")
+        if g.size != self.ns_ * self.order_:
+            raise DataError(
+                "gyro_hist", f"has {g.size} values, expected {self.ns_}*order = {self.ns_ * self.order_}"
+            )
         if zh.size < self.n_past_:
             raise DataError(
                 "z_hist",

@@ -9,7 +9,9 @@ says so; ``step`` never raises on solver trouble.
 
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
 
-- ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``: the latest reading first;
+- ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``: the latest reading first (with more
+  ``sensors``, ns*order: whole sensory states, gyro first; Gamma is on the predicted gyro, and a horizon
+  rollout feeds the whole predicted state back);
 - ``theta_hist`` (>= max(1, order-1),) = ``[theta_{t-1}, theta_{t-2}, ...]``: the phases already sent;
   ``theta_hist[0]`` is the interval's left end; F gets ``[theta_t, theta_hist[0], ..., theta_hist[order-2]]``.
 """
@@ -110,9 +112,11 @@ class PhaseOptimiser:
         self.rollout_step_ = float(rollout_step or 0.0)
         self.history_shift_ = float(history_shift)
         self.order_ = int(model.order)
+        self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
+        self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
         self.F_ = model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
-        n_p = 2 + 3 * self.order_ + self.n_past_
+        n_p = 2 + self.ns_ * self.order_ + self.n_past_
         s = casadi.SX.sym("s")
         p = casadi.SX.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist]
         gamma = self._gamma_expr(s, p)
@@ -143,13 +147,13 @@ class PhaseOptimiser:
         """Gamma of F's prediction at theta_t = p[0] + eps s; with ``horizon`` H > 1 the sum of Gamma over
         F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each predicted reading
         fed back as the newest gyro (a receding-horizon objective; still one variable)."""
-        o = self.order_
+        o, ns = self.order_, self.ns_
         theta = p[0] + self.eps_theta * s
-        gyro_hist = p[2 : 2 + 3 * o]
-        past = p[2 + 3 * o : 2 + 3 * o + o - 1]
+        gyro_hist = p[2 : 2 + ns * o]
+        past = p[2 + ns * o : 2 + ns * o + o - 1]
         lam = casadi.DM(self.lambdas)
         w = self.F_(gyro_hist, casadi.vertcat(theta, past))
-        total = casadi.sum1(lam * w**2)
+        total = casadi.sum1(lam * w[:3] ** 2)
         if self.horizon > 1:
             # the model's past phases carry history_shift; the rollout's own past phases get it added
             shift = self.history_shift_
@@ -157,10 +161,10 @@ class PhaseOptimiser:
             g, th = gyro_hist, theta
             for _ in range(self.horizon - 1):
                 past_list = ([th + shift] + past_list)[: o - 1]
-                g = casadi.vertcat(w, g[: 3 * (o - 1)])
+                g = casadi.vertcat(w, g[: ns * (o - 1)])
                 th = th + self.rollout_step_
                 w = self.F_(g, casadi.vertcat(th, *past_list))
-                total = total + casadi.sum1(lam * w**2)
+                total = total + casadi.sum1(lam * w[:3] ** 2)
         return total
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
@@ -176,11 +180,11 @@ class PhaseOptimiser:
             raise DataError("PhaseOptimiser", "is not set up", "call setup(model) first")
         g = np.asarray(gyro_hist, dtype=float).ravel()
         th = np.asarray(theta_hist, dtype=float).ravel()
-        if g.size != 3 * self.order_:
+        if g.size != self.ns_ * self.order_:
             raise DataError(
                 "gyro_hist",
-                f"has {g.size} values, expected 3*order = {3 * self.order_}",
-                "pass [gyro_t, gyro_t-1, ...] flattened",
+                f"has {g.size} values, expected {self.ns_}*order = {self.ns_ * self.order_}",
+                "pass [state_t, state_t-1, ...] flattened (the model's sensors, gyro first)",
             )
         if th.size < self.n_past_:
             raise DataError(

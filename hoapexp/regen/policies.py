@@ -25,10 +25,12 @@ class ShiftedPhaseModel:
     def __init__(self, model, delta: float):
         self.model, self.delta = model, float(delta)
         self.order, self.input = model.order, model.input
+        self.sensors = tuple(getattr(model, "sensors", ("gyro",)))
+        self.state_dim = int(getattr(model, "state_dim", 3))
 
     def to_casadi(self, name: str = "F") -> casadi.Function:
         F = self.model.to_casadi()
-        g = casadi.SX.sym("gyro_hist", 3 * self.order)
+        g = casadi.SX.sym("gyro_hist", self.state_dim * self.order)
         u = casadi.SX.sym("u_hist", self.order)
         shift = casadi.DM([0.0] + [self.delta] * (self.order - 1))
         return casadi.Function(name, [g, u], [F(g, u - shift)], ["gyro_hist", "u_hist"], ["gyro_next"])
@@ -38,6 +40,7 @@ class _Checked(Policy):
     def __init__(self, optimiser, check_every: int = 0):
         self.opt = optimiser
         self.order = int(optimiser.order_)
+        self.sensors = tuple(optimiser.sensors_)
         self.check_every = int(check_every)
         self.checks: list[dict] = []
 

@@ -15,6 +15,11 @@ History vectors are always ordered **newest first**, flattened sample by sample:
 
 ``u_t`` is the command sent at step t; ``gyro_{t+1}`` is the reading it produced one control step later.
 
+With ``sensors`` beyond ``[gyro]`` (see :mod:`hoapexp.regen.sensors`) "gyro" above reads "sensory state":
+each sample is the ns = ``state_dim`` values of the channels (gyro first), the history is ns * order long
+and F predicts the whole next state, so that it can be rolled out over several steps; the objective uses
+its gyro part. ``one_step_error`` and ``train_rms_`` report the gyro part.
+
 The network: inputs are standardised, ``phi_k = exp(-||x_s - c_k||^2 / (2 sigma_k^2))`` with centres
 ``c_k`` from k-means and ``sigma_k = width_scale *`` (distance from ``c_k`` to its nearest other centre),
 then ``gyro_{t+1} = W_rbf phi + W_lin x_s + b`` with the weights from ridge least squares.
@@ -31,6 +36,7 @@ from sklearn.cluster import KMeans
 from sklearn.linear_model import Ridge
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.regen.sensors import check_sensors, state_dim
 
 _INPUTS = ("theta", "z")
 
@@ -40,7 +46,7 @@ def u_width(input: str) -> int:
     return 1 if input == "theta" else 3
 
 
-def _check_runs(runs: Sequence, order: int, input: str) -> list[tuple[np.ndarray, np.ndarray]]:
+def _check_runs(runs: Sequence, order: int, input: str, ns: int = 3) -> list[tuple[np.ndarray, np.ndarray]]:
     if not isinstance(runs, list | tuple) or len(runs) == 0:
         raise DataError(
             "sensorimotor runs", "expected a non-empty list of (gyro, u) pairs", "pass [(gyro, u)]"
@@ -48,11 +54,15 @@ def _check_runs(runs: Sequence, order: int, input: str) -> list[tuple[np.ndarray
     out = []
     for i, run in enumerate(runs):
         if len(run) != 2:
-            raise DataError(f"sensorimotor run {i}", "is not a (gyro, u) pair", "pass [(gyro (T,3), u)]")
+            raise DataError(f"sensorimotor run {i}", "is not a (state, u) pair", "pass [(state (T, ns), u)]")
         g = np.asarray(run[0], dtype=float)
         u = np.asarray(run[1], dtype=float)
-        if g.ndim != 2 or g.shape[1] != 3:
-            raise DataError(f"sensorimotor run {i}", f"gyro has shape {g.shape}, expected (T, 3)")
+        if g.ndim != 2 or g.shape[1] != ns:
+            raise DataError(
+                f"sensorimotor run {i}",
+                f"the sensory state has shape {g.shape}, expected (T, {ns})",
+                "build it with the model's sensors (hoapexp.regen.sensors.recording_state)",
+            )
         want = (g.shape[0],) if input == "theta" else (g.shape[0], 3)
         if input == "theta" and u.ndim == 2 and u.shape[1] == 1:
             u = u[:, 0]
@@ -71,17 +81,17 @@ def _check_runs(runs: Sequence, order: int, input: str) -> list[tuple[np.ndarray
 
 
 def make_histories(
-    runs: Sequence, order: int, input: str = "theta"
+    runs: Sequence, order: int, input: str = "theta", ns: int = 3
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stack (history -> next gyro) samples from separate runs; delays never cross a run boundary.
 
     Each run is ``(gyro (T, 3), u)`` with ``u`` (T,) theta or (T, 3) z; sample t of a run uses
     ``gyro[t], ..., gyro[t-order+1]``, ``u[t], ..., u[t-order+1]`` and targets ``gyro[t+1]``.
 
-    Returns ``G`` (N, 3*order), ``U`` (N, order*w) with w = 1 (theta) or 3 (z), ``Y`` (N, 3), histories
-    ordered newest first as in the module docstring.
+    Returns ``G`` (N, ns*order), ``U`` (N, order*w) with w = 1 (theta) or 3 (z), ``Y`` (N, ns), histories
+    ordered newest first as in the module docstring (ns = 3 for the gyro alone).
     """
-    runs = _check_runs(runs, order, input)
+    runs = _check_runs(runs, order, input, ns)
     gs, us, ys = [], [], []
     for g, u in runs:
         u2 = u.reshape(len(u), -1)
@@ -99,7 +109,9 @@ class TimeDelayRBF:
     ``width_scale`` (multiplies each centre's nearest-centre distance), ``ridge`` (ridge penalty on the
     output weights), ``input`` ("theta" or "z"), ``seed`` (k-means seed), ``phase_steps`` (theta only,
     order >= 2: also give the network the phase steps theta_t - theta_{t-1}, ... as inputs of their own,
-    not only as the small difference of two neighbouring (cos, sin) points; beyond the papers).
+    not only as the small difference of two neighbouring (cos, sin) points; beyond the papers),
+    ``sensors`` (the channels of the sensory state, see :mod:`hoapexp.regen.sensors`; ``["gyro"]`` is the
+    papers' F).
     """
 
     def __init__(
@@ -111,8 +123,10 @@ class TimeDelayRBF:
         input: str = "theta",
         seed: int = 0,
         phase_steps: bool = False,
+        sensors: Sequence[str] = ("gyro",),
     ):
         self.phase_steps = phase_steps
+        self.sensors = sensors
         self.order = order
         self.n_centres = n_centres
         self.width_scale = width_scale
@@ -138,6 +152,12 @@ class TimeDelayRBF:
             raise ConfigError("sensorimotor.ridge", self.ridge, "a number >= 0")
         if not isinstance(self.phase_steps, bool | np.bool_):
             raise ConfigError("sensorimotor.phase_steps", self.phase_steps, "true or false")
+        self.sensors = check_sensors(self.sensors)
+
+    @property
+    def state_dim(self) -> int:
+        """ns, the values of one sensory-state sample (3: the gyro alone)."""
+        return state_dim(check_sensors(self.sensors))
 
     @property
     def u_dim(self) -> int:
@@ -167,9 +187,10 @@ class TimeDelayRBF:
         U = np.asarray(U, dtype=float)
         if U.ndim <= 1:
             U = U.reshape(len(G), -1)
-        if G.shape[1] != 3 * self.order:
+        ns = self.state_dim
+        if G.shape[1] != ns * self.order:
             raise DataError(
-                "gyro_hist", f"has {G.shape[1]} values per sample, expected 3*order={3 * self.order}"
+                "gyro_hist", f"has {G.shape[1]} values per sample, expected {ns}*order={ns * self.order}"
             )
         if U.shape != (len(G), self.u_dim):
             raise DataError(
@@ -179,9 +200,9 @@ class TimeDelayRBF:
 
     # ------------------------------------------------------------------ API
     def fit(self, runs: Sequence) -> TimeDelayRBF:
-        """Fit on several separate runs, each ``(gyro (T, 3), u (T,) theta | (T, 3) z)``; returns self."""
+        """Fit on several separate runs, each ``(state (T, ns), u (T,) theta | (T, 3) z)``; returns self."""
         self._check_params()
-        G, U, Y = make_histories(runs, self.order, self.input)
+        G, U, Y = make_histories(runs, self.order, self.input, self.state_dim)
         X = self._features(G, U)
         if len(X) < self.n_centres:
             raise DataError(
@@ -208,28 +229,28 @@ class TimeDelayRBF:
         self.coef_ = np.asarray(reg.coef_)  # (3, K + D)
         self.intercept_ = np.asarray(reg.intercept_)  # (3,)
         self.n_features_in_ = X.shape[1]
-        self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))
+        self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
         return self
 
     def predict_batch(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
-        """(N, 3*order) gyro histories and (N, u_dim) command histories (newest first) -> (N, 3)."""
+        """(N, ns*order) state histories and (N, u_dim) command histories (newest first) -> (N, ns)."""
         G, U = self._as_batch(gyro_hist, u_hist)
         Xs = (self._features(G, U) - self.mean_) / self.scale_
         return self._design(Xs) @ self.coef_.T + self.intercept_
 
     def predict(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
-        """One step: gyro_hist (3*order,), u_hist (u_dim,), both newest first -> gyro_{t+1} (3,)."""
+        """One step: gyro_hist (ns*order,), u_hist (u_dim,), both newest first -> the next state (ns,)."""
         g = np.asarray(gyro_hist, dtype=float).reshape(1, -1)
         u = np.asarray(u_hist, dtype=float).reshape(1, -1)
         return self.predict_batch(g, u)[0]
 
     def one_step_error(self, runs: Sequence) -> np.ndarray:
         """RMS one-step prediction error per gyro axis (3,) on (held-out) runs, same format as fit."""
-        G, U, Y = make_histories(runs, self.order, self.input)
-        return np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))
+        G, U, Y = make_histories(runs, self.order, self.input, self.state_dim)
+        return np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
 
     def casadi_expr(self, gyro_hist: casadi.SX | casadi.MX, u_hist: casadi.SX | casadi.MX):
-        """F as a CasADi expression of column vectors gyro_hist (3*order) and u_hist (u_dim), newest first."""
+        """F as a CasADi expression of column vectors gyro_hist (ns*order), u_hist (u_dim), newest first."""
         if self.input == "theta":
             parts = []
             for k in range(self.order):
@@ -248,12 +269,13 @@ class TimeDelayRBF:
         return casadi.mtimes(casadi.DM(self.coef_), feat) + casadi.DM(self.intercept_)
 
     def to_casadi(self, name: str = "F") -> casadi.Function:
-        """``casadi.Function(name, [gyro_hist (3*order), u_hist (u_dim)], [gyro_next (3)])`` = predict.
+        """``casadi.Function(name, [gyro_hist (ns*order), u_hist (u_dim)], [gyro_next (ns)])`` = predict
+        (ns = 3 for the gyro alone; with more sensors the inputs and output are whole sensory states).
 
         For ``input="theta"`` u_hist holds the raw phases ``[theta_t, theta_{t-1}, ...]`` (cos/sin inside).
         """
         if not hasattr(self, "coef_"):
             raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
-        g = casadi.SX.sym("gyro_hist", 3 * self.order)
+        g = casadi.SX.sym("gyro_hist", self.state_dim * self.order)
         u = casadi.SX.sym("u_hist", self.u_dim)
         return casadi.Function(name, [g, u], [self.casadi_expr(g, u)], ["gyro_hist", "u_hist"], ["gyro_next"])

@@ -96,3 +96,28 @@ def latent_problem(curve_params: list, n_joints: int = 20, margin: float = 0.02,
     lo, hi = q.min(0), q.max(0)
     pad = margin * (hi - lo)
     return dec, x_mean, x_std, lo - pad, hi + pad
+
+
+def tilt_phase_runs(
+    n_runs: int = 4, T: int = 400, eps_theta: float = 0.3, noise: float = 0.005, seed: int = 0
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Runs ``[(state (T, 5), theta (T,)), ...]`` of a system with a state the gyro alone does not show:
+    the tilt (2) integrates the first two gyro axes and pulls them back nonlinearly, like a torso that
+    leans and rocks on its feet, ``tilt_{t+1} = tilt_t + 0.1 g_t[:2]``,
+    ``g_{t+1} = 0.9 g_t - 0.3 [tanh(4 tilt_t), 0] + (1 + 0.5 tanh(5 tilt_x)) B h(theta_t, theta_{t-1})``;
+    the state is ``[g (3), tilt (2)]``, the layout of ``sensors=[gyro, tilt]``."""
+    rng = np.random.default_rng(seed)
+    B = np.random.default_rng(1234).normal(scale=0.15, size=(3, 5))
+    runs = []
+    for _ in range(n_runs):
+        theta = rng.uniform(0, 2 * np.pi) + np.cumsum(rng.uniform(1e-3, eps_theta, size=T))
+        drive = phase_features(theta, np.concatenate([[theta[0]], theta[:-1]])) @ B.T
+        x = np.zeros((T, 5))
+        for t in range(T - 1):
+            g, tilt = x[t, :3], x[t, 3:]
+            pull = np.concatenate([0.3 * np.tanh(4.0 * tilt), [0.0]])
+            gain = 1 + 0.5 * np.tanh(5.0 * tilt[0])
+            x[t + 1, :3] = 0.9 * g - pull + gain * drive[t] + noise * rng.normal(size=3)
+            x[t + 1, 3:] = tilt + 0.1 * g[:2]
+        runs.append((x, theta))
+    return runs

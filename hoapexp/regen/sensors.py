@@ -1,0 +1,68 @@
+"""The sensory state F predicts: the gyro, and optionally more of what the robot senses (beyond the papers).
+
+Paper 1's Eq 9 writes F over the "sensory state" s_t; both papers use only the gyro. A second-order gyro-only
+F predicts the next reading well but drifts when it is rolled out over many steps, since the gyro alone
+does not tell how far the torso is tilted, only how fast it turns. ``sensorimotor.sensors`` adds channels:
+
+- ``gyro`` (3): the IMU's angular rate, rad/s (always first; the objective Gamma is on it alone);
+- ``tilt`` (2): the torso's roll and pitch, rad (Z-Y-X Euler angles of the base orientation; on the robot
+  the attitude estimate its IMU gives);
+- ``acc`` (3): the IMU's accelerometer, m/s^2, divided by 10 so that it is of the gyro's size.
+
+The state of one sample is the channels concatenated in that order (gyro, then the others as listed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from hoapexp.errors import ConfigError
+
+#: channel -> number of values
+WIDTHS = {"gyro": 3, "tilt": 2, "acc": 3}
+ACC_SCALE = 0.1
+
+
+def check_sensors(sensors, key: str = "sensorimotor.sensors") -> tuple[str, ...]:
+    """The channels as a tuple, gyro first; a ConfigError naming ``key`` for anything else."""
+    want = f"a list of distinct channels from {', '.join(WIDTHS)}, with gyro first (e.g. [gyro, tilt])"
+    if isinstance(sensors, str) or not isinstance(sensors, Sequence) or len(sensors) == 0:
+        raise ConfigError(key, sensors, want)
+    out = tuple(str(s) for s in sensors)
+    if out[0] != "gyro" or len(set(out)) != len(out) or any(s not in WIDTHS for s in out):
+        raise ConfigError(key, list(out), want)
+    return out
+
+
+def state_dim(sensors: Sequence[str]) -> int:
+    return sum(WIDTHS[s] for s in sensors)
+
+
+def tilt_from_quat(quat: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternions w x y z -> (..., 2) roll and pitch (rad)."""
+    w, x, y, z = np.moveaxis(np.asarray(quat, float), -1, 0)
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    return np.stack([roll, pitch], axis=-1)
+
+
+def sensor_state(
+    gyro: np.ndarray, base_quat: np.ndarray, acc: np.ndarray, sensors: Sequence[str]
+) -> np.ndarray:
+    """The state (..., state_dim) from gyro (..., 3), base_quat (..., 4) w x y z and acc (..., 3): works for
+    one observation or a whole recording's arrays alike."""
+    parts = {"gyro": lambda: np.asarray(gyro, float), "tilt": lambda: tilt_from_quat(base_quat),
+             "acc": lambda: ACC_SCALE * np.asarray(acc, float)}
+    return np.concatenate([parts[s]() for s in sensors], axis=-1)
+
+
+def recording_state(rec, sensors: Sequence[str]) -> np.ndarray:
+    """(T, state_dim) of a :class:`~hoapexp.data.recording.Recording`."""
+    return sensor_state(rec.gyro, rec.base_quat, rec.acc, sensors)
+
+
+def observation_state(obs, sensors: Sequence[str]) -> np.ndarray:
+    """(state_dim,) of a simulator :class:`~hoapexp.sim.simulator.Observation`."""
+    return sensor_state(obs.gyro, obs.base_quat, obs.acc, sensors)
