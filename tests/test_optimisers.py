@@ -281,6 +281,9 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
                 cur = cur + step
             want.append(total)
         np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
+        # the coarse grid is one batched rollout (N columns at once): the same values
+        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
+        np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
         theta, info = opt.step(gh, thh)
         _, f_dense = opt.dense_search(gh, thh)
         assert info["objective"] <= f_dense * (1 + 1e-6) + 1e-14

@@ -39,10 +39,15 @@ def test_to_casadi_equals_predict(order, input, steps):
     G = rng.normal(scale=1.0, size=(40, 3 * order))
     U = rng.uniform(-12, 12, size=(40, m.u_dim)) if input == "theta" else rng.normal(size=(40, m.u_dim))
     batch = m.predict_batch(G, U)
+    Fd = m.to_casadi(dense=True)  # the MX matrix form, for long rollouts
     for g, u, yb in zip(G, U, batch, strict=True):
         y = m.predict(g, u)
         np.testing.assert_allclose(np.asarray(F(g, u)).ravel(), y, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(np.asarray(Fd(g, u)).ravel(), y, rtol=0, atol=1e-10)
         np.testing.assert_allclose(yb, y, rtol=0, atol=1e-12)
+    # the batched MX form: 40 histories as columns
+    Fb = m.to_casadi(dense=True, batch=len(G))
+    np.testing.assert_allclose(np.asarray(Fb(G.T, U.T)).T, batch, rtol=0, atol=1e-10)
 
 
 def test_fits_phase_system_held_out(phase_data, phase_model):

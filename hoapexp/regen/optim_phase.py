@@ -114,11 +114,16 @@ class PhaseOptimiser:
         self.order_ = int(model.order)
         self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
         self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
-        self.F_ = model.to_casadi()
+        # a rollout calls F H times: its dense MX form keeps the objective a few matrix products per call
+        # (the scalar SX form inlines K * D nodes per call); one step keeps the SX form, which is faster there
+        dense = self.horizon > 1
+        self.dense_model_ = model if dense else None  # batched twins for the grids: _grid_function
+        self.F_ = model.to_casadi(dense=True) if dense else model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
         n_p = 2 + self.ns_ * self.order_ + self.n_past_
-        s = casadi.SX.sym("s")
-        p = casadi.SX.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist]
+        sym = casadi.MX if dense else casadi.SX
+        s = sym.sym("s")
+        p = sym.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist]
         gamma = self._gamma_expr(s, p)
         self.gamma_ = casadi.Function("gamma", [s, p], [gamma])
         # s_min starts the grid too: a minimum hugging the interval's open left end would be missed otherwise
@@ -143,34 +148,40 @@ class PhaseOptimiser:
     def _dummy_row(self) -> bool:
         return self.solver == "sqpmethod" and self.qpsol == "qrqp"
 
-    def _gamma_expr(self, s, p):
+    def _gamma_expr(self, s, p, F=None):
         """Gamma of F's prediction at theta_t = p[0] + eps s; with ``horizon`` H > 1 the sum of Gamma over
         F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each predicted reading
-        fed back as the newest gyro (a receding-horizon objective; still one variable)."""
-        o, ns = self.order_, self.ns_
+        fed back as the newest gyro (a receding-horizon objective; still one variable). ``s`` may be a row
+        of N values, with ``F`` a model function taking N columns: the result is then the (1, N) row."""
+        F = F or self.F_
+        o, ns, n = self.order_, self.ns_, s.shape[1]
         theta = p[0] + self.eps_theta * s
-        gyro_hist = p[2 : 2 + ns * o]
-        past = p[2 + ns * o : 2 + ns * o + o - 1]
-        lam = casadi.DM(self.lambdas)
-        w = self.F_(gyro_hist, casadi.vertcat(theta, past))
-        total = casadi.sum1(lam * w[:3] ** 2)
+        gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
+        past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
+        lam = casadi.DM(self.lambdas).T
+        w = F(gyro_hist, casadi.vertcat(theta, past))
+        total = casadi.mtimes(lam, w[:3, :] ** 2)
         if self.horizon > 1:
             # the model's past phases carry history_shift; the rollout's own past phases get it added
             shift = self.history_shift_
-            past_list = [past[i] for i in range(o - 1)]
+            past_list = [past[i, :] for i in range(o - 1)]
             g, th = gyro_hist, theta
             for _ in range(self.horizon - 1):
                 past_list = ([th + shift] + past_list)[: o - 1]
-                g = casadi.vertcat(w, g[: ns * (o - 1)])
+                g = casadi.vertcat(w, g[: ns * (o - 1), :])
                 th = th + self.rollout_step_
-                w = self.F_(g, casadi.vertcat(th, *past_list))
-                total = total + casadi.sum1(lam * w[:3] ** 2)
+                w = F(g, casadi.vertcat(th, *past_list))
+                total = total + casadi.mtimes(lam, w[:3, :] ** 2)
         return total
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
         p = casadi.MX.sym("p", self.gamma_.size1_in(1))
-        vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
+        if self.dense_model_ is not None:  # one batched rollout of all n phases (matrix products)
+            F_n = self.dense_model_.to_casadi(dense=True, batch=n)
+            vals = self._gamma_expr(casadi.DM(s_values).T, p, F_n)
+        else:
+            vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
         with compiling(compile):
             return casadi.Function(name, [p], [vals], jit_options(compile))
 

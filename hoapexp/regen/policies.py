@@ -28,11 +28,12 @@ class ShiftedPhaseModel:
         self.sensors = tuple(getattr(model, "sensors", ("gyro",)))
         self.state_dim = int(getattr(model, "state_dim", 3))
 
-    def to_casadi(self, name: str = "F") -> casadi.Function:
-        F = self.model.to_casadi()
-        g = casadi.SX.sym("gyro_hist", self.state_dim * self.order)
-        u = casadi.SX.sym("u_hist", self.order)
-        shift = casadi.DM([0.0] + [self.delta] * (self.order - 1))
+    def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
+        F = self.model.to_casadi(dense=True, batch=batch) if dense else self.model.to_casadi()
+        sym = casadi.MX if dense else casadi.SX
+        g = sym.sym("gyro_hist", self.state_dim * self.order, batch)
+        u = sym.sym("u_hist", self.order, batch)
+        shift = casadi.repmat(casadi.DM([0.0] + [self.delta] * (self.order - 1)), 1, batch)
         return casadi.Function(name, [g, u], [F(g, u - shift)], ["gyro_hist", "u_hist"], ["gyro_next"])
 
 

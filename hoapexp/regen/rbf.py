@@ -268,14 +268,50 @@ class TimeDelayRBF:
         feat = casadi.vertcat(phi, xs)
         return casadi.mtimes(casadi.DM(self.coef_), feat) + casadi.DM(self.intercept_)
 
-    def to_casadi(self, name: str = "F") -> casadi.Function:
+    def casadi_dense_expr(self, gyro_hist: casadi.MX, u_hist: casadi.MX) -> casadi.MX:
+        """F as a few dense MX matrix operations (the same function as :meth:`casadi_expr`):
+        ``||x - c_k||^2 = ||x||^2 - 2 c_k . x + ||c_k||^2``, so that each call is one (K, D) product instead
+        of K * D scalar nodes. Evaluating a long rollout of F (a horizon objective) is then an order of
+        magnitude cheaper than through the scalar (SX) expression. The arguments may have N columns (N
+        histories at once, one matrix product for all of them): the result is then (ns, N)."""
+        n = gyro_hist.shape[1]
+
+        def col(v):  # a constant column repeated for the N histories
+            return casadi.repmat(casadi.DM(v), 1, n)
+
+        if self.input == "theta":
+            rows = []
+            for k in range(self.order):  # (cos, sin) per sample, interleaved as in _features
+                rows += [casadi.cos(u_hist[k, :]), casadi.sin(u_hist[k, :])]
+            if self._steps():
+                rows += [u_hist[k, :] - u_hist[k + 1, :] for k in range(self.order - 1)]
+            x = casadi.vertcat(gyro_hist, *rows)
+        else:
+            x = casadi.vertcat(gyro_hist, u_hist)
+        xs = (x - col(self.mean_)) / col(self.scale_)
+        C = self.centres_
+        k = C.shape[0]
+        d2 = (casadi.repmat(casadi.sum1(xs**2), k, 1) - 2 * casadi.mtimes(casadi.DM(C), xs)
+              + col(np.sum(C**2, axis=1)))
+        phi = casadi.exp(-0.5 * d2 / col(self.widths_**2))
+        W = self.coef_
+        return (casadi.mtimes(casadi.DM(W[:, :k]), phi) + casadi.mtimes(casadi.DM(W[:, k:]), xs)
+                + col(self.intercept_))
+
+    def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
         """``casadi.Function(name, [gyro_hist (ns*order), u_hist (u_dim)], [gyro_next (ns)])`` = predict
         (ns = 3 for the gyro alone; with more sensors the inputs and output are whole sensory states).
+        ``dense=True``: built from MX matrix operations (:meth:`casadi_dense_expr`), for long rollouts;
+        with ``batch`` N it takes N histories as columns and returns (ns, N).
 
         For ``input="theta"`` u_hist holds the raw phases ``[theta_t, theta_{t-1}, ...]`` (cos/sin inside).
         """
         if not hasattr(self, "coef_"):
             raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
-        g = casadi.SX.sym("gyro_hist", self.state_dim * self.order)
-        u = casadi.SX.sym("u_hist", self.u_dim)
-        return casadi.Function(name, [g, u], [self.casadi_expr(g, u)], ["gyro_hist", "u_hist"], ["gyro_next"])
+        if batch != 1 and not dense:
+            raise DataError("to_casadi", f"batch={batch} needs dense=True")
+        sym = casadi.MX if dense else casadi.SX
+        g = sym.sym("gyro_hist", self.state_dim * self.order, batch)
+        u = sym.sym("u_hist", self.u_dim, batch)
+        expr = self.casadi_dense_expr(g, u) if dense else self.casadi_expr(g, u)
+        return casadi.Function(name, [g, u], [expr], ["gyro_hist", "u_hist"], ["gyro_next"])
