@@ -69,14 +69,21 @@ def report(m: dict) -> str:
         hist = [[round(x, 3) for x in it["gyro_rms_ratio"]] for it in v["iterations"]]
         held = [[round(x, 3) for x in it["model_held_out_rms"]] for it in v["iterations"]]
         lines.append(f"  per iteration: gyro ratios (x, y, z) {hist}; F held-out one-step RMS {held}")
+    rate1 = b.get("phase_rate_rad_s")
     for k, e in m.get("speedups", {}).items():
         parts = []
+        walks = {}
         for name, f in e.items():
-            walked = (not f["fell"]) and f["distance_m"] > 0.02
-            parts.append(
-                f"{name}: {'walks' if walked else 'fails'} (dist {f['distance_m']:.3f} m, fell {f['fell']})"
-            )
+            walks[name] = walked = (not f["fell"]) and f["distance_m"] > 0.02
+            # how fast the phase really advanced, against the 1x replay's rate (an optimiser may slow it)
+            rate = f.get("phase_rate_rad_s")
+            pace = f", phase rate {rate / rate1:.2f}x the 1x rate" if rate and rate1 else ""
+            verdict = "walks" if walked else "fails"
+            parts.append(f"{name}: {verdict} (dist {f['distance_m']:.3f} m, fell {f['fell']}{pace})")
         lines.append(f"speed {k}: " + "; ".join(parts))
+        if k == "x3" and not walks.get("baseline", True):
+            for name in (n for n in walks if n != "baseline"):
+                lines.append(f"  {_mark(walks[name])} x3: {name} keeps walking where the baseline fails")
     d = m["dynamics_check"]
     lines.append(
         f"{_mark(d['angmom_max_rel_diff'] < 1e-6)} Pinocchio vs MuJoCo angular momentum: max rel "

@@ -66,6 +66,10 @@ regen:
   latent_eps_theta: null
   # faster gaits: the cycle period divided by each factor (eps_theta and the floor scale with it)
   speedups: [1.5, 2, 3]
+  # the interval's lower end at the faster gaits, as a fraction of the faster phase step (null: phase_floor).
+  # Its upper end stays (phase_floor + eps_theta / step) x the faster step. A low floor lets the optimiser
+  # slow a gait that is too fast to walk (paper 2: "skip" or hold actions); 0 is the papers' interval
+  speedup_floor: null
   speedup_duration_s: null
   # compare the optimiser with its dense grid every this many steps (0: never)
   check_every: 20

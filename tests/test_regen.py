@@ -291,6 +291,29 @@ def test_bad_regen_keys(seg_run, tmp_path):
         run(_cfg(seg_run[0], "+regen.latent.bogus=1"), tmp_path / "k")
     with pytest.raises(ConfigError, match="regen.wrong"):
         run(_cfg(seg_run[0], "+regen.wrong=1"), tmp_path / "k")
+    for bad in ("0.9", "-0.1", "true"):  # above phase_floor (0.8), negative, not a number
+        with pytest.raises(ConfigError, match="regen.speedup_floor"):
+            run(_cfg(seg_run[0], f"regen.speedup_floor={bad}"), tmp_path / "k")
+    with pytest.raises(ConfigError, match="sensorimotor.sensors"):
+        run(_cfg(seg_run[0], "sensorimotor.sensors=[tilt]"), tmp_path / "k")
+
+
+def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_path):
+    """sensors=[gyro, tilt] and a horizon run end to end for both optimisers; at 3x the interval starts at
+    speedup_floor x the faster step and ends where the 1x one ends, scaled by 3."""
+    from hoapexp.app import run
+
+    cfg = _cfg(seg_run[0], "sensorimotor.sensors=[gyro,tilt]", "optimiser.horizon=3",
+               "regen.speedup_floor=0.3", "regen.check_every=10")
+    metrics = run(cfg, tmp_path / "w")
+    it = metrics["optimisers"]["phase"]["iterations"][0]
+    assert it["dense_check"]["matches_dense"] == 1.0 and len(it["model_held_out_rms"]) == 3
+    assert np.isfinite(metrics["optimisers"]["latent3d"]["final"]["gyro_rms"]).all()
+    step = metrics["baseline"]["phase_rate_rad_s"] * 0.01
+    x3 = metrics["speedups"]["x3"]["phase"]
+    eps = float(cfg.optimiser.eps_theta)
+    assert x3["phase_floor_rad"] == pytest.approx(0.3 * 3 * step)
+    assert x3["phase_floor_rad"] + x3["eps_theta"] == pytest.approx(3 * (0.8 * step + eps))
 
 
 def test_phase_model_type():

@@ -129,13 +129,16 @@ def regenerate(
                 "yes" if entry["baseline"]["fell"] else "no",
             ]
         )
+        sf = s.get("speedup_floor")
+        delta_k = delta * k if sf is None else float(sf) * step * k
         for kind in s["optimisers"]:
-            eps_k = min(eps_of[kind] * k, 2 * math.pi - 1e-6)
+            # the interval (delta_k, delta_k + eps_k]: its upper end is the 1x one's scaled by k
+            eps_k = min((eps_of[kind] + delta) * k - delta_k, 2 * math.pi - 1e-6)
             scale = eps_k / eps_of[kind]
             data = list(final_data[kind])
             one = LoopSettings(**{**fast.__dict__, "exploration_runs": 1})
             ex = exploration(
-                sim, replay, one, eps_k, prefix=f"explore_x{k:g}_", seed_offset=1000, delta=delta * k
+                sim, replay, one, eps_k, prefix=f"explore_x{k:g}_", seed_offset=1000, delta=delta_k
             )
             save(ex[0])
             data += ex
@@ -149,12 +152,12 @@ def regenerate(
                 fast,
                 iterations=1,
                 prefix=f"{kind}_x{k:g}",
-                delta=delta * k,
+                delta=delta_k,
                 on_run=save,
                 speed=k,
             )
             m = walk_metrics(sim, res[-1]["run"])
-            entry[kind] = {**m, "eps_theta": eps_k}
+            entry[kind] = {**m, "eps_theta": eps_k, "phase_floor_rad": delta_k}
             speed_rows.append(
                 [f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"]
             )

@@ -67,6 +67,11 @@ def regen_settings(cfg: DictConfig) -> dict:
                           "decoder_iters an integer >= 0")
     if not (isinstance(s["phase_floor"], int | float) and s["phase_floor"] >= 0):
         raise ConfigError("regen.phase_floor", s["phase_floor"], "a fraction >= 0 of the action's phase step")
+    sf = s.get("speedup_floor")
+    if sf is not None and not (isinstance(sf, int | float) and not isinstance(sf, bool)
+                               and 0 <= sf <= s["phase_floor"]):
+        raise ConfigError("regen.speedup_floor", sf, f"null or a fraction in [0, regen.phase_floor = "
+                          f"{s['phase_floor']}] of the faster phase step")
     return s
 
 
