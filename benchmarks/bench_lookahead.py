@@ -17,16 +17,17 @@ result: the objective and the interval (which this measures) and F's fidelity (w
 Each row is measured in this run, on the same replay, and printed as ratios to the baseline at the same
 speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 steps, one core.
 
-``--model-check`` then asks how much of that F knows: F is fitted as walk_opt fits it, on the run folder's
-1x recordings (``runs/baseline.npz``, ``explore*.npz``, ``phase_iter*.npz``), and at every 10th step of a
-plain replay the same candidates are scored twice, by the exact lookahead and by the phase optimiser's
-own objective with F rolled out over the same horizon. Printed: the mean rank correlation of the two
-scores (1: F orders the candidates as physics does, 0: no relation), the regret of F's pick (0: the
-exact best, 1: the exact worst; random picks average about 0.5) and how often the two picks agree. And
-F's open-loop rollout error on the last of those recordings (held out from this fit): F run h steps ahead
-on the recorded phases, its predictions fed back, against the recorded gyro, beside two references: the
-gyro's own RMS (predicting zero) and a phase-locked mean (the gyro averaged per phase bin of the other
-recordings, which ignores the gyro history altogether).
+``--model-check`` then asks how much of that F knows: F is fitted as walk_opt fits it (``--model KEY=VALUE
+...`` changes its config, e.g. ``--model sensors=[gyro]`` for a gyro-only F on a walk_opt_state folder), on
+the run folder's 1x recordings (``runs/baseline.npz``, ``explore*.npz``, ``phase_iter*.npz``), and at every
+10th step of a plain replay the same candidates are scored twice, by the exact lookahead and by the phase
+optimiser's own objective with F rolled out over the same horizon. Printed: the mean rank correlation of the
+two scores (1: F orders the candidates as physics does, 0: no relation), the regret of F's pick (0: the exact
+best, 1: the exact worst; random picks average about 0.5) and how often the two picks agree. And F's open-loop
+rollout error on the last of those recordings (held out from this fit): F run h steps ahead on the recorded
+phases, its predictions fed back, against the recorded gyro, beside two references: the gyro's own RMS
+(predicting zero) and a phase-locked mean (the gyro averaged per phase bin of the other recordings, which
+ignores the gyro history altogether).
 """
 
 from __future__ import annotations
@@ -66,6 +67,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tube", type=float, default=0.0,
                     help="also move the latent point off the curve, up to this radius (0: phase only)")
     ap.add_argument("--model-check", action="store_true", help="compare F's ranking of the candidates")
+    ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="model check: change the folder's sensorimotor config, e.g. sensors=[gyro] order=3")
     a = ap.parse_args(argv)
 
     import numpy as np
@@ -153,6 +156,12 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     from hoapexp.regen.optim_phase import PhaseOptimiser
 
     cfg = OmegaConf.load(run_dir / ".hydra" / "config.yaml")
+    for kv in a.model:
+        key, sep, value = kv.partition("=")
+        if not sep or key not in cfg.sensorimotor:
+            keys = ", ".join(cfg.sensorimotor)
+            sys.exit(f"error: --model {kv!r}: expected KEY=VALUE with KEY one of {keys}")
+        cfg.sensorimotor[key] = OmegaConf.create(f"v: {value}").v  # YAML: 3, 1e-6, [gyro, tilt]
     files = sorted(run_dir.glob("runs/*.npz"))
     names = [f for f in files if "_x" not in f.stem and not f.stem.startswith("latent3d")]
     if not names:
@@ -199,7 +208,8 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     r = np.array(out, float)
     used = ", ".join(f.stem for f in names)
     lines.append(
-        f"model check, H={H}: F ({F.n_centres} centres, order {F.order}) fitted on {len(data)} "
+        f"model check, H={H}: F ({F.n_centres} centres, order {F.order}, sensors {list(F.sensors)}) "
+        f"fitted on {len(data)} "
         f"recordings ({used}); {len(r)} probe steps: rank correlation with the exact scores mean "
         f"{np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick mean "
         f"{r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%"

@@ -245,10 +245,13 @@ def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     argv = ["--run", str(out), "--duration", "1", "--horizons", "2", "--candidates", "2", "--speedups"]
-    assert bench.main([*argv, "--model-check"]) == 0
+    assert bench.main([*argv, "--model-check", "--model", "sensors=[gyro,tilt]", "order=3"]) == 0
     text = capsys.readouterr().out
     assert "lookahead H=2" in text and "baseline" in text
     assert "model check, H=2" in text and "F rollout on a held-out recording" in text
+    assert "order 3, sensors ['gyro', 'tilt']" in text
+    with pytest.raises(SystemExit, match="--model 'bogus=1'"):
+        bench.main([*argv, "--model-check", "--model", "bogus=1"])
 
 
 @pytest.mark.parametrize("eps", ["0", "7.0", "-0.1"])
