@@ -71,6 +71,8 @@ regen:
   # slow a gait that is too fast to walk (paper 2: "skip" or hold actions); 0 is the papers' interval
   speedup_floor: null
   speedup_duration_s: null
+  # learning iterations at each faster gait (after one exploration run at that speed)
+  speedup_iterations: 1
   # compare the optimiser with its dense grid every this many steps (0: never)
   check_every: 20
   # frames of the walks side by side (offscreen MuJoCo in software: slow)

@@ -294,6 +294,8 @@ def test_bad_regen_keys(seg_run, tmp_path):
         run(_cfg(seg_run[0], "+regen.latent.bogus=1"), tmp_path / "k")
     with pytest.raises(ConfigError, match="regen.wrong"):
         run(_cfg(seg_run[0], "+regen.wrong=1"), tmp_path / "k")
+    with pytest.raises(ConfigError, match="regen.speedup_iterations"):
+        run(_cfg(seg_run[0], "regen.speedup_iterations=0"), tmp_path / "k")
     for bad in ("0.9", "-0.1", "true"):  # above phase_floor (0.8), negative, not a number
         with pytest.raises(ConfigError, match="regen.speedup_floor"):
             run(_cfg(seg_run[0], f"regen.speedup_floor={bad}"), tmp_path / "k")

@@ -150,14 +150,16 @@ def regenerate(
                 make_opt(kind, scale),
                 data,
                 fast,
-                iterations=1,
+                iterations=int(s.get("speedup_iterations", 1)),
                 prefix=f"{kind}_x{k:g}",
                 delta=delta_k,
                 on_run=save,
                 speed=k,
             )
-            m = walk_metrics(sim, res[-1]["run"])
-            entry[kind] = {**m, "eps_theta": eps_k, "phase_floor_rad": delta_k}
+            ms = [walk_metrics(sim, r["run"]) for r in res]
+            m = ms[-1]
+            per_it = [{key: mi[key] for key in ("distance_m", "fell", "gyro_rms")} for mi in ms]
+            entry[kind] = {**m, "eps_theta": eps_k, "phase_floor_rad": delta_k, "iterations": per_it}
             speed_rows.append(
                 [f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"]
             )

@@ -67,6 +67,9 @@ def regen_settings(cfg: DictConfig) -> dict:
                           "decoder_iters an integer >= 0")
     if not (isinstance(s["phase_floor"], int | float) and s["phase_floor"] >= 0):
         raise ConfigError("regen.phase_floor", s["phase_floor"], "a fraction >= 0 of the action's phase step")
+    si = s.get("speedup_iterations")
+    if not (isinstance(si, int) and not isinstance(si, bool) and si >= 1):
+        raise ConfigError("regen.speedup_iterations", si, "an integer >= 1")
     sf = s.get("speedup_floor")
     if sf is not None and not (isinstance(sf, int | float) and not isinstance(sf, bool)
                                and 0 <= sf <= s["phase_floor"]):
