@@ -133,7 +133,8 @@ def regenerate(
         delta_k = delta * k if sf is None else float(sf) * step * k
         for kind in s["optimisers"]:
             # the interval (delta_k, delta_k + eps_k]: its upper end is the 1x one's scaled by k
-            eps_k = min((eps_of[kind] + delta) * k - delta_k, 2 * math.pi - 1e-6)
+            width = eps_of[kind] * k if sf is None else (eps_of[kind] + delta) * k - delta_k
+            eps_k = min(width, 2 * math.pi - 1e-6)
             scale = eps_k / eps_of[kind]
             data = list(final_data[kind])
             one = LoopSettings(**{**fast.__dict__, "exploration_runs": 1})
