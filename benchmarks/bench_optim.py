@@ -1,6 +1,7 @@
 """Per-step solve time and answer quality of the phase and latent optimisers (figures, not timed tests).
 
-    python benchmarks/bench_optim.py [--steps 300] [--eps 0.3] [--no-compile] [--only phase|latent]
+    python benchmarks/bench_optim.py [--steps 300] [--eps 0.3] [--no-compile] [--only phase|latent|horizon]
+    python benchmarks/bench_optim.py --only horizon [--horizon 10]
 
 On a TimeDelayRBF trained on the synthetic systems of ``hoapexp.regen.synthetic`` it runs the same steps
 (histories from a held-out run) through each solver setting and, in the same loop, a dense-grid search
@@ -9,6 +10,11 @@ the dense search's median time on the same steps (ratio), the largest objective 
 (phase: optimiser minus dense, <= 0 means at least as good; latent: the same against the on-curve dense
 search, negative means the tube found better postures), fallbacks. Targets: phase median <= 1 ms, latent
 median <= 5 ms. Timings are wall clock on a shared machine: compare rows of one run, not across runs.
+
+The horizon table times the receding-horizon phase objective (``optimiser.horizon``) the way
+``+experiment=walk_opt_state`` sets it up (F with sensors [gyro, tilt], order 3, 150 centres, on the
+synthetic system with a hidden tilt), built from F's scalar SX expression (the reference) and from its
+dense MX form (``dense_rollout``, the default), on the same steps, with a 200-point dense grid.
 """
 
 from __future__ import annotations
@@ -137,31 +143,54 @@ def bench_latent(steps: int, eps: float, compile: bool) -> list[list]:
     )
 
 
+HORIZON_SETTINGS = [
+    ("scalar SX rollout (reference)", dict(dense_rollout=False)),
+    ("dense MX rollout", dict()),
+    ("dense MX rollout, compiled", dict(compile=True)),
+]
+
+
+def bench_horizon(steps: int, horizon: int, compile: bool) -> list[list]:
+    from hoapexp.regen.synthetic import tilt_phase_runs
+
+    runs = tilt_phase_runs(n_runs=5, T=max(400, steps + 4), eps_theta=0.3, seed=0)
+    model = TimeDelayRBF(order=3, n_centres=150, seed=0, sensors=["gyro", "tilt"]).fit(runs[:4])
+    x, th = runs[4]
+    cases = [(np.concatenate([x[t], x[t - 1], x[t - 2]]), np.array([th[t - 1], th[t - 2]]))
+             for t in range(3, 3 + steps)]
+    return _run_settings(
+        HORIZON_SETTINGS, compile, 8,
+        build=lambda kw: PhaseOptimiser(eps_theta=0.3, lambdas=(1.0, 2.0, 4.0), horizon=horizon,
+                                        dense_grid=200, **kw).setup(model, rollout_step=0.15),
+        cases=cases,
+        step=lambda opt, c: opt.step(*c)[1],
+        dense=lambda opt, c: opt.dense_search(*c)[1],
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--eps", type=float, default=0.3)
     ap.add_argument("--no-compile", action="store_true", help="skip the JIT-compiled settings (gcc)")
-    ap.add_argument("--only", choices=["phase", "latent"], default=None)
+    ap.add_argument("--only", choices=["phase", "latent", "horizon"], default=None)
+    ap.add_argument("--horizon", type=int, default=10, help="horizon of the horizon table (default 10)")
     a = ap.parse_args()
+    phase_head = ["setting", "build s", "median ms", "p95 ms", "dense-grid median ms", "dense/opt",
+                  "max gap to dense", "fallbacks"]
     if a.only in (None, "phase"):
         rows = bench_phase(a.steps, a.eps, not a.no_compile)
         print(f"\nPHASE optimiser, eps_theta={a.eps}, {a.steps} steps (target: median <= 1 ms)")
-        print(
-            tabulate(
-                rows,
-                headers=[
-                    "setting",
-                    "build s",
-                    "median ms",
-                    "p95 ms",
-                    "dense-grid median ms",
-                    "dense/opt",
-                    "max gap to dense",
-                    "fallbacks",
-                ],
-            )
-        )
+        print(tabulate(rows, headers=phase_head))
+    if a.only in (None, "horizon"):
+        n = min(a.steps, 60)
+        rows = bench_horizon(n, a.horizon, not a.no_compile)
+        ref = float(rows[0][2]) if rows and rows[0][2] else float("nan")
+        for r in rows:
+            r.insert(3, f"{ref / float(r[2]):.1f}" if r[2] else "")
+        print(f"\nHORIZON {a.horizon} phase objective, sensors [gyro, tilt], order 3, 150 centres, {n} steps "
+              f"(reference: the scalar SX rollout, measured in this run)")
+        print(tabulate(rows, headers=[*phase_head[:3], "speed-up vs reference", *phase_head[3:]]))
     if a.only in (None, "latent"):
         n = min(a.steps, 200)
         rows = bench_latent(n, a.eps, not a.no_compile)

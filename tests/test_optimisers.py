@@ -263,6 +263,8 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
     H, step, lam = 6, 0.05, np.array([1.0, 2.0, 0.5])
     opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H)
     opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
+    scalar = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H, dense_rollout=False, solver="grid")
+    scalar.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
     rng = np.random.default_rng(3)
     g, th = runs[0]
     for t in rng.integers(order, len(g), size=8):
@@ -284,6 +286,8 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
         # the coarse grid is one batched rollout (N columns at once): the same values
         grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
         np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
+        # and the scalar SX rollout (the benchmark's reference) is the same objective
+        np.testing.assert_allclose(scalar.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
         theta, info = opt.step(gh, thh)
         _, f_dense = opt.dense_search(gh, thh)
         assert info["objective"] <= f_dense * (1 + 1e-6) + 1e-14
@@ -291,6 +295,8 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
         PhaseOptimiser(horizon=3).setup(model)
     with pytest.raises(ConfigError, match="horizon"):
         PhaseOptimiser(horizon=0)
+    with pytest.raises(ConfigError, match="dense_rollout"):
+        PhaseOptimiser(dense_rollout="yes")
 
 
 def test_latent_with_a_sensory_state_scores_the_predicted_gyro():

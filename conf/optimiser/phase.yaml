@@ -16,3 +16,5 @@ qpsol: qrqp
 # objective; more sums Gamma over the predicted readings (benchmarks/bench_lookahead.py: with an exact
 # predictor, horizon 1 falls on the default walk)
 horizon: 1
+# horizon > 1: the rollout through F's dense MX form (false: its scalar SX expression, about 10x slower)
+dense_rollout: true

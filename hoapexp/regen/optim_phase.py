@@ -49,7 +49,10 @@ class PhaseOptimiser:
     best discrete local minima of the grid; ``max_iter``, ``tol`` of the NLP; ``s_min`` the smallest step
     as a fraction of eps_theta (the interval is open on the left); ``hessian`` and ``qpsol`` of sqpmethod
     ("limited-memory" or "exact"; "qrqp" or "qpoases": qpOASES stalled on most steps of this 1-variable
-    NLP, whose optimum often sits on a bound).
+    NLP, whose optimum often sits on a bound); ``horizon`` control steps F is rolled out over (1: the
+    papers' one-step Gamma); ``dense_rollout`` (horizon > 1): build that rollout from F's dense MX form
+    (matrix products, the grids one batched rollout) rather than its scalar SX expression, about ten
+    times faster (False is kept as the reference of ``benchmarks/bench_optim.py --horizon``).
     """
 
     def __init__(
@@ -67,6 +70,7 @@ class PhaseOptimiser:
         hessian: str = "limited-memory",
         qpsol: str = "qrqp",
         horizon: int = 1,
+        dense_rollout: bool = True,
     ):
         check_common(eps_theta, lambdas, solver, n_grid)
         if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= 200):
@@ -92,6 +96,9 @@ class PhaseOptimiser:
         self.hessian = hessian
         self.qpsol = qpsol
         self.horizon = horizon
+        if not isinstance(dense_rollout, bool):
+            raise ConfigError("optimiser.dense_rollout", dense_rollout, "true or false")
+        self.dense_rollout = dense_rollout
 
     # ------------------------------------------------------------------ construction
     def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0) -> PhaseOptimiser:
@@ -116,7 +123,7 @@ class PhaseOptimiser:
         self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
         # a rollout calls F H times: its dense MX form keeps the objective a few matrix products per call
         # (the scalar SX form inlines K * D nodes per call); one step keeps the SX form, which is faster there
-        dense = self.horizon > 1
+        dense = self.horizon > 1 and self.dense_rollout
         self.dense_model_ = model if dense else None  # batched twins for the grids: _grid_function
         self.F_ = model.to_casadi(dense=True) if dense else model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
