@@ -317,3 +317,46 @@ def test_latent_with_a_sensory_state_scores_the_predicted_gyro():
         assert info["objective"] == pytest.approx(float(np.sum(w[:3] ** 2)), rel=1e-7)
     with pytest.raises(DataError, match="5\\*order"):
         opt.step(np.zeros(6), zs[0], 0.0)
+
+
+def test_phase_horizon_objective_of_an_ensemble_averages_the_members_rollouts():
+    """ensemble=3: F is the members' mean (its CasADi twin too), and the horizon objective is the mean of
+    each member's own rolled-out cost, not the cost of the mean's rollout."""
+    from hoapexp.regen.policies import ShiftedPhaseModel
+    from hoapexp.regen.synthetic import tilt_phase_runs
+
+    runs = tilt_phase_runs(n_runs=3, T=250, eps_theta=0.3, seed=2)
+    model = TimeDelayRBF(order=2, n_centres=30, seed=0, sensors=["gyro", "tilt"], ensemble=3).fit(runs)
+    members = model.member_models()
+    assert len(members) == 3 and len({id(m) for m in members}) == 3
+    g0, u0 = runs[0][0][5:7][::-1].ravel(), runs[0][1][5:7][::-1]
+    want = np.mean([m.predict(g0, u0) for m in members], axis=0)
+    np.testing.assert_allclose(model.predict(g0, u0), want, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(model.to_casadi()(g0, u0)).ravel(), want, atol=1e-10)
+    H, step, lam, shift = 4, 0.05, np.array([1.0, 2.0, 4.0]), 0.02
+    opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H)
+    opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
+    x, th = runs[1]
+    for t in (40, 120):
+        gh = np.concatenate([x[t], x[t - 1]])
+        thh = np.array([th[t - 1]]) + shift
+        cand = thh[0] + 0.2 * np.array([0.2, 0.9])
+        want = []
+        for c in cand:
+            costs = []
+            for m in members:
+                G, prev, total, cur = gh.copy(), th[t - 1], 0.0, c
+                for _ in range(H):
+                    w = m.predict(G, np.array([cur, prev]))
+                    total += float(lam @ (w[:3] * w[:3]))
+                    G = np.concatenate([w, G[:-5]])
+                    prev, cur = cur, cur + step
+                costs.append(total)
+            want.append(np.mean(costs))
+        np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10)
+        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
+        np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
+        theta, info = opt.step(gh, thh)
+        assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
+    with pytest.raises(ConfigError, match="sensorimotor.ensemble"):
+        TimeDelayRBF(ensemble=0).check_params()

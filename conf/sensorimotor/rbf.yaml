@@ -11,3 +11,6 @@ phase_steps: false
 # the sensory state F predicts: [gyro] (the papers), or also tilt (torso roll, pitch) and acc; see
 # hoapexp/regen/sensors.py. More than the gyro lets F be rolled out over an optimiser.horizon
 sensors: [gyro]
+# 1: one network; N > 1: N networks on bootstrap resamples, F their mean, a horizon objective averaging the
+# members' rollout costs (so that the optimiser cannot exploit one network's error)
+ensemble: 1

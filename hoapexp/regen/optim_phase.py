@@ -126,6 +126,11 @@ class PhaseOptimiser:
         dense = self.horizon > 1 and self.dense_rollout
         self.dense_model_ = model if dense else None  # batched twins for the grids: _grid_function
         self.F_ = model.to_casadi(dense=True) if dense else model.to_casadi()
+        # an ensemble's rollout objective: each member rolled out on its own, the costs averaged
+        members = model.member_models() if dense and hasattr(model, "member_models") else [model]
+        self.members_ = members if len(members) > 1 else None
+        if self.members_:
+            self.F_ = [m.to_casadi(dense=True) for m in members]
         self.n_past_ = max(1, self.order_ - 1)
         n_p = 2 + self.ns_ * self.order_ + self.n_past_
         sym = casadi.MX if dense else casadi.SX
@@ -161,6 +166,8 @@ class PhaseOptimiser:
         fed back as the newest gyro (a receding-horizon objective; still one variable). ``s`` may be a row
         of N values, with ``F`` a model function taking N columns: the result is then the (1, N) row."""
         F = F or self.F_
+        if isinstance(F, list):
+            return sum(self._gamma_expr(s, p, f) for f in F) / len(F)
         o, ns, n = self.order_, self.ns_, s.shape[1]
         theta = p[0] + self.eps_theta * s
         gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
@@ -185,7 +192,8 @@ class PhaseOptimiser:
         n = len(s_values)
         p = casadi.MX.sym("p", self.gamma_.size1_in(1))
         if self.dense_model_ is not None:  # one batched rollout of all n phases (matrix products)
-            F_n = self.dense_model_.to_casadi(dense=True, batch=n)
+            ms = self.members_ or [self.dense_model_]
+            F_n = [m.to_casadi(dense=True, batch=n) for m in ms]
             vals = self._gamma_expr(casadi.DM(s_values).T, p, F_n)
         else:
             vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))

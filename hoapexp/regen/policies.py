@@ -28,6 +28,10 @@ class ShiftedPhaseModel:
         self.sensors = tuple(getattr(model, "sensors", ("gyro",)))
         self.state_dim = int(getattr(model, "state_dim", 3))
 
+    def member_models(self) -> list:
+        ms = self.model.member_models() if hasattr(self.model, "member_models") else [self.model]
+        return [self] if len(ms) == 1 else [ShiftedPhaseModel(m, self.delta) for m in ms]
+
     def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
         F = self.model.to_casadi(dense=True, batch=batch) if dense else self.model.to_casadi()
         sym = casadi.MX if dense else casadi.SX

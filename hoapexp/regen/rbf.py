@@ -111,7 +111,9 @@ class TimeDelayRBF:
     order >= 2: also give the network the phase steps theta_t - theta_{t-1}, ... as inputs of their own,
     not only as the small difference of two neighbouring (cos, sin) points; beyond the papers),
     ``sensors`` (the channels of the sensory state, see :mod:`hoapexp.regen.sensors`; ``["gyro"]`` is the
-    papers' F).
+    papers' F), ``ensemble`` (1: one network; N > 1: N networks fitted on bootstrap resamples of the
+    samples, each with its own k-means seed; F is their mean, and a horizon objective averages the
+    members' rollout costs, see :meth:`member_models`).
     """
 
     def __init__(
@@ -124,7 +126,9 @@ class TimeDelayRBF:
         seed: int = 0,
         phase_steps: bool = False,
         sensors: Sequence[str] = ("gyro",),
+        ensemble: int = 1,
     ):
+        self.ensemble = ensemble
         self.phase_steps = phase_steps
         self.sensors = sensors
         self.order = order
@@ -153,6 +157,9 @@ class TimeDelayRBF:
         if not isinstance(self.phase_steps, bool | np.bool_):
             raise ConfigError("sensorimotor.phase_steps", self.phase_steps, "true or false")
         self.sensors = check_sensors(self.sensors)
+        if not (isinstance(self.ensemble, int | np.integer) and not isinstance(self.ensemble, bool)
+                and self.ensemble >= 1):
+            raise ConfigError("sensorimotor.ensemble", self.ensemble, "an integer >= 1 (1: one network)")
 
     @property
     def state_dim(self) -> int:
@@ -203,6 +210,21 @@ class TimeDelayRBF:
         """Fit on several separate runs, each ``(state (T, ns), u (T,) theta | (T, 3) z)``; returns self."""
         self._check_params()
         G, U, Y = make_histories(runs, self.order, self.input, self.state_dim)
+        if self.ensemble > 1:
+            # members on bootstrap resamples of the samples, each with its own k-means seed
+            rng = np.random.default_rng(self.seed)
+            self.members_ = []
+            for i in range(self.ensemble):
+                idx = rng.integers(0, len(G), size=len(G))
+                m = TimeDelayRBF(self.order, self.n_centres, self.width_scale, self.ridge, self.input,
+                                 self.seed + 1 + i, self.phase_steps, self.sensors)
+                self.members_.append(m._fit_arrays(G[idx], U[idx], Y[idx]))
+            self.n_features_in_ = self.members_[0].n_features_in_
+            self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
+            return self
+        return self._fit_arrays(G, U, Y)
+
+    def _fit_arrays(self, G: np.ndarray, U: np.ndarray, Y: np.ndarray) -> TimeDelayRBF:
         X = self._features(G, U)
         if len(X) < self.n_centres:
             raise DataError(
@@ -235,6 +257,8 @@ class TimeDelayRBF:
     def predict_batch(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
         """(N, ns*order) state histories and (N, u_dim) command histories (newest first) -> (N, ns)."""
         G, U = self._as_batch(gyro_hist, u_hist)
+        if getattr(self, "members_", None):
+            return np.mean([m.predict_batch(G, U) for m in self.members_], axis=0)
         Xs = (self._features(G, U) - self.mean_) / self.scale_
         return self._design(Xs) @ self.coef_.T + self.intercept_
 
@@ -249,8 +273,15 @@ class TimeDelayRBF:
         G, U, Y = make_histories(runs, self.order, self.input, self.state_dim)
         return np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
 
+    def member_models(self) -> list[TimeDelayRBF]:
+        """The ensemble's networks (``ensemble`` > 1), else [self]: a rollout objective rolls each out on
+        its own and averages the costs, so that the optimiser cannot exploit one network's error."""
+        return list(getattr(self, "members_", None) or [self])
+
     def casadi_expr(self, gyro_hist: casadi.SX | casadi.MX, u_hist: casadi.SX | casadi.MX):
         """F as a CasADi expression of column vectors gyro_hist (ns*order), u_hist (u_dim), newest first."""
+        if getattr(self, "members_", None):
+            return sum(m.casadi_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
         if self.input == "theta":
             parts = []
             for k in range(self.order):
@@ -274,6 +305,8 @@ class TimeDelayRBF:
         of K * D scalar nodes. Evaluating a long rollout of F (a horizon objective) is then an order of
         magnitude cheaper than through the scalar (SX) expression. The arguments may have N columns (N
         histories at once, one matrix product for all of them): the result is then (ns, N)."""
+        if getattr(self, "members_", None):
+            return sum(m.casadi_dense_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
         n = gyro_hist.shape[1]
 
         def col(v):  # a constant column repeated for the N histories
@@ -306,7 +339,7 @@ class TimeDelayRBF:
 
         For ``input="theta"`` u_hist holds the raw phases ``[theta_t, theta_{t-1}, ...]`` (cos/sin inside).
         """
-        if not hasattr(self, "coef_"):
+        if not (hasattr(self, "coef_") or getattr(self, "members_", None)):
             raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
         if batch != 1 and not dense:
             raise DataError("to_casadi", f"batch={batch} needs dense=True")
