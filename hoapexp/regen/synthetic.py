@@ -28,21 +28,30 @@ def phase_features(theta: np.ndarray, theta_prev: np.ndarray) -> np.ndarray:
     )
 
 
+_B = np.random.default_rng(1234).normal(scale=0.15, size=(3, 5))  # the phase systems are fixed; runs vary
+
+
+def _phase_system_runs(n_runs: int, T: int, eps_theta: float, noise: float, seed: int, dim: int, step
+                       ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Runs of ``x_{t+1} = step(x_t, drive_t, noise_t)`` (x of ``dim`` values from 0) driven by phases with
+    random steps in (0, eps_theta] from a random start; drive (3,) = B h(theta_t, theta_{t-1})."""
+    rng = np.random.default_rng(seed)
+    runs = []
+    for _ in range(n_runs):
+        theta = rng.uniform(0, 2 * np.pi) + np.cumsum(rng.uniform(1e-3, eps_theta, size=T))
+        drive = phase_features(theta, np.concatenate([[theta[0]], theta[:-1]])) @ _B.T
+        x = np.zeros((T, dim))
+        for t in range(T - 1):
+            x[t + 1] = step(x[t], drive[t], noise * rng.normal(size=3))
+        runs.append((x, theta))
+    return runs
+
+
 def phase_runs(
     n_runs: int = 4, T: int = 400, eps_theta: float = 0.3, noise: float = 0.005, seed: int = 0
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Runs ``[(gyro (T, 3), theta (T,)), ...]`` with random phase steps in (0, eps_theta]."""
-    rng = np.random.default_rng(seed)
-    B = np.random.default_rng(1234).normal(scale=0.15, size=(3, 5))  # the system is fixed; runs vary
-    runs = []
-    for _ in range(n_runs):
-        theta = rng.uniform(0, 2 * np.pi) + np.cumsum(rng.uniform(1e-3, eps_theta, size=T))
-        drive = phase_features(theta, np.concatenate([[theta[0]], theta[:-1]])) @ B.T
-        g = np.zeros((T, 3))
-        for t in range(T - 1):
-            g[t + 1] = _A @ g[t] + drive[t] + noise * rng.normal(size=3)
-        runs.append((g, theta))
-    return runs
+    return _phase_system_runs(n_runs, T, eps_theta, noise, seed, 3, lambda g, d, e: _A @ g + d + e)
 
 
 def latent_curve(seed: int = 0, hidden: int = 6) -> list:
@@ -106,18 +115,10 @@ def tilt_phase_runs(
     leans and rocks on its feet, ``tilt_{t+1} = tilt_t + 0.1 g_t[:2]``,
     ``g_{t+1} = 0.9 g_t - 0.3 [tanh(4 tilt_t), 0] + (1 + 0.5 tanh(5 tilt_x)) B h(theta_t, theta_{t-1})``;
     the state is ``[g (3), tilt (2)]``, the layout of ``sensors=[gyro, tilt]``."""
-    rng = np.random.default_rng(seed)
-    B = np.random.default_rng(1234).normal(scale=0.15, size=(3, 5))
-    runs = []
-    for _ in range(n_runs):
-        theta = rng.uniform(0, 2 * np.pi) + np.cumsum(rng.uniform(1e-3, eps_theta, size=T))
-        drive = phase_features(theta, np.concatenate([[theta[0]], theta[:-1]])) @ B.T
-        x = np.zeros((T, 5))
-        for t in range(T - 1):
-            g, tilt = x[t, :3], x[t, 3:]
-            pull = np.concatenate([0.3 * np.tanh(4.0 * tilt), [0.0]])
-            gain = 1 + 0.5 * np.tanh(5.0 * tilt[0])
-            x[t + 1, :3] = 0.9 * g - pull + gain * drive[t] + noise * rng.normal(size=3)
-            x[t + 1, 3:] = tilt + 0.1 * g[:2]
-        runs.append((x, theta))
-    return runs
+    def step(x, drive, e):
+        g, tilt = x[:3], x[3:]
+        pull = np.concatenate([0.3 * np.tanh(4.0 * tilt), [0.0]])
+        gain = 1 + 0.5 * np.tanh(5.0 * tilt[0])
+        return np.concatenate([0.9 * g - pull + gain * drive + e, tilt + 0.1 * g[:2]])
+
+    return _phase_system_runs(n_runs, T, eps_theta, noise, seed, 5, step)
