@@ -216,8 +216,9 @@ class TimeDelayRBF:
             self.members_ = []
             for i in range(self.ensemble):
                 idx = rng.integers(0, len(G), size=len(G))
-                m = TimeDelayRBF(self.order, self.n_centres, self.width_scale, self.ridge, self.input,
-                                 self.seed + 1 + i, self.phase_steps, self.sensors)
+                m = TimeDelayRBF(order=self.order, n_centres=self.n_centres, width_scale=self.width_scale,
+                                 ridge=self.ridge, input=self.input, seed=self.seed + 1 + i,
+                                 phase_steps=self.phase_steps, sensors=self.sensors)
                 self.members_.append(m._fit_arrays(G[idx], U[idx], Y[idx]))
             self.n_features_in_ = self.members_[0].n_features_in_
             self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
