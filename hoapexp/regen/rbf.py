@@ -85,8 +85,9 @@ def make_histories(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stack (history -> next gyro) samples from separate runs; delays never cross a run boundary.
 
-    Each run is ``(gyro (T, 3), u)`` with ``u`` (T,) theta or (T, 3) z; sample t of a run uses
-    ``gyro[t], ..., gyro[t-order+1]``, ``u[t], ..., u[t-order+1]`` and targets ``gyro[t+1]``.
+    Each run is ``(state (T, ns), u)`` (the gyro, ns = 3, unless the model senses more) with ``u`` (T,)
+    theta or (T, 3) z; sample t of a run uses ``state[t], ..., state[t-order+1]``,
+    ``u[t], ..., u[t-order+1]`` and targets ``state[t+1]``.
 
     Returns ``G`` (N, ns*order), ``U`` (N, order*w) with w = 1 (theta) or 3 (z), ``Y`` (N, ns), histories
     ordered newest first as in the module docstring (ns = 3 for the gyro alone).
