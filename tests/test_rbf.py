@@ -172,8 +172,10 @@ def test_tilt_from_quat_and_state_layout():
 
     np.testing.assert_allclose(tilt_from_quat(quat([1, 0, 0], 0.3)), [0.3, 0.0], atol=1e-12)
     np.testing.assert_allclose(tilt_from_quat(quat([0, 1, 0], -0.2)), [0.0, -0.2], atol=1e-12)
-    # yaw is not tilt
+    # yaw is not tilt, and the yaw channel is the heading
     np.testing.assert_allclose(tilt_from_quat(quat([0, 0, 1], 1.0)), [0.0, 0.0], atol=1e-12)
+    yawed = sensor_state(np.zeros(3), quat([0, 0, 1], -0.4), np.zeros(3), ["gyro", "tilt", "yaw"])
+    np.testing.assert_allclose(yawed, [0, 0, 0, 0, 0, -0.4], atol=1e-12)
     q = np.stack([quat([1, 0, 0], 0.1), quat([0, 1, 0], 0.2)])
     s = sensor_state(np.ones((2, 3)), q, 10 * np.ones((2, 3)), ["gyro", "acc", "tilt"])
     np.testing.assert_allclose(s, [[1, 1, 1, 1, 1, 1, 0.1, 0], [1, 1, 1, 1, 1, 1, 0, 0.2]], atol=1e-12)

@@ -7,7 +7,10 @@ does not tell how far the torso is tilted, only how fast it turns. ``sensorimoto
 - ``gyro`` (3): the IMU's angular rate, rad/s (always first; the objective Gamma is on it alone);
 - ``tilt`` (2): the torso's roll and pitch, rad (Z-Y-X Euler angles of the base orientation; on the robot
   the attitude estimate its IMU gives);
-- ``acc`` (3): the IMU's accelerometer, m/s^2, divided by 10 so that it is of the gyro's size.
+- ``acc`` (3): the IMU's accelerometer, m/s^2, divided by 10 so that it is of the gyro's size;
+- ``yaw`` (1): the torso's heading, rad in (-pi, pi] (Z-Y-X Euler angle), so that F sees where in its
+  left-right twist the torso is, which the yaw rate alone does not show. It wraps at +-pi: meant for
+  actions that turn less than half a turn in a run (the walk), not for turning on the spot.
 
 The state of one sample is the channels concatenated in that order (gyro, then the others as listed).
 """
@@ -21,7 +24,7 @@ import numpy as np
 from hoapexp.errors import ConfigError
 
 #: channel -> number of values
-WIDTHS = {"gyro": 3, "tilt": 2, "acc": 3}
+WIDTHS = {"gyro": 3, "tilt": 2, "acc": 3, "yaw": 1}
 ACC_SCALE = 0.1
 
 
@@ -48,13 +51,19 @@ def tilt_from_quat(quat: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch], axis=-1)
 
 
+def yaw_from_quat(quat: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternions w x y z -> (..., 1) heading (rad)."""
+    w, x, y, z = np.moveaxis(np.asarray(quat, float), -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))[..., None]
+
+
 def sensor_state(
     gyro: np.ndarray, base_quat: np.ndarray, acc: np.ndarray, sensors: Sequence[str]
 ) -> np.ndarray:
     """The state (..., state_dim) from gyro (..., 3), base_quat (..., 4) w x y z and acc (..., 3): works for
     one observation or a whole recording's arrays alike."""
     parts = {"gyro": lambda: np.asarray(gyro, float), "tilt": lambda: tilt_from_quat(base_quat),
-             "acc": lambda: ACC_SCALE * np.asarray(acc, float)}
+             "acc": lambda: ACC_SCALE * np.asarray(acc, float), "yaw": lambda: yaw_from_quat(base_quat)}
     return np.concatenate([parts[s]() for s in sensors], axis=-1)
 
 
