@@ -1,7 +1,8 @@
 # @package _global_
 # walk_opt beyond the papers: F predicts a sensory state (the gyro, the torso's roll and pitch and its
-# heading) instead of the gyro alone, the phase optimiser sums Gamma over F rolled out 10 control steps, and the faster gaits'
-# interval may slow the gait (regen.speedup_floor). Measured against walk_opt in the notes of issue 5.
+# heading) instead of the gyro alone, the phase optimiser sums Gamma over F rolled out 10 control steps,
+# and the faster gaits' interval may slow the gait (regen.speedup_floor). Measured against walk_opt in the
+# notes of issue 5.
 #   python -m hoapexp +experiment=walk_opt_state hydra.run.dir=DIR
 #   python benchmarks/bench_walk_opt.py --run DIR
 defaults:
