@@ -1,6 +1,6 @@
 # @package _global_
-# walk_opt beyond the papers: F predicts a sensory state (the gyro, the torso's roll and pitch and its
-# heading) instead of the gyro alone, the phase optimiser sums Gamma over F rolled out 10 control steps,
+# walk_opt beyond the papers: F predicts a sensory state (the gyro and the torso's roll and pitch) instead
+# of the gyro alone, the phase optimiser sums Gamma over F rolled out 10 control steps,
 # and the faster gaits' interval may slow the gait (regen.speedup_floor). Measured against walk_opt in the
 # notes of issue 5.
 #   python -m hoapexp +experiment=walk_opt_state hydra.run.dir=DIR
@@ -10,8 +10,9 @@ defaults:
   - _self_
 
 sensorimotor:
-  # [gyro, tilt] alone: yaw ratio 0.83 (seed 0) and 0.91 (seed 1); with the heading 0.78 and 0.79
-  sensors: [gyro, tilt, yaw]
+  # sensors=[gyro,tilt,yaw] (the heading too) lowered the yaw ratio (0.78 and 0.79 for seeds 0 and 1,
+  # against 0.83 and 0.91), but then latent3d fell (seed 0) and neither seed walked at 3x
+  sensors: [gyro, tilt]
   order: 3
   n_centres: 150
 # with an exact predictor (benchmarks/bench_lookahead.py) horizon 1 falls and horizon 10 lowers all three
