@@ -124,13 +124,15 @@ class PhaseOptimiser:
         # a rollout calls F H times: its dense MX form keeps the objective a few matrix products per call
         # (the scalar SX form inlines K * D nodes per call); one step keeps the SX form, which is faster there
         dense = self.horizon > 1 and self.dense_rollout
-        self.dense_model_ = model if dense else None  # batched twins for the grids: _grid_function
-        self.F_ = model.to_casadi(dense=True) if dense else model.to_casadi()
-        # an ensemble's rollout objective: each member rolled out on its own, the costs averaged
-        members = model.member_models() if dense and hasattr(model, "member_models") else [model]
-        self.members_ = members if len(members) > 1 else None
-        if self.members_:
-            self.F_ = [m.to_casadi(dense=True) for m in members]
+        # the models rolled out in the dense form (None: the SX form): an ensemble's members each on its
+        # own, the costs averaged; _grid_function builds their batched twins
+        self.rollout_models_ = None
+        if dense:
+            self.rollout_models_ = model.member_models() if hasattr(model, "member_models") else [model]
+            fs = [m.to_casadi(dense=True) for m in self.rollout_models_]
+            self.F_ = fs if len(fs) > 1 else fs[0]
+        else:
+            self.F_ = model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
         n_p = 2 + self.ns_ * self.order_ + self.n_past_
         sym = casadi.MX if dense else casadi.SX
@@ -191,9 +193,8 @@ class PhaseOptimiser:
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
         p = casadi.MX.sym("p", self.gamma_.size1_in(1))
-        if self.dense_model_ is not None:  # one batched rollout of all n phases (matrix products)
-            ms = self.members_ or [self.dense_model_]
-            F_n = [m.to_casadi(dense=True, batch=n) for m in ms]
+        if self.rollout_models_ is not None:  # one batched rollout of all n phases (matrix products)
+            F_n = [m.to_casadi(dense=True, batch=n) for m in self.rollout_models_]
             vals = self._gamma_expr(casadi.DM(s_values).T, p, F_n)
         else:
             vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
