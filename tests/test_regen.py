@@ -285,22 +285,29 @@ def test_missing_models(tmp_path):
         run(_cfg(tmp_path / "empty"), tmp_path / "m")
 
 
-def test_bad_regen_keys(seg_run, tmp_path):
+# (override, the key its error names): each stops with a ConfigError before any work
+BAD_REGEN = [
+    ("regen.optimisers=[phase,bogus]", "regen.optimisers"),
+    ("+regen.latent.bogus=1", "regen.latent.bogus"),
+    ("+regen.wrong=1", "regen.wrong"),
+    ("regen.speedup_iterations=0", "regen.speedup_iterations"),
+    # above phase_floor (0.8), negative, not a number
+    ("regen.speedup_floor=0.9", "regen.speedup_floor"),
+    ("regen.speedup_floor=-0.1", "regen.speedup_floor"),
+    ("regen.speedup_floor=true", "regen.speedup_floor"),
+    ("sensorimotor.sensors=[tilt]", "sensorimotor.sensors"),
+    ("+regen.retime.bogus=1", "regen.retime.bogus"),
+    ("regen.retime.period_tol=2", "regen.retime"),
+    ("regen.rate_cost=-1", "regen.rate_cost"),
+]
+
+
+@pytest.mark.parametrize("override,key", BAD_REGEN)
+def test_bad_regen_values(seg_run, tmp_path, override, key):
     from hoapexp.app import run
 
-    with pytest.raises(ConfigError, match="regen.optimisers"):
-        run(_cfg(seg_run[0], "regen.optimisers=[phase,bogus]"), tmp_path / "k")
-    with pytest.raises(ConfigError, match="regen.latent.bogus"):
-        run(_cfg(seg_run[0], "+regen.latent.bogus=1"), tmp_path / "k")
-    with pytest.raises(ConfigError, match="regen.wrong"):
-        run(_cfg(seg_run[0], "+regen.wrong=1"), tmp_path / "k")
-    with pytest.raises(ConfigError, match="regen.speedup_iterations"):
-        run(_cfg(seg_run[0], "regen.speedup_iterations=0"), tmp_path / "k")
-    for bad in ("0.9", "-0.1", "true"):  # above phase_floor (0.8), negative, not a number
-        with pytest.raises(ConfigError, match="regen.speedup_floor"):
-            run(_cfg(seg_run[0], f"regen.speedup_floor={bad}"), tmp_path / "k")
-    with pytest.raises(ConfigError, match="sensorimotor.sensors"):
-        run(_cfg(seg_run[0], "sensorimotor.sensors=[tilt]"), tmp_path / "k")
+    with pytest.raises(ConfigError, match=key):
+        run(_cfg(seg_run[0], override), tmp_path / "k")
 
 
 def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_path):
@@ -389,17 +396,6 @@ def test_rate_phase_optimiser():
     assert info["objective"] <= f_dense + 1e-9
     with pytest.raises(ConfigError, match="rate_cost"):
         RatePhaseOptimiser(lambda_rate=-1.0)
-
-
-def test_bad_retime_and_rate_keys(seg_run, tmp_path):
-    from hoapexp.app import run
-
-    with pytest.raises(ConfigError, match="regen.retime.bogus"):
-        run(_cfg(seg_run[0], "+regen.retime.bogus=1"), tmp_path / "r")
-    with pytest.raises(ConfigError, match="regen.retime"):
-        run(_cfg(seg_run[0], "regen.retime.period_tol=2"), tmp_path / "r")
-    with pytest.raises(ConfigError, match="regen.rate_cost"):
-        run(_cfg(seg_run[0], "regen.rate_cost=-1"), tmp_path / "r")
 
 
 def test_simulator_lookahead_predicts_what_the_run_records(replay):
