@@ -145,7 +145,10 @@ def rollout_check(F, pairs: list, H: int) -> str:
 
 def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     """F's ranking of the lookahead's candidates against the exact one, on a plain replay."""
+    import inspect
+
     import numpy as np
+    from hydra.utils import get_class
     from omegaconf import OmegaConf
     from scipy.stats import spearmanr
 
@@ -156,10 +159,12 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     from hoapexp.regen.optim_phase import PhaseOptimiser
 
     cfg = OmegaConf.load(run_dir / ".hydra" / "config.yaml")
+    # the keys of the folder's F, and the parameters of its class (a folder made before an option existed)
+    known = set(cfg.sensorimotor) | set(inspect.signature(get_class(cfg.sensorimotor._target_)).parameters)
     for kv in a.model:
         key, sep, value = kv.partition("=")
-        if not sep or key not in cfg.sensorimotor:
-            keys = ", ".join(cfg.sensorimotor)
+        if not sep or key not in known or key == "_target_":
+            keys = ", ".join(sorted(known))
             sys.exit(f"error: --model {kv!r}: expected KEY=VALUE with KEY one of {keys}")
         cfg.sensorimotor[key] = OmegaConf.create(f"v: {value}").v  # YAML: 3, 1e-6, [gyro, tilt]
     files = sorted(run_dir.glob("runs/*.npz"))

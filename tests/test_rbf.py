@@ -21,17 +21,22 @@ def phase_model(phase_data):
 
 
 @pytest.mark.parametrize(
-    "order,input,steps",
-    [(1, "theta", False), (2, "theta", False), (3, "theta", False), (2, "z", False), (3, "theta", True)],
+    "order,input,steps,form",
+    [(1, "theta", False, "rbf"), (2, "theta", False, "rbf"), (3, "theta", False, "rbf"),
+     (2, "z", False, "rbf"), (3, "theta", True, "rbf"), (1, "theta", False, "rbf_arx"),
+     (3, "theta", False, "rbf_arx"), (2, "z", False, "rbf_arx")],
 )
-def test_to_casadi_equals_predict(order, input, steps):
+def test_to_casadi_equals_predict(order, input, steps, form):
     rng = np.random.default_rng(order)
     if input == "theta":
         runs = phase_runs(n_runs=2, T=150, seed=order)
     else:
         runs, _ = latent_runs(latent_curve(0), n_runs=2, T=150, seed=order)
-    m = TimeDelayRBF(order=order, n_centres=20, input=input, seed=1, phase_steps=steps).fit(runs)
-    n_u = 2 * order + (order - 1) * steps if input == "theta" else 3 * order
+    m = TimeDelayRBF(order=order, n_centres=20, input=input, seed=1, phase_steps=steps, form=form).fit(runs)
+    if form == "rbf":
+        n_u = 2 * order + (order - 1) * steps if input == "theta" else 3 * order
+    else:  # the scheduling input (cos, sin | z_t) and the command steps
+        n_u = 2 + (order - 1) if input == "theta" else 3 + 3 * (order - 1)
     assert m.n_features_in_ == 3 * order + n_u
     F = m.to_casadi()
     assert F.name_in() == ["gyro_hist", "u_hist"] and F.size1_in(0) == 3 * order
@@ -79,6 +84,26 @@ def test_phase_steps_input_helps_where_the_rate_matters():
     assert np.all(steps < plain), (steps, plain)
 
 
+def test_rbf_arx_follows_a_rate_with_a_phase_dependent_gain():
+    """On a body whose rate follows the phase rate with a phase-dependent gain (a position-servoed walker,
+    ``synthetic.servo_phase_runs``), the RBF-ARX form rolls out 10 steps far better than the plain network,
+    with or without the phase steps as inputs, and with fewer units."""
+    from hoapexp.regen.synthetic import servo_phase_runs
+
+    runs = servo_phase_runs(n_runs=5, T=400, seed=3)
+    held = runs[4:]
+    plain = TimeDelayRBF(order=2, n_centres=60, seed=0).fit(runs[:4])
+    steps = TimeDelayRBF(order=2, n_centres=60, seed=0, phase_steps=True).fit(runs[:4])
+    arx = TimeDelayRBF(order=2, n_centres=16, seed=0, form="rbf_arx").fit(runs[:4])
+    e_plain, e_steps, e_arx = (_rollout_error(m, held, 10, 3) for m in (plain, steps, arx))
+    assert e_arx < 0.25 * e_steps < 0.25 * e_plain, (e_arx, e_steps, e_plain)
+    assert np.all(arx.one_step_error(held) < 0.02 * held[0][0].std(axis=0))
+    # an ensemble's members have the form too
+    ens = TimeDelayRBF(order=2, n_centres=16, seed=0, form="rbf_arx", ensemble=2).fit(runs[:4])
+    assert [m.form for m in ens.member_models()] == ["rbf_arx"] * 2
+    assert _rollout_error(ens, held, 10, 3) < 0.25 * e_steps
+
+
 def test_theta_is_continuous_across_two_pi(phase_model):
     g = np.linspace(-0.5, 0.5, 6)
     th = np.array([0.3, 0.1])
@@ -101,6 +126,10 @@ def test_bad_input_raises():
     g = np.zeros((50, 3))
     with pytest.raises(ConfigError):
         TimeDelayRBF(input="phase").fit([(g, np.zeros(50))])
+    with pytest.raises(ConfigError, match="sensorimotor.form"):
+        TimeDelayRBF(form="arx").fit([(g, np.zeros(50))])
+    with pytest.raises(DataError):
+        TimeDelayRBF(n_centres=100, form="rbf_arx").fit([(g, np.zeros(50))])
     with pytest.raises(DataError):
         TimeDelayRBF(n_centres=5).fit([(g, np.zeros((50, 2)))])
     with pytest.raises(DataError):

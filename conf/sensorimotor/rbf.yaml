@@ -14,3 +14,7 @@ sensors: [gyro]
 # 1: one network; N > 1: N networks on bootstrap resamples, F their mean, a horizon objective averaging the
 # members' rollout costs (so that the optimiser cannot exploit one network's error)
 ensemble: 1
+# rbf: the papers' network over the whole input; rbf_arx: units on the newest phase (or latent point), each
+# an affine function of the state history and the phase steps (an RBF-ARX model; beyond the papers, see
+# hoapexp/regen/rbf.py): its rollouts follow a change of rate far better
+form: rbf

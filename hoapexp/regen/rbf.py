@@ -23,6 +23,19 @@ its gyro part. ``one_step_error`` and ``train_rms_`` report the gyro part.
 The network: inputs are standardised, ``phi_k = exp(-||x_s - c_k||^2 / (2 sigma_k^2))`` with centres
 ``c_k`` from k-means and ``sigma_k = width_scale *`` (distance from ``c_k`` to its nearest other centre),
 then ``gyro_{t+1} = W_rbf phi + W_lin x_s + b`` with the weights from ridge least squares.
+
+``form="rbf_arx"`` (beyond the papers) is the RBF-ARX form of a time-delay RBF model (Peng, Ozaki et al.:
+an ARX model whose coefficients are RBF networks of a scheduling variable). The units sit on the newest
+command only, ``s = (cos theta_t, sin theta_t)`` (or the standardised ``z_t``), and each unit's output is an
+affine function of the standardised regressors ``r`` = the state history and the command steps
+``u_t - u_{t-1}, ...``::
+
+    state_{t+1} = sum_k phi_k(s) (a_k + B_k r) + W_lin r + b
+
+The plain form sees the phase rate only as the small difference of two neighbouring (cos, sin) points, next
+to inputs that span the whole circle, so its units resolve the phase well and the rate poorly; here the rate
+enters linearly with phase-dependent gains, which is how a position-servoed robot's body rate follows its
+joint rates. Centres (k-means on s), widths and weights are fitted as above. ``n_centres`` counts the units.
 """
 
 from __future__ import annotations
@@ -39,6 +52,7 @@ from hoapexp.errors import ConfigError, DataError
 from hoapexp.regen.sensors import check_sensors, state_dim
 
 _INPUTS = ("theta", "z")
+_FORMS = ("rbf", "rbf_arx")
 
 
 def u_width(input: str) -> int:
@@ -114,7 +128,9 @@ class TimeDelayRBF:
     ``sensors`` (the channels of the sensory state, see :mod:`hoapexp.regen.sensors`; ``["gyro"]`` is the
     papers' F), ``ensemble`` (1: one network; N > 1: N networks fitted on bootstrap resamples of the
     samples, each with its own k-means seed; F is their mean, and a horizon objective averages the
-    members' rollout costs, see :meth:`member_models`).
+    members' rollout costs, see :meth:`member_models`), ``form`` ("rbf": the papers' network over the
+    whole input; "rbf_arx": units on the newest command, each an affine function of the state history and
+    the command steps, see the module docstring).
     """
 
     def __init__(
@@ -128,7 +144,9 @@ class TimeDelayRBF:
         phase_steps: bool = False,
         sensors: Sequence[str] = ("gyro",),
         ensemble: int = 1,
+        form: str = "rbf",
     ):
+        self.form = form
         self.ensemble = ensemble
         self.phase_steps = phase_steps
         self.sensors = sensors
@@ -147,6 +165,8 @@ class TimeDelayRBF:
     def _check_params(self) -> None:
         if self.input not in _INPUTS:
             raise ConfigError("sensorimotor.input", self.input, "one of 'theta', 'z'")
+        if self.form not in _FORMS:
+            raise ConfigError("sensorimotor.form", self.form, "one of 'rbf' (the papers'), 'rbf_arx'")
         if not (isinstance(self.order, int | np.integer) and self.order >= 1):
             raise ConfigError("sensorimotor.order", self.order, "an integer >= 1")
         if not (isinstance(self.n_centres, int | np.integer) and self.n_centres >= 1):
@@ -219,7 +239,7 @@ class TimeDelayRBF:
                 idx = rng.integers(0, len(G), size=len(G))
                 m = TimeDelayRBF(order=self.order, n_centres=self.n_centres, width_scale=self.width_scale,
                                  ridge=self.ridge, input=self.input, seed=self.seed + 1 + i,
-                                 phase_steps=self.phase_steps, sensors=self.sensors)
+                                 phase_steps=self.phase_steps, sensors=self.sensors, form=self.form)
                 self.members_.append(m._fit_arrays(G[idx], U[idx], Y[idx]))
             self.n_features_in_ = self.members_[0].n_features_in_
             self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
@@ -227,6 +247,8 @@ class TimeDelayRBF:
         return self._fit_arrays(G, U, Y)
 
     def _fit_arrays(self, G: np.ndarray, U: np.ndarray, Y: np.ndarray) -> TimeDelayRBF:
+        if self.form == "rbf_arx":
+            return self._fit_arx(G, U, Y)
         X = self._features(G, U)
         if len(X) < self.n_centres:
             raise DataError(
@@ -240,15 +262,7 @@ class TimeDelayRBF:
         Xs = (X - self.mean_) / self.scale_
         km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self.seed).fit(Xs)
         self.centres_ = km.cluster_centers_
-        if self.n_centres > 1:
-            d = cdist(self.centres_, self.centres_)
-            np.fill_diagonal(d, np.inf)
-            nn = d.min(axis=1)
-            # duplicate centres (few distinct samples) would give zero width: floor at a tenth of the median
-            nn = np.maximum(nn, max(0.1 * float(np.median(nn)), 1e-6))
-        else:
-            nn = np.ones(1)
-        self.widths_ = self.width_scale * nn
+        self.widths_ = self._widths(self.centres_)
         reg = Ridge(alpha=self.ridge, fit_intercept=True).fit(self._design(Xs), Y)
         self.coef_ = np.asarray(reg.coef_)  # (3, K + D)
         self.intercept_ = np.asarray(reg.intercept_)  # (3,)
@@ -256,11 +270,95 @@ class TimeDelayRBF:
         self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
         return self
 
+    def _widths(self, C: np.ndarray) -> np.ndarray:
+        """``width_scale`` x each centre's distance to its nearest other centre."""
+        if len(C) > 1:
+            d = cdist(C, C)
+            np.fill_diagonal(d, np.inf)
+            nn = d.min(axis=1)
+            # duplicate centres (few distinct samples) would give zero width: floor at a tenth of the median
+            nn = np.maximum(nn, max(0.1 * float(np.median(nn)), 1e-6))
+        else:
+            nn = np.ones(1)
+        return self.width_scale * nn
+
+    # ------------------------------------------------------------------ the RBF-ARX form
+    def _arx_parts(self, G: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The scheduling input S (N, 2 | 3) and the raw regressors R (N, ns*order + steps)."""
+        w = u_width(self.input)
+        steps = U[:, : -w] - U[:, w:]  # u_t - u_{t-1}, u_{t-1} - u_{t-2}, ... (empty for order 1)
+        S = np.stack([np.cos(U[:, 0]), np.sin(U[:, 0])], axis=1) if self.input == "theta" else U[:, :3]
+        return S, np.concatenate([G, steps], axis=1)
+
+    def _arx_design(self, S: np.ndarray, R: np.ndarray) -> np.ndarray:
+        Ss = (S - self.s_mean_) / self.s_scale_
+        phi = np.exp(-0.5 * cdist(Ss, self.centres_, "sqeuclidean") / self.widths_[None, :] ** 2)
+        Rs = (R - self.mean_) / self.scale_
+        R1 = np.concatenate([np.ones((len(R), 1)), Rs], axis=1)
+        local = (phi[:, :, None] * R1[:, None, :]).reshape(len(R), -1)  # unit k's block: phi_k [1, r]
+        return np.concatenate([local, Rs], axis=1)
+
+    def _fit_arx(self, G: np.ndarray, U: np.ndarray, Y: np.ndarray) -> TimeDelayRBF:
+        if len(G) < self.n_centres:
+            raise DataError(
+                "sensorimotor runs",
+                f"give {len(G)} samples, fewer than n_centres={self.n_centres}",
+                "record more or lower sensorimotor.n_centres",
+            )
+        S, R = self._arx_parts(G, U)
+        if self.input == "theta":  # already on the unit circle
+            self.s_mean_, self.s_scale_ = np.zeros(2), np.ones(2)
+        else:
+            self.s_mean_ = S.mean(axis=0)
+            self.s_scale_ = np.where(S.std(axis=0) > 1e-12, S.std(axis=0), 1.0)
+        self.mean_ = R.mean(axis=0)
+        self.scale_ = np.where(R.std(axis=0) > 1e-12, R.std(axis=0), 1.0)
+        Ss = (S - self.s_mean_) / self.s_scale_
+        km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self.seed).fit(Ss)
+        self.centres_ = km.cluster_centers_
+        self.widths_ = self._widths(self.centres_)
+        reg = Ridge(alpha=self.ridge, fit_intercept=True).fit(self._arx_design(S, R), Y)
+        self.coef_ = np.asarray(reg.coef_)  # (ns, K (1 + R) + R)
+        self.intercept_ = np.asarray(reg.intercept_)
+        self.n_features_in_ = S.shape[1] + R.shape[1]
+        self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
+        return self
+
+    def _arx_casadi(self, gyro_hist, u_hist):
+        """The RBF-ARX form on N histories as columns, from matrix products (SX or MX): (ns, N)."""
+        n = gyro_hist.shape[1]
+
+        def col(v):
+            return casadi.repmat(casadi.DM(v), 1, n)
+
+        w = u_width(self.input)
+        if self.input == "theta":
+            S = casadi.vertcat(casadi.cos(u_hist[0, :]), casadi.sin(u_hist[0, :]))
+        else:
+            S = u_hist[0:3, :]
+        rows = [u_hist[i, :] - u_hist[i + w, :] for i in range(self.u_dim - w)]
+        R = casadi.vertcat(gyro_hist, *rows)
+        Ss = (S - col(self.s_mean_)) / col(self.s_scale_)
+        Rs = (R - col(self.mean_)) / col(self.scale_)
+        C = self.centres_
+        k, ns, nr = C.shape[0], self.coef_.shape[0], Rs.shape[0]
+        d2 = (casadi.repmat(casadi.sum1(Ss**2), k, 1) - 2 * casadi.mtimes(casadi.DM(C), Ss)
+              + col(np.sum(C**2, axis=1)))
+        phi = casadi.exp(-0.5 * d2 / col(self.widths_**2))  # (K, N)
+        W = self.coef_
+        M = W[:, : k * (nr + 1)].reshape(ns * k, nr + 1)  # row i*K + k: output i's gains of unit k
+        P = casadi.mtimes(casadi.DM(M), casadi.vertcat(casadi.DM.ones(1, n), Rs))  # (ns K, N)
+        summ = np.kron(np.eye(ns), np.ones((1, k)))  # sums each output's K units
+        local = casadi.mtimes(casadi.DM(summ), casadi.repmat(phi, ns, 1) * P)
+        return local + casadi.mtimes(casadi.DM(W[:, k * (nr + 1):]), Rs) + col(self.intercept_)
+
     def predict_batch(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
         """(N, ns*order) state histories and (N, u_dim) command histories (newest first) -> (N, ns)."""
         G, U = self._as_batch(gyro_hist, u_hist)
         if getattr(self, "members_", None):
             return np.mean([m.predict_batch(G, U) for m in self.members_], axis=0)
+        if self.form == "rbf_arx":
+            return self._arx_design(*self._arx_parts(G, U)) @ self.coef_.T + self.intercept_
         Xs = (self._features(G, U) - self.mean_) / self.scale_
         return self._design(Xs) @ self.coef_.T + self.intercept_
 
@@ -284,6 +382,8 @@ class TimeDelayRBF:
         """F as a CasADi expression of column vectors gyro_hist (ns*order), u_hist (u_dim), newest first."""
         if getattr(self, "members_", None):
             return sum(m.casadi_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
+        if self.form == "rbf_arx":
+            return self._arx_casadi(gyro_hist, u_hist)
         if self.input == "theta":
             parts = []
             for k in range(self.order):
@@ -309,6 +409,8 @@ class TimeDelayRBF:
         histories at once, one matrix product for all of them): the result is then (ns, N)."""
         if getattr(self, "members_", None):
             return sum(m.casadi_dense_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
+        if self.form == "rbf_arx":
+            return self._arx_casadi(gyro_hist, u_hist)
         n = gyro_hist.shape[1]
 
         def col(v):  # a constant column repeated for the N histories

@@ -8,6 +8,8 @@ second-order time-delay model is exactly right for them:
 - latent: ``g_{t+1} = A g_t + B tanh(C z_t + d) + E (z_t - z_{t-1}) + noise`` with z wandering inside a
   tube around a random closed curve (a random CNLPCA-style decoder).
 
+- servo: the body rate follows the phase rate with a phase-dependent gain (``servo_phase_runs``).
+
 Each generator returns what the model is fitted on (a list of runs) with the ground truth it came from.
 """
 
@@ -31,15 +33,20 @@ def phase_features(theta: np.ndarray, theta_prev: np.ndarray) -> np.ndarray:
 _B = np.random.default_rng(1234).normal(scale=0.15, size=(3, 5))  # the phase systems are fixed; runs vary
 
 
-def _phase_system_runs(n_runs: int, T: int, eps_theta: float, noise: float, seed: int, dim: int, step
-                       ) -> list[tuple[np.ndarray, np.ndarray]]:
+def _b_drive(theta: np.ndarray, theta_prev: np.ndarray) -> np.ndarray:
+    return phase_features(theta, theta_prev) @ _B.T
+
+
+def _phase_system_runs(n_runs: int, T: int, eps_theta: float, noise: float, seed: int, dim: int, step,
+                       drive_of=_b_drive) -> list[tuple[np.ndarray, np.ndarray]]:
     """Runs of ``x_{t+1} = step(x_t, drive_t, noise_t)`` (x of ``dim`` values from 0) driven by phases with
-    random steps in (0, eps_theta] from a random start; drive (3,) = B h(theta_t, theta_{t-1})."""
+    random steps in (0, eps_theta] from a random start; drive (3,) = ``drive_of(theta_t, theta_{t-1})``,
+    by default B h(theta_t, theta_{t-1})."""
     rng = np.random.default_rng(seed)
     runs = []
     for _ in range(n_runs):
         theta = rng.uniform(0, 2 * np.pi) + np.cumsum(rng.uniform(1e-3, eps_theta, size=T))
-        drive = phase_features(theta, np.concatenate([[theta[0]], theta[:-1]])) @ _B.T
+        drive = drive_of(theta, np.concatenate([[theta[0]], theta[:-1]]))
         x = np.zeros((T, dim))
         for t in range(T - 1):
             x[t + 1] = step(x[t], drive[t], noise * rng.normal(size=3))
@@ -122,3 +129,22 @@ def tilt_phase_runs(
         return np.concatenate([0.9 * g - pull + gain * drive + e, tilt + 0.1 * g[:2]])
 
     return _phase_system_runs(n_runs, T, eps_theta, noise, seed, 5, step)
+
+
+_J = np.random.default_rng(99).normal(scale=0.5, size=(3, 5))
+
+
+def servo_phase_runs(
+    n_runs: int = 4, T: int = 400, eps_theta: float = 0.3, noise: float = 0.005, seed: int = 0
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Runs ``[(gyro (T, 3), theta (T,)), ...]`` of a position-servoed body: its rate lags the joints' and
+    follows their rate with a phase-dependent gain, ``g_{t+1} = 0.7 g_t + 0.3 J(theta_t) (theta_t -
+    theta_{t-1}) / (eps_theta / 2)`` with J(theta) (3,) from the first two harmonics of theta (a walker's
+    body turns as fast as its legs swing, more at some phases than at others)."""
+    def drive_of(theta, theta_prev):
+        h = np.stack([np.ones_like(theta), np.cos(theta), np.sin(theta), np.cos(2 * theta),
+                      np.sin(2 * theta)], axis=1)
+        return 0.3 * (h @ _J.T) * ((theta - theta_prev) / (eps_theta / 2))[:, None]
+
+    return _phase_system_runs(n_runs, T, eps_theta, noise, seed, 3, lambda g, d, e: 0.7 * g + d + e,
+                              drive_of)
