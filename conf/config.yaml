@@ -86,6 +86,11 @@ regen:
   # phase optimiser only: Gamma + rate_cost * (step / nominal step - 1)^2, a pull towards the action's own
   # phase rate (0: the papers' objective); see hoapexp/regen/rate_cost.py
   rate_cost: 0.0
+  # phase optimiser only: Gamma + lag_cost * (lag / (lag_steps x nominal step))^2, lag = the plain replay's
+  # phase minus theta_t: the optimiser may slow where the predicted gyro is high if it catches up where it
+  # is low, so the walk keeps its distance (0: the papers' objective); see hoapexp/regen/rate_cost.py
+  lag_cost: 0.0
+  lag_steps: 10.0
   # replay the action's curve re-timed (phase uniform in time) and refitted on its steady cycles, at their
   # phase rate; enabled false: the CNLPCA curve as segmented, at the mean rate of its whole segments
   retime:

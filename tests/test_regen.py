@@ -299,6 +299,9 @@ BAD_REGEN = [
     ("+regen.retime.bogus=1", "regen.retime.bogus"),
     ("regen.retime.period_tol=2", "regen.retime"),
     ("regen.rate_cost=-1", "regen.rate_cost"),
+    ("regen.lag_cost=-1", "regen.lag_cost"),
+    ("regen.lag_steps=0", "regen.lag_steps"),
+    ("sensorimotor.form=arx", "sensorimotor.form"),
 ]
 
 
@@ -396,6 +399,40 @@ def test_rate_phase_optimiser():
     assert info["objective"] <= f_dense + 1e-9
     with pytest.raises(ConfigError, match="rate_cost"):
         RatePhaseOptimiser(lambda_rate=-1.0)
+
+
+def test_lag_cost_pulls_towards_the_replays_schedule():
+    """lambda_lag ((theta_ref - theta_t) / lag_scale)^2 is added to Gamma at every phase (grid, NLP and dense
+    search alike), a heavy one makes the policy follow the plain replay's phases theta0 + (k+1) step, and
+    the reference is the step's ``extra``."""
+    from hoapexp.errors import DataError
+    from hoapexp.regen.optim_phase import PhaseOptimiser
+    from hoapexp.regen.policies import PhasePolicy
+    from hoapexp.regen.rate_cost import RatePhaseOptimiser
+    from hoapexp.regen.rbf import TimeDelayRBF
+    from hoapexp.regen.synthetic import phase_runs
+
+    F = TimeDelayRBF(order=2, n_centres=12, seed=0).fit(phase_runs(n_runs=2, T=200, seed=0))
+    base = PhaseOptimiser(eps_theta=0.1, dense_grid=400).setup(F)
+    lag = RatePhaseOptimiser.like(base, step_nominal=0.05, lambda_lag=0.3, lag_scale=0.2).setup(F)
+    assert lag.n_extra == 1 and base.n_extra == 0
+    g = np.random.default_rng(1).normal(scale=0.2, size=6)
+    th = 1.0 + np.linspace(0.001, 0.1, 7)
+    want = base.objective(g, [1.0], th) + 0.3 * ((1.04 - th) / 0.2) ** 2
+    np.testing.assert_allclose(lag.objective(g, [1.0], th, extra=[1.04]), want, rtol=1e-12, atol=1e-14)
+    theta, info = lag.step(g, [1.0], extra=[1.04])
+    assert info["objective"] <= lag.dense_search(g, [1.0], extra=[1.04])[1] + 1e-9
+    with pytest.raises(DataError, match="extra"):
+        lag.step(g, [1.0])
+    # a heavy lag cost: the policy's phases are the plain replay's (the reference stays in the interval)
+    heavy = RatePhaseOptimiser.like(base, step_nominal=0.05, lambda_lag=1e4, lag_scale=0.05).setup(F)
+    pol = PhasePolicy(heavy, reference_step=0.05)
+    pol.reset(2.0)
+    for k in range(5):
+        theta, _, _ = pol.command(g, k)
+        assert theta == pytest.approx(2.0 + (k + 1) * 0.05, abs=1e-4)
+    with pytest.raises(ConfigError, match="lag_cost"):
+        RatePhaseOptimiser(lambda_lag=-1.0)
 
 
 def test_simulator_lookahead_predicts_what_the_run_records(replay):

@@ -35,7 +35,9 @@ class LoopSettings:
     duration_s); control_dt, blend_s, max_joint_speed of the execution; seed of the exploration;
     check_every: compare the optimiser with its dense grid every this many steps (0: never); rate_cost:
     lambda_rate of :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser` (0: the papers' objective);
-    explore_hold_steps: control steps each random exploration step is held for (1: a new one every step)."""
+    explore_hold_steps: control steps each random exploration step is held for (1: a new one every step);
+    lag_cost, lag_steps: lambda_lag of the same optimiser and its lag scale in nominal steps (a pull towards
+    the plain replay's schedule; 0: none)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -49,6 +51,8 @@ class LoopSettings:
     progress: bool = False
     rate_cost: float = 0.0
     explore_hold_steps: int = 1
+    lag_cost: float = 0.0
+    lag_steps: float = 10.0
 
     def __post_init__(self):
         if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
@@ -61,6 +65,12 @@ class LoopSettings:
             raise ConfigError("regen.duration_s", self.duration_s, "a positive number of seconds")
         if not (isinstance(self.rate_cost, int | float) and self.rate_cost >= 0):
             raise ConfigError("regen.rate_cost", self.rate_cost, "a number >= 0")
+        if not (isinstance(self.lag_cost, int | float) and not isinstance(self.lag_cost, bool)
+                and self.lag_cost >= 0):
+            raise ConfigError("regen.lag_cost", self.lag_cost, "a number >= 0 (0: no pull to the schedule)")
+        if not (isinstance(self.lag_steps, int | float) and not isinstance(self.lag_steps, bool)
+                and self.lag_steps > 0):
+            raise ConfigError("regen.lag_steps", self.lag_steps, "a positive number of nominal phase steps")
 
 
 def training_pairs(
@@ -126,18 +136,22 @@ def exploration(
 
 
 def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: int, delta: float = 0.0,
-                rate_cost: float = 0.0, step_nominal: float | None = None):
+                rate_cost: float = 0.0, step_nominal: float | None = None, lag_cost: float = 0.0,
+                lag_steps: float = 10.0):
     """Set ``optimiser`` up on the fitted F ``model`` and wrap it as a policy whose phase interval is
     (theta_{t-1} + delta, theta_{t-1} + delta + eps_theta]. ``rate_cost`` > 0 (phase only): the objective
-    also pays for leaving the nominal phase step ``step_nominal`` (see :mod:`hoapexp.regen.rate_cost`)."""
+    also pays for leaving the nominal phase step ``step_nominal``; ``lag_cost`` > 0: for falling behind
+    (or running ahead of) the plain replay's phase, ``lag_steps`` nominal steps costing ``lag_cost`` (see
+    :mod:`hoapexp.regen.rate_cost`)."""
     if kind == "phase":
-        if rate_cost > 0:
+        if rate_cost > 0 or lag_cost > 0:
             from hoapexp.regen.rate_cost import RatePhaseOptimiser
 
             optimiser = RatePhaseOptimiser.like(optimiser, lambda_rate=rate_cost, step_nominal=step_nominal,
-                                                delta=delta)
+                                                delta=delta, lambda_lag=lag_cost,
+                                                lag_scale=lag_steps * step_nominal)
         optimiser.setup(ShiftedPhaseModel(model, delta), rollout_step=step_nominal, history_shift=delta)
-        return PhasePolicy(optimiser, check_every, delta)
+        return PhasePolicy(optimiser, check_every, delta, reference_step=step_nominal or 0.0)
     lo, hi = replay.channel_limits()
     p = replay.pipeline
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi)
@@ -174,7 +188,7 @@ def learning_loop(
         sensors = tuple(getattr(model, "sensors", ("gyro",)))
         model.fit(training_pairs(data, INPUT_OF[kind], sensors))
         policy = make_policy(kind, make_optimiser(), model, replay, s.check_every, delta, s.rate_cost,
-                             replay.phase_rate * s.control_dt * speed)
+                             replay.phase_rate * s.control_dt * speed, s.lag_cost, s.lag_steps)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s)
         held = training_pairs([run], INPUT_OF[kind], sensors)
         held_rms = model.one_step_error(held).tolist() if held else [float("nan")] * 3

@@ -134,10 +134,10 @@ class PhaseOptimiser:
         else:
             self.F_ = model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
-        n_p = 2 + self.ns_ * self.order_ + self.n_past_
+        n_p = 2 + self.ns_ * self.order_ + self.n_past_ + self.n_extra
         sym = casadi.MX if dense else casadi.SX
         s = sym.sym("s")
-        p = sym.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist]
+        p = sym.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist, extra]
         gamma = self._gamma_expr(s, p)
         self.gamma_ = casadi.Function("gamma", [s, p], [gamma])
         # s_min starts the grid too: a minimum hugging the interval's open left end would be missed otherwise
@@ -201,8 +201,11 @@ class PhaseOptimiser:
         with compiling(compile):
             return casadi.Function(name, [p], [vals], jit_options(compile))
 
+    # values a subclass's objective reads at the end of p, given per step as ``extra`` (see rate_cost.py)
+    n_extra = 0
+
     # ------------------------------------------------------------------ per step
-    def _params(self, gyro_hist: np.ndarray, theta_hist: np.ndarray) -> np.ndarray:
+    def _params(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> np.ndarray:
         if not hasattr(self, "gamma_"):
             raise DataError("PhaseOptimiser", "is not set up", "call setup(model) first")
         g = np.asarray(gyro_hist, dtype=float).ravel()
@@ -219,18 +222,23 @@ class PhaseOptimiser:
                 f"has {th.size} values, expected at least {self.n_past_}",
                 "pass [theta_t-1, theta_t-2, ...]",
             )
-        # [theta_{t-1}, objective scale (set per solve), gyro_hist, theta_hist]
-        return np.concatenate([[th[0], 1.0], g, th[: self.n_past_]])
+        ex = np.zeros(0) if extra is None else np.asarray(extra, dtype=float).ravel()
+        if ex.size != self.n_extra:
+            raise DataError("extra", f"has {ex.size} values, expected {self.n_extra}",
+                            "pass what the optimiser's objective reads per step (see rate_cost.py)")
+        # [theta_{t-1}, objective scale (set per solve), gyro_hist, theta_hist, extra]
+        return np.concatenate([[th[0], 1.0], g, th[: self.n_past_], ex])
 
-    def objective(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    def objective(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, theta: np.ndarray, extra=None
+                  ) -> np.ndarray:
         """Gamma at phases ``theta`` (N,) for one step's histories -> (N,)."""
-        p = self._params(gyro_hist, theta_hist)
+        p = self._params(gyro_hist, theta_hist, extra)
         s = (np.atleast_1d(np.asarray(theta, dtype=float)) - p[0]) / self.eps_theta
         return np.asarray(self.gamma_.map(len(s))(s[None, :], np.tile(p[:, None], (1, len(s))))).ravel()
 
-    def dense_search(self, gyro_hist: np.ndarray, theta_hist: np.ndarray) -> tuple[float, float]:
+    def dense_search(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, float]:
         """Reference: the best of ``dense_grid`` evenly spaced phases of the interval -> (theta, Gamma)."""
-        p = self._params(gyro_hist, theta_hist)
+        p = self._params(gyro_hist, theta_hist, extra)
         if self._dense_fn is None:
             self._dense_fn = self._grid_function(self.dense_s_, "dense", False)
         vals = np.asarray(self._dense_fn(p)).ravel()
@@ -238,15 +246,16 @@ class PhaseOptimiser:
         k = int(np.argmin(vals))
         return float(p[0] + self.eps_theta * self.dense_s_[k]), float(vals[k])
 
-    def step(self, gyro_hist: np.ndarray, theta_hist: np.ndarray) -> tuple[float, dict]:
-        """One control step -> (theta_t, info).
+    def step(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, dict]:
+        """One control step -> (theta_t, info). ``extra``: the ``n_extra`` values a subclass's objective
+        reads (none for the papers' Gamma).
 
         info: ``solve_time_s`` (grid + NLP), ``status`` (solver's return status, "grid" or the exception),
         ``success``, ``fallback_used``, ``n_iter``, ``objective`` (Gamma at theta_t), ``grid_objective``,
         ``source`` ("nlp" or "grid").
         """
         t0 = time.perf_counter()
-        p = self._params(gyro_hist, theta_hist)
+        p = self._params(gyro_hist, theta_hist, extra)
         vals = np.asarray(self.grid_fn_(p)).ravel()
         starts = discrete_minima(vals, self.n_starts)
         if len(starts) == 0:  # F is NaN/inf on the whole grid: take the full step, say so

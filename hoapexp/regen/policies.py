@@ -66,20 +66,25 @@ class _Checked(Policy):
 
 class PhasePolicy(_Checked):
     """theta_k from :class:`~hoapexp.regen.optim_phase.PhaseOptimiser` (set up on an F with input theta,
-    wrapped in :class:`ShiftedPhaseModel` with the same ``delta``)."""
+    wrapped in :class:`ShiftedPhaseModel` with the same ``delta``). An optimiser with a lag cost
+    (``n_extra`` = 1, :mod:`hoapexp.regen.rate_cost`) gets the plain replay's phase theta0 + (k + 1) x
+    ``reference_step`` at step k."""
 
-    def __init__(self, optimiser, check_every: int = 0, delta: float = 0.0):
+    def __init__(self, optimiser, check_every: int = 0, delta: float = 0.0, reference_step: float = 0.0):
         super().__init__(optimiser, check_every)
         self.delta = float(delta)
+        self.reference_step = float(reference_step)
 
     def reset(self, theta0: float) -> None:
         self.hist = [float(theta0)] * max(1, self.order - 1)  # [theta_{k-1}, theta_{k-2}, ...]
+        self.theta0 = float(theta0)
 
     def command(self, gyro_hist: np.ndarray, k: int):
         g = np.asarray(gyro_hist, float).ravel()
         theta_hist = np.array(self.hist) + self.delta
-        theta, info = self.opt.step(g, theta_hist)
-        self._check(k, info["objective"], lambda: self.opt.dense_search(g, theta_hist))
+        extra = [self.theta0 + (k + 1) * self.reference_step] if self.opt.n_extra else None
+        theta, info = self.opt.step(g, theta_hist, extra)
+        self._check(k, info["objective"], lambda: self.opt.dense_search(g, theta_hist, extra))
         self.hist = [theta] + self.hist[:-1]
         return theta, None, info
 

@@ -1,4 +1,4 @@
-"""The phase optimiser with a cost on leaving the action's own phase rate (beyond the papers).
+"""The phase optimiser with costs on leaving the action's own phase rate or schedule (beyond the papers).
 
 The papers' one-step objective Gamma = sum_i l_i w_i^2 sees one control step ahead: a step that shortens
 the next gyro reading wins even when it stalls the gait (the smallest step) or rushes it, and the walk then
@@ -7,8 +7,16 @@ slows or falls a few steps later. :class:`RatePhaseOptimiser` adds
     lambda_rate * ((theta_t - theta_{t-1}) / step_nominal - 1)^2
 
 to Gamma, in the same CasADi expression (so the coarse grid, the NLP and the dense-grid check all see it):
-a soft pull towards the nominal rate instead of a hard floor on the interval. With ``lambda_rate = 0`` it
-is :class:`~hoapexp.regen.optim_phase.PhaseOptimiser` itself.
+a soft pull towards the nominal rate instead of a hard floor on the interval, and
+
+    lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2
+
+with theta_ref_t the phase the plain replay would have reached by step t (the policy advances it by the
+nominal step every step and passes it as the step's ``extra``): a pull towards the action's own schedule.
+The rate cost charges every step for leaving the nominal rate; the lag cost lets the optimiser slow where
+the predicted gyro is high as long as it catches up where it is low, so that the walk keeps its distance
+(the horizon's later steps run at the nominal rate, so the lag after theta_t is the lag the whole horizon
+keeps). With both weights 0 it is :class:`~hoapexp.regen.optim_phase.PhaseOptimiser` itself.
 
 The step is measured in true phases: with a policy floor ``delta`` (see
 :class:`hoapexp.regen.policies.ShiftedPhaseModel`) the optimiser's step ``eps_theta * s`` is
@@ -24,21 +32,35 @@ from hoapexp.regen.optim_phase import PhaseOptimiser
 
 
 class RatePhaseOptimiser(PhaseOptimiser):
-    """PhaseOptimiser whose objective adds ``lambda_rate * ((delta + eps_theta s) / step_nominal - 1)^2``.
+    """PhaseOptimiser whose objective adds ``lambda_rate * ((delta + eps_theta s) / step_nominal - 1)^2``
+    and ``lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2``.
 
     Parameters (beyond PhaseOptimiser's): ``lambda_rate`` >= 0; ``step_nominal`` > 0 the action's own phase
-    step per control step (rad); ``delta`` >= 0 the policy's floor (rad).
+    step per control step (rad); ``delta`` >= 0 the policy's floor (rad); ``lambda_lag`` >= 0;
+    ``lag_scale`` > 0 the lag (rad) that costs ``lambda_lag``. With ``lambda_lag`` > 0, ``step`` takes
+    ``extra=[theta_ref_t]`` (``n_extra`` = 1).
     """
 
-    def __init__(self, lambda_rate: float = 0.0, step_nominal: float = 0.05, delta: float = 0.0, **kwargs):
+    def __init__(self, lambda_rate: float = 0.0, step_nominal: float = 0.05, delta: float = 0.0,
+                 lambda_lag: float = 0.0, lag_scale: float = 0.5, **kwargs):
         super().__init__(**kwargs)
         if not (isinstance(lambda_rate, int | float) and lambda_rate >= 0):
             raise ConfigError("regen.rate_cost", lambda_rate, "a number >= 0")
         if not step_nominal > 0:
             raise ConfigError("regen.rate_cost", step_nominal, "a positive nominal phase step")
+        if not (isinstance(lambda_lag, int | float) and not isinstance(lambda_lag, bool) and lambda_lag >= 0):
+            raise ConfigError("regen.lag_cost", lambda_lag, "a number >= 0")
+        if not (isinstance(lag_scale, int | float) and lag_scale > 0):
+            raise ConfigError("regen.lag_steps", lag_scale, "a positive lag")
         self.lambda_rate = float(lambda_rate)
         self.step_nominal = float(step_nominal)
         self.delta = float(delta)
+        self.lambda_lag = float(lambda_lag)
+        self.lag_scale = float(lag_scale)
+
+    @property
+    def n_extra(self) -> int:
+        return 1 if self.lambda_lag > 0 else 0
 
     @classmethod
     def like(cls, opt: PhaseOptimiser, **extra) -> RatePhaseOptimiser:
@@ -48,7 +70,10 @@ class RatePhaseOptimiser(PhaseOptimiser):
 
     def _gamma_expr(self, s, p, F=None):
         gamma = super()._gamma_expr(s, p, F)
-        if self.lambda_rate == 0.0:
-            return gamma
-        r = (self.delta + self.eps_theta * s) / self.step_nominal - 1.0
-        return gamma + self.lambda_rate * r**2
+        if self.lambda_rate > 0.0:
+            r = (self.delta + self.eps_theta * s) / self.step_nominal - 1.0
+            gamma = gamma + self.lambda_rate * r**2
+        if self.lambda_lag > 0.0:
+            ref = p[2 + self.ns_ * self.order_ + self.n_past_]  # theta_ref_t, the step's extra
+            gamma = gamma + self.lambda_lag * ((ref - (p[0] + self.eps_theta * s)) / self.lag_scale) ** 2
+        return gamma

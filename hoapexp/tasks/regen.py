@@ -228,6 +228,8 @@ def loop_settings(cfg: DictConfig, s: dict):
         progress=bool(cfg.progress),
         rate_cost=float(s["rate_cost"]),
         explore_hold_steps=s["explore_hold_steps"],
+        lag_cost=s["lag_cost"],
+        lag_steps=s["lag_steps"],
     )
 
 
