@@ -301,6 +301,7 @@ BAD_REGEN = [
     ("regen.rate_cost=-1", "regen.rate_cost"),
     ("regen.lag_cost=-1", "regen.lag_cost"),
     ("regen.lag_steps=0", "regen.lag_steps"),
+    ("regen.speedup_lag_cost=-2", "regen.speedup_lag_cost"),
     ("sensorimotor.form=arx", "sensorimotor.form"),
 ]
 
@@ -329,6 +330,22 @@ def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_pa
     eps = float(cfg.optimiser.eps_theta)
     assert x3["phase_floor_rad"] == pytest.approx(0.3 * 3 * step)
     assert x3["phase_floor_rad"] + x3["eps_theta"] == pytest.approx(3 * (0.8 * step + eps))
+
+
+def test_walk_opt_with_the_rbf_arx_form_and_a_lag_cost(seg_run, tmp_path):
+    """form=rbf_arx (both optimisers: theta and z scheduling) and a lag cost run end to end; the faster
+    gaits take speedup_lag_cost; the NLP still matches its dense grid."""
+    from hoapexp.app import run
+
+    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "sensorimotor.order=3", "optimiser.horizon=3",
+               "regen.lag_cost=1", "regen.speedup_lag_cost=0", "regen.check_every=10")
+    metrics = run(cfg, tmp_path / "w")
+    it = metrics["optimisers"]["phase"]["iterations"][0]
+    assert it["dense_check"]["matches_dense"] == 1.0
+    assert np.isfinite(it["model_held_out_rms"]).all()
+    assert np.isfinite(metrics["optimisers"]["latent3d"]["final"]["gyro_rms"]).all()
+    assert metrics["optimisers"]["phase"]["lag_cost"] == 1.0
+    assert metrics["speedups"]["x3"]["phase"]["lag_cost"] == 0.0
 
 
 def test_phase_model_type():

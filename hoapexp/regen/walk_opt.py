@@ -105,15 +105,18 @@ def regenerate(
                 }
             )
             rows.append(_summary_row(r["run"].name, m))
-        metrics["optimisers"][kind] = {"eps_theta": eps_of[kind], "iterations": its, "final": its[-1]}
+        metrics["optimisers"][kind] = {"eps_theta": eps_of[kind], "iterations": its, "final": its[-1],
+                                       "lag_cost": settings.lag_cost if kind == "phase" else 0.0}
         final_data[kind] = data
         best[kind] = res[-1]["run"]
     log.info("\n%s", tabulate(rows, headers=HEADER, floatfmt=".3f"))
     metrics["table"] = {"header": HEADER, "rows": rows}
 
     speed_rows = []
+    slc = s.get("speedup_lag_cost")
     fast = LoopSettings(
-        **{**settings.__dict__, "duration_s": float(s.get("speedup_duration_s") or settings.duration_s)}
+        **{**settings.__dict__, "duration_s": float(s.get("speedup_duration_s") or settings.duration_s),
+           "lag_cost": settings.lag_cost if slc is None else float(slc)}
     )
     for k in s["speedups"] or []:
         k = float(k)
@@ -160,7 +163,8 @@ def regenerate(
             ms = [walk_metrics(sim, r["run"]) for r in res]
             m = ms[-1]
             per_it = [{key: mi[key] for key in ("distance_m", "fell", "gyro_rms")} for mi in ms]
-            entry[kind] = {**m, "eps_theta": eps_k, "phase_floor_rad": delta_k, "iterations": per_it}
+            entry[kind] = {**m, "eps_theta": eps_k, "phase_floor_rad": delta_k, "iterations": per_it,
+                           "lag_cost": fast.lag_cost if kind == "phase" else 0.0}
             speed_rows.append(
                 [f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"]
             )

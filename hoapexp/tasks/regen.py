@@ -70,6 +70,9 @@ def regen_settings(cfg: DictConfig) -> dict:
     si = s.get("speedup_iterations")
     if not (isinstance(si, int) and not isinstance(si, bool) and si >= 1):
         raise ConfigError("regen.speedup_iterations", si, "an integer >= 1")
+    slc = s.get("speedup_lag_cost")
+    if slc is not None and not (isinstance(slc, int | float) and not isinstance(slc, bool) and slc >= 0):
+        raise ConfigError("regen.speedup_lag_cost", slc, "null (regen.lag_cost) or a number >= 0")
     sf = s.get("speedup_floor")
     if sf is not None and not (isinstance(sf, int | float) and not isinstance(sf, bool)
                                and 0 <= sf <= s["phase_floor"]):
