@@ -1,27 +1,34 @@
 # @package _global_
-# walk_opt beyond the papers: F predicts a sensory state (the gyro and the torso's roll and pitch) instead
-# of the gyro alone, the phase optimiser sums Gamma over F rolled out 10 control steps,
-# and the faster gaits' interval may slow the gait (regen.speedup_floor). Measured against walk_opt in the
-# notes of issue 5.
+# walk_opt beyond the papers. Measured against walk_opt in the notes of issue 5.
 #   python -m hoapexp +experiment=walk_opt_state hydra.run.dir=DIR
 #   python benchmarks/bench_walk_opt.py --run DIR
+# - F is the RBF-ARX form of the time-delay RBF model (sensorimotor.form=rbf_arx): its units sit on the
+#   phase, each an affine function of the sensory history and the phase steps, so that it follows a change
+#   of rate; it predicts a sensory state (the gyro, the torso's roll and pitch, the accelerometer), not the
+#   gyro alone, so that it can be rolled out;
+# - the phase optimiser sums Gamma over F rolled out 5 control steps, with the yaw rate weighted most;
+# - a lag cost (regen.lag_cost) pulls the phase towards the plain replay's schedule, so the optimiser slows
+#   where the predicted gyro is high only if it catches up where it is low, and the walk keeps its distance;
+# - the faster gaits may slow down (regen.speedup_floor, no lag cost there).
 defaults:
   - walk_opt
   - _self_
 
 sensorimotor:
-  # sensors=[gyro,tilt,yaw] (the heading too) lowered the yaw ratio (0.78 and 0.79 for seeds 0 and 1,
-  # against 0.83 and 0.91), but then latent3d fell (seed 0) and neither seed walked at 3x
-  sensors: [gyro, tilt]
-  order: 3
-  n_centres: 150
-# with an exact predictor (benchmarks/bench_lookahead.py) horizon 1 falls and horizon 10 lowers all three
-# axes; lambdas (1, 2, 4) weigh the pitch and yaw rates, which the roll rate otherwise dominates
+  form: rbf_arx
+  sensors: [gyro, tilt, acc]
+  order: 4
+  n_centres: 32
+  width_scale: 1.0
+  ridge: 0.01
 optimiser:
-  horizon: 10
-  lambdas: [1.0, 2.0, 4.0]
+  horizon: 5
+  lambdas: [2.0, 2.0, 8.0]
 regen:
-  # F must see what a sustained change of rate does, which a 10-step objective asks of it
+  lag_cost: 3.0
+  lag_steps: 10.0
+  speedup_lag_cost: 0.0
+  # F must see what a sustained change of rate does, which a horizon objective asks of it
   explore_hold_steps: 10
   exploration_runs: 4
   speedup_floor: 0.3
