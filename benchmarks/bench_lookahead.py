@@ -213,8 +213,8 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     r = np.array(out, float)
     used = ", ".join(f.stem for f in names)
     lines.append(
-        f"model check, H={H}: F ({F.n_centres} centres, order {F.order}, sensors {list(F.sensors)}) "
-        f"fitted on {len(data)} "
+        f"model check, H={H}: F ({F.form}, {F.n_centres} centres, order {F.order}, sensors "
+        f"{list(F.sensors)}) fitted on {len(data)} "
         f"recordings ({used}); {len(r)} probe steps: rank correlation with the exact scores mean "
         f"{np.nanmean(r[:, 0]):.2f}, median {np.nanmedian(r[:, 0]):.2f}; regret of F's pick mean "
         f"{r[:, 1].mean():.2f} (0 best, 1 worst); same pick {100 * r[:, 2].mean():.0f}%"

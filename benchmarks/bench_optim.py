@@ -11,10 +11,12 @@ the dense search's median time on the same steps (ratio), the largest objective 
 search, negative means the tube found better postures), fallbacks. Targets: phase median <= 1 ms, latent
 median <= 5 ms. Timings are wall clock on a shared machine: compare rows of one run, not across runs.
 
-The horizon table times the receding-horizon phase objective (``optimiser.horizon``) the way
-``+experiment=walk_opt_state`` sets it up (F with sensors [gyro, tilt], order 3, 150 centres, on the
-synthetic system with a hidden tilt), built from F's scalar SX expression (the reference) and from its
-dense MX form (``dense_rollout``, the default), on the same steps, with a 200-point dense grid.
+The horizon table times the receding-horizon phase objective (``optimiser.horizon``) on the synthetic
+system with a hidden tilt (F with sensors [gyro, tilt]), built from F's scalar SX expression (the
+reference) and from its dense MX form (``dense_rollout``, the default), on the same steps, with a 200-point
+dense grid; once for each F form of ``--forms``: the plain network (order 3, 150 centres) and the RBF-ARX
+form of ``+experiment=walk_opt_state`` (order 4, 32 units; the preset also senses the accelerometer and
+uses ``--horizon 5``).
 """
 
 from __future__ import annotations
@@ -150,14 +152,21 @@ HORIZON_SETTINGS = [
 ]
 
 
-def bench_horizon(steps: int, horizon: int, compile: bool) -> list[list]:
+HORIZON_MODELS = {
+    "rbf": dict(order=3, n_centres=150),  # the plain network, as walk_opt_state had it before rbf_arx
+    "rbf_arx": dict(order=4, n_centres=32, width_scale=1.0, ridge=0.01, form="rbf_arx"),  # walk_opt_state
+}
+
+
+def bench_horizon(steps: int, horizon: int, compile: bool, form: str = "rbf") -> list[list]:
     from hoapexp.regen.synthetic import tilt_phase_runs
 
-    runs = tilt_phase_runs(n_runs=5, T=max(400, steps + 4), eps_theta=0.3, seed=0)
-    model = TimeDelayRBF(order=3, n_centres=150, seed=0, sensors=["gyro", "tilt"]).fit(runs[:4])
+    runs = tilt_phase_runs(n_runs=5, T=max(400, steps + 5), eps_theta=0.3, seed=0)
+    model = TimeDelayRBF(seed=0, sensors=["gyro", "tilt"], **HORIZON_MODELS[form]).fit(runs[:4])
     x, th = runs[4]
-    cases = [(np.concatenate([x[t], x[t - 1], x[t - 2]]), np.array([th[t - 1], th[t - 2]]))
-             for t in range(3, 3 + steps)]
+    o = model.order
+    cases = [(np.concatenate([x[t - i] for i in range(o)]), np.array([th[t - 1 - i] for i in range(o - 1)]))
+             for t in range(o, o + steps)]
     return _run_settings(
         HORIZON_SETTINGS, compile, 8,
         build=lambda kw: PhaseOptimiser(eps_theta=0.3, lambdas=(1.0, 2.0, 4.0), horizon=horizon,
@@ -175,6 +184,8 @@ def main() -> None:
     ap.add_argument("--no-compile", action="store_true", help="skip the JIT-compiled settings (gcc)")
     ap.add_argument("--only", choices=["phase", "latent", "horizon"], default=None)
     ap.add_argument("--horizon", type=int, default=10, help="horizon of the horizon table (default 10)")
+    ap.add_argument("--forms", nargs="+", choices=sorted(HORIZON_MODELS), default=["rbf", "rbf_arx"],
+                    help="F's forms in the horizon table (default both)")
     a = ap.parse_args()
     phase_head = ["setting", "build s", "median ms", "p95 ms", "dense-grid median ms", "dense/opt",
                   "max gap to dense", "fallbacks"]
@@ -184,13 +195,15 @@ def main() -> None:
         print(tabulate(rows, headers=phase_head))
     if a.only in (None, "horizon"):
         n = min(a.steps, 60)
-        rows = bench_horizon(n, a.horizon, not a.no_compile)
-        ref = float(rows[0][2]) if rows and rows[0][2] else float("nan")
-        for r in rows:
-            r.insert(3, f"{ref / float(r[2]):.1f}" if r[2] else "")
-        print(f"\nHORIZON {a.horizon} phase objective, sensors [gyro, tilt], order 3, 150 centres, {n} steps "
-              f"(reference: the scalar SX rollout, measured in this run)")
-        print(tabulate(rows, headers=[*phase_head[:3], "speed-up vs reference", *phase_head[3:]]))
+        for form in a.forms:
+            rows = bench_horizon(n, a.horizon, not a.no_compile, form)
+            ref = float(rows[0][2]) if rows and rows[0][2] else float("nan")
+            for r in rows:
+                r.insert(3, f"{ref / float(r[2]):.1f}" if r[2] else "")
+            kw = ", ".join(f"{k} {v}" for k, v in HORIZON_MODELS[form].items() if k != "form")
+            print(f"\nHORIZON {a.horizon} phase objective, F form {form} ({kw}), sensors [gyro, tilt], {n} "
+                  f"steps (reference: the scalar SX rollout, measured in this run)")
+            print(tabulate(rows, headers=[*phase_head[:3], "speed-up vs reference", *phase_head[3:]]))
     if a.only in (None, "latent"):
         n = min(a.steps, 200)
         rows = bench_latent(n, a.eps, not a.no_compile)

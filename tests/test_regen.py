@@ -239,19 +239,23 @@ def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):
     cfg = _cfg(seg_run[0], "regen.speedups=[]", "regen.optimisers=[phase]")
     run(cfg, out)
     (out / ".hydra").mkdir()
-    OmegaConf.save(cfg, out / ".hydra" / "config.yaml")
+    old = OmegaConf.to_container(cfg)
+    del old["sensorimotor"]["form"]  # a folder made before the option existed: its class still takes it
+    OmegaConf.save(OmegaConf.create(old), out / ".hydra" / "config.yaml")
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_lookahead.py"
     spec = importlib.util.spec_from_file_location("bench_lookahead", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     argv = ["--run", str(out), "--duration", "1", "--horizons", "2", "--candidates", "2", "--speedups"]
-    assert bench.main([*argv, "--model-check", "--model", "sensors=[gyro,tilt]", "order=3"]) == 0
+    assert bench.main([*argv, "--model-check", "--model", "sensors=[gyro,tilt]", "order=3",
+                       "form=rbf_arx"]) == 0
     text = capsys.readouterr().out
     assert "lookahead H=2" in text and "baseline" in text
     assert "model check, H=2" in text and "F rollout on a held-out recording" in text
-    assert "order 3, sensors ['gyro', 'tilt']" in text
-    with pytest.raises(SystemExit, match="--model 'bogus=1'"):
-        bench.main([*argv, "--model-check", "--model", "bogus=1"])
+    assert "F (rbf_arx, 10 centres, order 3, sensors ['gyro', 'tilt'])" in text
+    for bad in ("bogus=1", "_target_=x"):
+        with pytest.raises(SystemExit, match=f"--model '{bad}'"):
+            bench.main([*argv, "--model-check", "--model", bad])
 
 
 @pytest.mark.parametrize("eps", ["0", "7.0", "-0.1"])
