@@ -66,6 +66,9 @@ def main(argv=None) -> int:
     ap.add_argument("--speedups", type=float, nargs="*", default=[3.0])
     ap.add_argument("--tube", type=float, default=0.0,
                     help="also move the latent point off the curve, up to this radius (0: phase only)")
+    ap.add_argument("--lag-cost", type=float, default=0.0,
+                    help="the phase optimiser's regen.lag_cost on the lookahead rows (default 0)")
+    ap.add_argument("--lag-steps", type=float, default=10.0, help="its regen.lag_steps (default 10)")
     ap.add_argument("--model-check", action="store_true", help="compare F's ranking of the candidates")
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
                     help="model check: change the folder's sensorimotor config, e.g. sensors=[gyro] order=3")
@@ -97,14 +100,14 @@ def main(argv=None) -> int:
         row("baseline", base, 0.0)
         for H in a.horizons:
             pol = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt,
-                                     tube_radius=a.tube)
+                                     tube_radius=a.tube, lag_cost=a.lag_cost, lag_steps=a.lag_steps)
             t0 = time.perf_counter()
             m = walk_metrics(sim, run_policy(sim, replay, pol, a.duration, f"lookahead_h{H}", **kw))
             name = f"lookahead H={H}" + (f" tube {a.tube:g}" if a.tube > 0 else "")
             row(name, m, time.perf_counter() - t0, pol.chosen_)
             print(f"done: x{speed:g} H={H} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
     print(f"run {a.run}; {a.duration:g} s walked per row; candidates {a.candidates} in [{a.lo}, {a.hi}] x "
-          f"the nominal step; lambdas {a.lambdas}")
+          f"the nominal step; lambdas {a.lambdas}; lag cost {a.lag_cost:g} per {a.lag_steps:g} steps")
     head = ["speed", "controller", "gyro x", "gyro y", "gyro z", "ratio x", "ratio y", "ratio z", "dist m",
             "dist ratio", "fell", "L ratio", "mean step", "compute s"]
     print(tabulate(rows, headers=head, floatfmt=".3f"))

@@ -476,6 +476,10 @@ def test_simulator_lookahead_predicts_what_the_run_records(replay):
     np.testing.assert_allclose(steps, pol.chosen_, atol=1e-9)
     assert set(np.round(pol.chosen_, 9)) <= {0.5, 1.0, 1.5}
     assert len(set(np.round(pol.chosen_, 9))) > 1  # it does choose, not just take one candidate
+    # a heavy lag cost holds it to the plain replay's schedule: every step the nominal one
+    held = SimulatorLookahead(sim, rp, step, lo=0.5, hi=1.5, n_candidates=3, horizon=2, lag_cost=1e6)
+    run_policy(sim, rp, held, 0.1, "lookahead_lag", blend_s=0.2)
+    assert held.chosen_ == [1.0] * 10
     with pytest.raises(ConfigError):
         SimulatorLookahead(sim, rp, step, horizon=0)
 

@@ -13,6 +13,10 @@ Because MuJoCo is deterministic, the gyro it predicts for the chosen candidate o
 the gyro the run then records (``predicted_``; tested). Cost: ``n_candidates * horizon`` control steps of
 physics per step (5 x 10 at 10 ms: about 4 s of computing per second walked on one core).
 
+With ``lag_cost`` > 0 each candidate also pays ``lag_cost * ((theta_ref - theta) / (lag_steps * step))^2``,
+theta_ref the plain replay's phase at this step: the lag cost of the phase optimiser
+(:mod:`hoapexp.regen.rate_cost`), so that the two can be compared with the same objective.
+
 With ``tube_radius`` r > 0 it is the same reference for the 3-D latent optimiser: the candidates are also
 moved off the curve, z = curve(theta) + o, with o one of {0, +-r e_x, +-r e_y, +-r e_z} added to
 ``offset_decay`` times the last step's offset and kept inside the tube |o| <= r (the same offset over the
@@ -53,6 +57,8 @@ class SimulatorLookahead(Policy):
         max_joint_speed: float = 5.0,
         tube_radius: float = 0.0,
         offset_decay: float = 0.5,
+        lag_cost: float = 0.0,
+        lag_steps: float = 10.0,
     ):
         if not step > 0:
             raise ConfigError("lookahead.step", step, "a positive phase step")
@@ -69,6 +75,10 @@ class SimulatorLookahead(Policy):
             raise ConfigError("lookahead.tube_radius", tube_radius, "a number >= 0 (0: on the curve)")
         if not 0 <= offset_decay <= 1:
             raise ConfigError("lookahead.offset_decay", offset_decay, "in [0, 1]")
+        if not (np.isfinite(lag_cost) and lag_cost >= 0 and np.isfinite(lag_steps) and lag_steps > 0):
+            raise ConfigError("lookahead.lag_cost/lag_steps", (lag_cost, lag_steps),
+                              "lag_cost >= 0, lag_steps > 0")
+        self.lag_cost, self.lag_steps = float(lag_cost), float(lag_steps)
         self.tube_radius, self.offset_decay = float(tube_radius), float(offset_decay)
         base = [np.zeros(3)]
         if tube_radius > 0:
@@ -82,6 +92,7 @@ class SimulatorLookahead(Policy):
 
     def reset(self, theta0: float) -> None:
         self.theta = float(theta0)
+        self.ref = float(theta0)  # the plain replay's phase
         # run_policy's last blend command is the curve's point at theta0
         self.prev = self.replay.targets_from_theta([self.theta])[0]
         self._scratch = mujoco.MjData(self.sim.model)
@@ -123,7 +134,10 @@ class SimulatorLookahead(Policy):
         z = self.replay.z_of_theta(thetas.ravel()).reshape(S, 1, H, 3) + offs[None, :, None, :]
         targets = self.replay.targets_from_z(z.reshape(-1, 3)).reshape(S * len(offs), H, -1)
         scored = [self._score(t) for t in targets]
-        best = int(np.argmin([c for c, _ in scored]))
+        self.ref += self.step
+        lag = (self.ref - (self.theta + self.candidates)) / (self.lag_steps * self.step)  # (S,)
+        costs = np.array([c for c, _ in scored]) + self.lag_cost * np.repeat(lag**2, len(offs))
+        best = int(np.argmin(costs))
         i_step, i_off = divmod(best, len(offs))
         self.theta += float(self.candidates[i_step])
         self.offset = offs[i_off].copy()
@@ -131,6 +145,7 @@ class SimulatorLookahead(Policy):
         self.predicted_.append(scored[best][1])
         self.chosen_.append(float(self.candidates[i_step] / self.step))
         self.offsets_.append(self.offset.copy())
-        info = {"solve_time_s": time.perf_counter() - t0, "objective": scored[best][0], "status": "lookahead"}
+        info = {"solve_time_s": time.perf_counter() - t0, "objective": float(costs[best]),
+                "status": "lookahead"}
         z_cmd = None if self.tube_radius == 0 else z[i_step, i_off, 0].copy()
         return self.theta, z_cmd, info
