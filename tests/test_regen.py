@@ -454,6 +454,8 @@ def test_lag_cost_pulls_towards_the_replays_schedule():
         assert theta == pytest.approx(2.0 + (k + 1) * 0.05, abs=1e-4)
     with pytest.raises(ConfigError, match="lag_cost"):
         RatePhaseOptimiser(lambda_lag=-1.0)
+    with pytest.raises(ConfigError, match="reference_step"):
+        PhasePolicy(heavy)  # no schedule to lag behind
 
 
 def test_simulator_lookahead_predicts_what_the_run_records(replay):

@@ -12,6 +12,7 @@ import time
 import casadi
 import numpy as np
 
+from hoapexp.errors import ConfigError
 from hoapexp.regen.execute import Policy
 
 
@@ -74,6 +75,9 @@ class PhasePolicy(_Checked):
         super().__init__(optimiser, check_every)
         self.delta = float(delta)
         self.reference_step = float(reference_step)
+        if getattr(optimiser, "n_extra", 0) and not self.reference_step > 0:
+            raise ConfigError("regen.lag_cost", getattr(optimiser, "lambda_lag", None),
+                              "a lag cost needs the nominal phase step (PhasePolicy(reference_step > 0))")
 
     def reset(self, theta0: float) -> None:
         self.hist = [float(theta0)] * max(1, self.order - 1)  # [theta_{k-1}, theta_{k-2}, ...]
