@@ -117,6 +117,13 @@ def make_histories(
     return np.concatenate(gs), np.concatenate(us), np.concatenate(ys)
 
 
+def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Column means and standard deviations of X; a constant column (e.g. a joint never moved) gets scale 1
+    so that it never divides by zero."""
+    sd = X.std(axis=0)
+    return X.mean(axis=0), np.where(sd > 1e-12, sd, 1.0)
+
+
 class TimeDelayRBF:
     """Time-delay RBF network ``gyro_{t+1} = F(gyro history, command history)``; see the module docstring.
 
@@ -250,25 +257,30 @@ class TimeDelayRBF:
         if self.form == "rbf_arx":
             return self._fit_arx(G, U, Y)
         X = self._features(G, U)
-        if len(X) < self.n_centres:
-            raise DataError(
-                "sensorimotor runs",
-                f"give {len(X)} samples, fewer than n_centres={self.n_centres}",
-                "record more or lower sensorimotor.n_centres",
-            )
-        self.mean_ = X.mean(axis=0)
-        # a constant input (e.g. a joint never moved) must not divide by zero
-        self.scale_ = np.where(X.std(axis=0) > 1e-12, X.std(axis=0), 1.0)
+        self._check_samples(len(X))
+        self.mean_, self.scale_ = _standardiser(X)
         Xs = (X - self.mean_) / self.scale_
-        km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self.seed).fit(Xs)
-        self.centres_ = km.cluster_centers_
-        self.widths_ = self._widths(self.centres_)
+        self._place_units(Xs)
         reg = Ridge(alpha=self.ridge, fit_intercept=True).fit(self._design(Xs), Y)
         self.coef_ = np.asarray(reg.coef_)  # (3, K + D)
         self.intercept_ = np.asarray(reg.intercept_)  # (3,)
         self.n_features_in_ = X.shape[1]
         self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
         return self
+
+    def _check_samples(self, n: int) -> None:
+        if n < self.n_centres:
+            raise DataError(
+                "sensorimotor runs",
+                f"give {n} samples, fewer than n_centres={self.n_centres}",
+                "record more or lower sensorimotor.n_centres",
+            )
+
+    def _place_units(self, Xs: np.ndarray) -> None:
+        """Centres by k-means on the standardised inputs, then their widths."""
+        km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self.seed).fit(Xs)
+        self.centres_ = km.cluster_centers_
+        self.widths_ = self._widths(self.centres_)
 
     def _widths(self, C: np.ndarray) -> np.ndarray:
         """``width_scale`` x each centre's distance to its nearest other centre."""
@@ -299,24 +311,14 @@ class TimeDelayRBF:
         return np.concatenate([local, Rs], axis=1)
 
     def _fit_arx(self, G: np.ndarray, U: np.ndarray, Y: np.ndarray) -> TimeDelayRBF:
-        if len(G) < self.n_centres:
-            raise DataError(
-                "sensorimotor runs",
-                f"give {len(G)} samples, fewer than n_centres={self.n_centres}",
-                "record more or lower sensorimotor.n_centres",
-            )
+        self._check_samples(len(G))
         S, R = self._arx_parts(G, U)
         if self.input == "theta":  # already on the unit circle
             self.s_mean_, self.s_scale_ = np.zeros(2), np.ones(2)
         else:
-            self.s_mean_ = S.mean(axis=0)
-            self.s_scale_ = np.where(S.std(axis=0) > 1e-12, S.std(axis=0), 1.0)
-        self.mean_ = R.mean(axis=0)
-        self.scale_ = np.where(R.std(axis=0) > 1e-12, R.std(axis=0), 1.0)
-        Ss = (S - self.s_mean_) / self.s_scale_
-        km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self.seed).fit(Ss)
-        self.centres_ = km.cluster_centers_
-        self.widths_ = self._widths(self.centres_)
+            self.s_mean_, self.s_scale_ = _standardiser(S)
+        self.mean_, self.scale_ = _standardiser(R)
+        self._place_units((S - self.s_mean_) / self.s_scale_)
         reg = Ridge(alpha=self.ridge, fit_intercept=True).fit(self._arx_design(S, R), Y)
         self.coef_ = np.asarray(reg.coef_)  # (ns, K (1 + R) + R)
         self.intercept_ = np.asarray(reg.intercept_)
