@@ -360,3 +360,20 @@ def test_phase_horizon_objective_of_an_ensemble_averages_the_members_rollouts():
         assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
     with pytest.raises(ConfigError, match="sensorimotor.ensemble"):
         TimeDelayRBF(ensemble=0).check_params()
+
+
+def test_compile_needs_gcc(monkeypatch):
+    """compile=true without a C compiler stops at construction, saying what to do (not deep in CasADi)."""
+    import shutil
+
+    from hoapexp.errors import ConfigError
+    from hoapexp.regen.optim_latent import Latent3DOptimiser
+    from hoapexp.regen.optim_phase import PhaseOptimiser
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    for cls in (PhaseOptimiser, Latent3DOptimiser):
+        with pytest.raises(ConfigError, match="optimiser.compile.*gcc"):
+            cls(compile=True)
+        cls(compile=False)
+    with pytest.raises(ConfigError, match="optimiser.compile"):
+        PhaseOptimiser(compile="yes")

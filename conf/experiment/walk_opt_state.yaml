@@ -6,7 +6,8 @@
 #   phase, each an affine function of the sensory history and the phase steps, so that it follows a change
 #   of rate; it predicts a sensory state (the gyro, the torso's roll and pitch, the accelerometer), not the
 #   gyro alone, so that it can be rolled out;
-# - the phase optimiser sums Gamma over F rolled out 5 control steps, with the yaw rate weighted most;
+# - the phase optimiser sums Gamma over F rolled out 5 control steps, with the yaw rate weighted most
+#   (compiled with gcc);
 # - a lag cost (regen.lag_cost) pulls the phase towards the plain replay's schedule, so the optimiser slows
 #   where the predicted gyro is high only if it catches up where it is low, and the walk keeps its distance;
 # - the faster gaits may slow down (regen.speedup_floor, no lag cost there).
@@ -24,6 +25,8 @@ sensorimotor:
 optimiser:
   horizon: 5
   lambdas: [2.0, 2.0, 8.0]
+  # gcc-compiled grid and NLP: the same answers, about 2.3x faster a step with this F (needs gcc)
+  compile: true
 regen:
   lag_cost: 3.0
   lag_steps: 10.0

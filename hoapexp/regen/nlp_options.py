@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import shutil
 import sys
 
 import casadi
@@ -19,8 +20,13 @@ _QP_OPTIONS = {
 }
 
 
-def check_common(eps_theta: float, lambdas, solver: str, n_grid: int) -> None:
+def check_common(eps_theta: float, lambdas, solver: str, n_grid: int, compile: bool = False) -> None:
     """Raise ConfigError for settings both optimisers share (checked at construction)."""
+    if not isinstance(compile, bool):
+        raise ConfigError("optimiser.compile", compile, "true or false")
+    if compile and shutil.which("gcc") is None:
+        raise ConfigError("optimiser.compile", compile, "false here: compiling needs gcc on the PATH "
+                          "(install it, e.g. apt install gcc, or set optimiser.compile=false)")
     try:
         ok = math.isfinite(float(eps_theta)) and 0.0 < float(eps_theta) < 2.0 * math.pi
     except (TypeError, ValueError):

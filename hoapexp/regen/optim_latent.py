@@ -64,7 +64,7 @@ class Latent3DOptimiser:
         hessian: str = "exact",
         qpsol: str = "qpoases",
     ):
-        check_common(eps_theta, lambdas, solver, n_grid)
+        check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (np.isfinite(tube_radius) and tube_radius >= 0):
             raise ConfigError("optimiser.tube_radius", tube_radius, "a finite number >= 0")
         if not 0.0 < s_min < 1.0 / n_grid:

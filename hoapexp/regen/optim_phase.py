@@ -72,7 +72,7 @@ class PhaseOptimiser:
         horizon: int = 1,
         dense_rollout: bool = True,
     ):
-        check_common(eps_theta, lambdas, solver, n_grid)
+        check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= 200):
             raise ConfigError("optimiser.horizon", horizon, "an integer in [1, 200] (1: the papers' Gamma)")
         if hessian not in ("exact", "limited-memory"):
