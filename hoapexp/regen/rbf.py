@@ -117,6 +117,11 @@ def make_histories(
     return np.concatenate(gs), np.concatenate(us), np.concatenate(ys)
 
 
+def _cols(v: np.ndarray, n: int) -> casadi.DM:
+    """A constant column repeated for N histories."""
+    return casadi.repmat(casadi.DM(v), 1, n)
+
+
 def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Column means and standard deviations of X; a constant column (e.g. a joint never moved) gets scale 1
     so that it never divides by zero."""
@@ -329,10 +334,6 @@ class TimeDelayRBF:
     def _arx_casadi(self, gyro_hist, u_hist):
         """The RBF-ARX form on N histories as columns, from matrix products (SX or MX): (ns, N)."""
         n = gyro_hist.shape[1]
-
-        def col(v):
-            return casadi.repmat(casadi.DM(v), 1, n)
-
         w = u_width(self.input)
         if self.input == "theta":
             S = casadi.vertcat(casadi.cos(u_hist[0, :]), casadi.sin(u_hist[0, :]))
@@ -340,19 +341,24 @@ class TimeDelayRBF:
             S = u_hist[0:3, :]
         rows = [u_hist[i, :] - u_hist[i + w, :] for i in range(self.u_dim - w)]
         R = casadi.vertcat(gyro_hist, *rows)
-        Ss = (S - col(self.s_mean_)) / col(self.s_scale_)
-        Rs = (R - col(self.mean_)) / col(self.scale_)
-        C = self.centres_
-        k, ns, nr = C.shape[0], self.coef_.shape[0], Rs.shape[0]
-        d2 = (casadi.repmat(casadi.sum1(Ss**2), k, 1) - 2 * casadi.mtimes(casadi.DM(C), Ss)
-              + col(np.sum(C**2, axis=1)))
-        phi = casadi.exp(-0.5 * d2 / col(self.widths_**2))  # (K, N)
+        Ss = (S - _cols(self.s_mean_, n)) / _cols(self.s_scale_, n)
+        Rs = (R - _cols(self.mean_, n)) / _cols(self.scale_, n)
+        k, ns, nr = self.centres_.shape[0], self.coef_.shape[0], Rs.shape[0]
+        phi = self._units_casadi(Ss)  # (K, N)
         W = self.coef_
         M = W[:, : k * (nr + 1)].reshape(ns * k, nr + 1)  # row i*K + k: output i's gains of unit k
         P = casadi.mtimes(casadi.DM(M), casadi.vertcat(casadi.DM.ones(1, n), Rs))  # (ns K, N)
         summ = np.kron(np.eye(ns), np.ones((1, k)))  # sums each output's K units
         local = casadi.mtimes(casadi.DM(summ), casadi.repmat(phi, ns, 1) * P)
-        return local + casadi.mtimes(casadi.DM(W[:, k * (nr + 1):]), Rs) + col(self.intercept_)
+        return local + casadi.mtimes(casadi.DM(W[:, k * (nr + 1):]), Rs) + _cols(self.intercept_, n)
+
+    def _units_casadi(self, xs):
+        """The Gaussian units on N standardised inputs as columns, (K, N), from one (K, D) product:
+        ``||x - c_k||^2 = ||x||^2 - 2 c_k . x + ||c_k||^2`` (instead of K * D scalar nodes)."""
+        n, C = xs.shape[1], self.centres_
+        d2 = (casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * casadi.mtimes(casadi.DM(C), xs)
+              + _cols(np.sum(C**2, axis=1), n))
+        return casadi.exp(-0.5 * d2 / _cols(self.widths_**2, n))
 
     def predict_batch(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
         """(N, ns*order) state histories and (N, u_dim) command histories (newest first) -> (N, ns)."""
@@ -414,10 +420,6 @@ class TimeDelayRBF:
         if self.form == "rbf_arx":
             return self._arx_casadi(gyro_hist, u_hist)
         n = gyro_hist.shape[1]
-
-        def col(v):  # a constant column repeated for the N histories
-            return casadi.repmat(casadi.DM(v), 1, n)
-
         if self.input == "theta":
             rows = []
             for k in range(self.order):  # (cos, sin) per sample, interleaved as in _features
@@ -427,15 +429,12 @@ class TimeDelayRBF:
             x = casadi.vertcat(gyro_hist, *rows)
         else:
             x = casadi.vertcat(gyro_hist, u_hist)
-        xs = (x - col(self.mean_)) / col(self.scale_)
-        C = self.centres_
-        k = C.shape[0]
-        d2 = (casadi.repmat(casadi.sum1(xs**2), k, 1) - 2 * casadi.mtimes(casadi.DM(C), xs)
-              + col(np.sum(C**2, axis=1)))
-        phi = casadi.exp(-0.5 * d2 / col(self.widths_**2))
+        xs = (x - _cols(self.mean_, n)) / _cols(self.scale_, n)
+        k = self.centres_.shape[0]
+        phi = self._units_casadi(xs)
         W = self.coef_
         return (casadi.mtimes(casadi.DM(W[:, :k]), phi) + casadi.mtimes(casadi.DM(W[:, k:]), xs)
-                + col(self.intercept_))
+                + _cols(self.intercept_, n))
 
     def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
         """``casadi.Function(name, [gyro_hist (ns*order), u_hist (u_dim)], [gyro_next (ns)])`` = predict
