@@ -134,7 +134,8 @@ class PhaseOptimiser:
         else:
             self.F_ = model.to_casadi()
         self.n_past_ = max(1, self.order_ - 1)
-        n_p = 2 + self.ns_ * self.order_ + self.n_past_ + self.n_extra
+        self.extra_at_ = 2 + self.ns_ * self.order_ + self.n_past_  # where p's extra values start
+        n_p = self.extra_at_ + self.n_extra
         sym = casadi.MX if dense else casadi.SX
         s = sym.sym("s")
         p = sym.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist, extra]

@@ -74,6 +74,6 @@ class RatePhaseOptimiser(PhaseOptimiser):
             r = (self.delta + self.eps_theta * s) / self.step_nominal - 1.0
             gamma = gamma + self.lambda_rate * r**2
         if self.lambda_lag > 0.0:
-            ref = p[2 + self.ns_ * self.order_ + self.n_past_]  # theta_ref_t, the step's extra
+            ref = p[self.extra_at_]  # theta_ref_t, the step's extra
             gamma = gamma + self.lambda_lag * ((ref - (p[0] + self.eps_theta * s)) / self.lag_scale) ** 2
         return gamma
