@@ -123,15 +123,10 @@ def rollout_check(F, pairs: list, H: int) -> str:
 
     train, (g, th) = pairs[:-1], pairs[-1]  # g: the sensory state (T, ns), gyro first
     F.fit(train)
-    o, hs, ns = F.order, sorted({1, max(1, H // 2), H}), g.shape[1]
-    starts = np.arange(o - 1, len(g) - H - 1, 5)
-    G = np.stack([np.concatenate([g[t - i] for i in range(o)]) for t in starts])
-    err = {}
-    for h in range(1, H + 1):
-        U = np.stack([[th[t + h - 1 - i] for i in range(o)] for t in starts])
-        w = F.predict_batch(G, U)
-        err[h] = np.sqrt(np.mean((w[:, :3] - g[starts + h, :3]) ** 2, axis=0))
-        G = np.concatenate([w, G[:, :-ns]], axis=1)
+    hs = sorted({1, max(1, H // 2), H})
+    starts = np.arange(F.order - 1, len(g) - H - 1, 5)
+    pred = F.rollout(g, th, starts, H)
+    err = {h: np.sqrt(np.mean((pred[h - 1][:, :3] - g[starts + h, :3]) ** 2, axis=0)) for h in hs}
     # the phase-locked mean of the training recordings, 64 bins
     bins = 64
     tr_g = np.concatenate([p[0][:, :3] for p in train])

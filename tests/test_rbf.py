@@ -151,15 +151,22 @@ def _rollout_error(m, runs, H: int, ns: int) -> float:
     """RMS gyro error of m rolled out H steps on the recorded phases, its predictions fed back."""
     errs = []
     for x, th in runs:
-        o = m.order
-        st = np.arange(o - 1, len(x) - H - 1, 3)
-        G = np.stack([np.concatenate([x[t - i, :ns] for i in range(o)]) for t in st])
-        for h in range(1, H + 1):
-            U = np.stack([[th[t + h - 1 - i] for i in range(o)] for t in st])
-            w = m.predict_batch(G, U)
-            G = np.concatenate([w, G[:, :-ns]], axis=1)
-        errs.append(w[:, :3] - x[st + H, :3])
+        st = np.arange(m.order - 1, len(x) - H - 1, 3)
+        errs.append(m.rollout(x[:, :ns], th, st, H)[-1][:, :3] - x[st + H, :3])
     return float(np.sqrt(np.mean(np.concatenate(errs) ** 2)))
+
+
+def test_rollout_feeds_predictions_back(phase_data, phase_model):
+    """rollout's first step is predict on the recorded history; its second feeds that prediction back."""
+    g, th = phase_data[4]
+    st = np.array([1, 7, 30])
+    pred = phase_model.rollout(g, th, st, 2)
+    assert pred.shape == (2, 3, 3)
+    for j, t in enumerate(st):
+        w1 = phase_model.predict(np.concatenate([g[t], g[t - 1]]), [th[t], th[t - 1]])
+        np.testing.assert_allclose(pred[0, j], w1, rtol=0, atol=1e-12)
+        w2 = phase_model.predict(np.concatenate([w1, g[t]]), [th[t + 1], th[t]])
+        np.testing.assert_allclose(pred[1, j], w2, rtol=0, atol=1e-12)
 
 
 def test_sensory_state_f_rolls_out_better_where_the_gyro_hides_the_state():

@@ -381,6 +381,21 @@ class TimeDelayRBF:
         G, U, Y = make_histories(runs, self.order, self.input, self.state_dim)
         return np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
 
+    def rollout(self, state: np.ndarray, u: np.ndarray, starts: np.ndarray, horizon: int) -> np.ndarray:
+        """F run open loop on a recording: from each step t of ``starts`` (t >= order - 1) on the recorded
+        history, ``horizon`` steps ahead on the recorded commands ``u[t], u[t+1], ...``, each prediction fed
+        back as the newest state. ``state`` (T, ns), ``u`` (T,) theta or (T, 3) z -> predictions
+        (horizon, len(starts), ns); row h-1 predicts ``state[starts + h]``."""
+        x, st, o = np.asarray(state, float), np.asarray(starts, int), self.order
+        u2 = np.asarray(u, float).reshape(len(x), -1)
+        G = np.concatenate([x[st - i] for i in range(o)], axis=1)
+        out = []
+        for h in range(1, horizon + 1):
+            w = self.predict_batch(G, np.concatenate([u2[st + h - 1 - i] for i in range(o)], axis=1))
+            out.append(w)
+            G = np.concatenate([w, G[:, : -x.shape[1]]], axis=1)
+        return np.stack(out)
+
     def member_models(self) -> list[TimeDelayRBF]:
         """The ensemble's networks (``ensemble`` > 1), else [self]: a rollout objective rolls each out on
         its own and averages the costs, so that the optimiser cannot exploit one network's error."""
