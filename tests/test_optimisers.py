@@ -244,6 +244,52 @@ def test_compiled_phase_optimiser_gives_the_same_answer(phase_setup, tmp_path, m
         assert th_j == pytest.approx(th_p, abs=1e-4)
 
 
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
+def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkeypatch):
+    """The horizon objective of an RBF-ARX F is dense MX products, through CasADi's BLAS plugin where it has
+    one (hoapexp.regen.nlp_options.blas_plugin): compiled, the generated code calls dgemm_ and must link
+    CasADi's OpenBLAS (an unresolved symbol would kill the process at load). Same values, same answers."""
+    from hoapexp.regen.synthetic import servo_phase_runs
+
+    monkeypatch.chdir(tmp_path)
+    runs = servo_phase_runs(n_runs=3, T=300, seed=1)
+    model = TimeDelayRBF(order=3, n_centres=8, form="rbf_arx", ridge=1e-3, seed=0).fit(runs)
+    kw = dict(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=5)
+    plain = PhaseOptimiser(**kw).setup(model, rollout_step=0.05)
+    jit = PhaseOptimiser(**kw, compile=True).setup(model, rollout_step=0.05)
+    g, th = runs[0]
+    for t in (40, 120, 250):
+        gh = np.concatenate([g[t - i] for i in range(3)])
+        thh = th[t - 1 :: -1][:2]
+        p = plain._params(gh, thh)
+        np.testing.assert_allclose(np.asarray(jit.grid_fn_(p)), np.asarray(plain.grid_fn_(p)), rtol=1e-10)
+        th_p, info_p = plain.step(gh, thh)
+        th_j, info_j = jit.step(gh, thh)
+        assert info_j["success"] and info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-8)
+        assert th_j == pytest.approx(th_p, abs=1e-6)
+
+
+def test_blas_products_equal_the_reference_kernel(monkeypatch):
+    """F's dense MX form with CasADi's BLAS products (the default where CasADi has the plugin) gives the
+    reference kernel's numbers to rounding, in both forms; without the plugin it falls back."""
+    from hoapexp.regen import nlp_options
+    from hoapexp.regen.synthetic import servo_phase_runs
+
+    runs = servo_phase_runs(n_runs=2, T=200, seed=2)
+    rng = np.random.default_rng(0)
+    for form in ("rbf", "rbf_arx"):
+        model = TimeDelayRBF(order=2, n_centres=8, form=form, seed=0).fit(runs)
+        G = rng.normal(size=(model.state_dim * 2, 7))
+        U = rng.normal(size=(model.u_dim, 7))
+        monkeypatch.setattr(nlp_options, "_BLAS", [nlp_options.blas_plugin()])
+        fast = np.asarray(model.to_casadi(dense=True, batch=7)(G, U))
+        monkeypatch.setattr(nlp_options, "_BLAS", [None])
+        ref = np.asarray(model.to_casadi(dense=True, batch=7)(G, U))
+        np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(ref, model.predict_batch(G.T, U.T).T, rtol=1e-10, atol=1e-12)
+    assert nlp_options.jit_options(False) == {}
+
+
 @pytest.mark.parametrize("order,shift,rich", [(2, 0.0, False), (3, 0.04, False), (2, 0.02, True)])
 def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
     """horizon H: the objective is sum_h Gamma of F rolled out H steps (theta_t, then the rollout step;

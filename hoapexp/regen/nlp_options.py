@@ -56,17 +56,41 @@ def _jit_dir() -> str:
     return _JIT_DIR[0]
 
 
+def _openblas_lib() -> str | None:
+    """CasADi's own OpenBLAS (the library behind its "classic" BLAS plugin), or None where absent."""
+    d = os.path.dirname(casadi.__file__)
+    for name in ("libcasadi-tp-openblas.so.0", "libcasadi-tp-openblas.so"):
+        if os.path.exists(os.path.join(d, name)):
+            return os.path.join(d, name)
+    return None
+
+
+def blas_plugin() -> str | None:
+    """The BLAS plugin that dense MX products of constant matrices use (``casadi.mtimes(A, X, plugin)``):
+    "classic" (CasADi's OpenBLAS) where CasADi has it and the library can be linked into compiled code,
+    else None (CasADi's reference triple loop). Same products, about 3x faster at F's sizes."""
+    if _BLAS:
+        return _BLAS[0]
+    ok = bool(casadi.has_blas("classic")) and _openblas_lib() is not None
+    _BLAS.append("classic" if ok else None)
+    return _BLAS[0]
+
+
+_BLAS: list = []
+
+
 def jit_options(compile: bool) -> dict:
     """Options that compile a CasADi function with the system C compiler (gcc), or nothing. Build the
-    function inside :func:`compiling`."""
+    function inside :func:`compiling`. The code links CasADi's OpenBLAS when :func:`blas_plugin` uses it
+    (generated BLAS products call dgemm_)."""
     if not compile:
         return {}
-    return {
-        "jit": True,
-        "compiler": "shell",
-        "jit_temp_suffix": True,
-        "jit_options": {"flags": ["-O2"], "verbose": False, "directory": _jit_dir()},
-    }
+    jit = {"flags": ["-O2"], "verbose": False, "directory": _jit_dir()}
+    lib = _openblas_lib() if blas_plugin() else None
+    if lib:
+        jit["linker_flags"] = [f"-L{os.path.dirname(lib)}", f"-l:{os.path.basename(lib)}",
+                               f"-Wl,-rpath,{os.path.dirname(lib)}"]
+    return {"jit": True, "compiler": "shell", "jit_temp_suffix": True, "jit_options": jit}
 
 
 @contextlib.contextmanager

@@ -117,6 +117,17 @@ def make_histories(
     return np.concatenate(gs), np.concatenate(us), np.concatenate(ys)
 
 
+def _mm(A: np.ndarray, X):
+    """The constant matrix A times X: for MX through the BLAS plugin of
+    :func:`~hoapexp.regen.nlp_options.blas_plugin` (dense products; the same numbers to rounding)."""
+    from hoapexp.regen.nlp_options import blas_plugin
+
+    plugin = blas_plugin() if isinstance(X, casadi.MX) else None
+    if plugin:
+        return casadi.mtimes(casadi.MX(casadi.DM(A)), X, plugin)
+    return casadi.mtimes(casadi.DM(A), X)
+
+
 def _cols(v: np.ndarray, n: int) -> casadi.DM:
     """A constant column repeated for N histories."""
     return casadi.repmat(casadi.DM(v), 1, n)
@@ -347,16 +358,16 @@ class TimeDelayRBF:
         phi = self._units_casadi(Ss)  # (K, N)
         W = self.coef_
         M = W[:, : k * (nr + 1)].reshape(ns * k, nr + 1)  # row i*K + k: output i's gains of unit k
-        P = casadi.mtimes(casadi.DM(M), casadi.vertcat(casadi.DM.ones(1, n), Rs))  # (ns K, N)
-        summ = np.kron(np.eye(ns), np.ones((1, k)))  # sums each output's K units
-        local = casadi.mtimes(casadi.DM(summ), casadi.repmat(phi, ns, 1) * P)
-        return local + casadi.mtimes(casadi.DM(W[:, k * (nr + 1):]), Rs) + _cols(self.intercept_, n)
+        P = _mm(M, casadi.vertcat(casadi.DM.ones(1, n), Rs))  # (ns K, N)
+        # sum each output's K units: column-major, (ns K, N) -> (K, ns N) puts them in one column
+        local = casadi.reshape(casadi.sum1(casadi.reshape(casadi.repmat(phi, ns, 1) * P, k, ns * n)), ns, n)
+        return local + _mm(W[:, k * (nr + 1):], Rs) + _cols(self.intercept_, n)
 
     def _units_casadi(self, xs):
         """The Gaussian units on N standardised inputs as columns, (K, N), from one (K, D) product:
         ``||x - c_k||^2 = ||x||^2 - 2 c_k . x + ||c_k||^2`` (instead of K * D scalar nodes)."""
         n, C = xs.shape[1], self.centres_
-        d2 = (casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * casadi.mtimes(casadi.DM(C), xs)
+        d2 = (casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * _mm(C, xs)
               + _cols(np.sum(C**2, axis=1), n))
         return casadi.exp(-0.5 * d2 / _cols(self.widths_**2, n))
 
@@ -448,8 +459,7 @@ class TimeDelayRBF:
         k = self.centres_.shape[0]
         phi = self._units_casadi(xs)
         W = self.coef_
-        return (casadi.mtimes(casadi.DM(W[:, :k]), phi) + casadi.mtimes(casadi.DM(W[:, k:]), xs)
-                + _cols(self.intercept_, n))
+        return _mm(W[:, :k], phi) + _mm(W[:, k:], xs) + _cols(self.intercept_, n)
 
     def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
         """``casadi.Function(name, [gyro_hist (ns*order), u_hist (u_dim)], [gyro_next (ns)])`` = predict
