@@ -305,6 +305,7 @@ BAD_REGEN = [
     ("regen.rate_cost=-1", "regen.rate_cost"),
     ("regen.lag_cost=-1", "regen.lag_cost"),
     ("regen.lag_steps=0", "regen.lag_steps"),
+    ("regen.lag_integral_steps=-5", "regen.lag_integral_steps"),
     ("regen.speedup_lag_cost=-2", "regen.speedup_lag_cost"),
     ("sensorimotor.form=arx", "sensorimotor.form"),
 ]
@@ -456,6 +457,52 @@ def test_lag_cost_pulls_towards_the_replays_schedule():
         RatePhaseOptimiser(lambda_lag=-1.0)
     with pytest.raises(ConfigError, match="reference_step"):
         PhasePolicy(heavy)  # no schedule to lag behind
+
+
+def test_lag_integral_works_off_a_steady_lag():
+    """lag_integral_steps N: the reference runs ahead of the plain schedule by the summed lag / N (at most
+    lag_limit), so an optimiser that holds a steady lag with the proportional pull alone is pulled on."""
+    from hoapexp.regen.policies import PhasePolicy
+
+    class Slow:
+        """Each step takes 0.9 of the way from theta_{t-1} to the reference (a steady lag under a pure
+        proportional pull); records the references it was given."""
+
+        order_, sensors_, n_extra = 2, ("gyro",), 1
+
+        def __init__(self):
+            self.refs = []
+
+        def step(self, g, theta_hist, extra):
+            self.refs.append(extra[0])
+            return theta_hist[0] + 0.9 * (extra[0] - theta_hist[0]), {"objective": 0.0}
+
+    step = 0.05
+    lags = {}
+    for n in (0.0, 20.0):
+        opt = Slow()
+        pol = PhasePolicy(opt, reference_step=step, lag_integral_steps=n, lag_limit=0.2)
+        pol.reset(1.0)
+        for k in range(300):
+            theta, _, _ = pol.command(np.zeros(6), k)
+        lags[n] = 1.0 + 300 * step - theta
+        if n == 0:
+            np.testing.assert_allclose(opt.refs, 1.0 + step * np.arange(1, 301))  # the plain schedule
+            assert pol.reference_bias == [0.0] * 300
+        else:
+            assert 0 < max(pol.reference_bias) <= 0.2
+    assert lags[0.0] == pytest.approx(0.1 * step / 0.9, rel=1e-6)  # the proportional pull's steady lag
+    assert abs(lags[20.0]) < 1e-3 * lags[0.0]  # worked off
+    # anti-windup: an optimiser that cannot move at all drives the bias to the limit, not beyond
+    stuck = Slow()
+    stuck.step = lambda g, th, extra: (stuck.refs.append(extra[0]) or th[0], {"objective": 0.0})
+    pol = PhasePolicy(stuck, reference_step=step, lag_integral_steps=5.0, lag_limit=0.2)
+    pol.reset(0.0)
+    for k in range(50):
+        pol.command(np.zeros(6), k)
+    assert max(pol.reference_bias) == pytest.approx(0.2)
+    with pytest.raises(ConfigError, match="lag_integral_steps"):
+        PhasePolicy(Slow(), reference_step=step, lag_integral_steps=-1)
 
 
 def test_simulator_lookahead_predicts_what_the_run_records(replay):

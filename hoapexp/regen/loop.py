@@ -29,6 +29,10 @@ OPTIMISERS = ("phase", "latent3d")
 INPUT_OF = {"phase": "theta", "latent3d": "z"}
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
 @dataclass
 class LoopSettings:
     """duration_s of each optimised/baseline run's walk; explore_duration_s of each exploration run (None:
@@ -37,7 +41,8 @@ class LoopSettings:
     lambda_rate of :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser` (0: the papers' objective);
     explore_hold_steps: control steps each random exploration step is held for (1: a new one every step);
     lag_cost, lag_steps: lambda_lag of the same optimiser and its lag scale in nominal steps (a pull towards
-    the plain replay's schedule; 0: none)."""
+    the plain replay's schedule; 0: none); lag_integral_steps: integral action on that pull
+    (:class:`~hoapexp.regen.policies.PhasePolicy`; 0: none)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -53,6 +58,7 @@ class LoopSettings:
     explore_hold_steps: int = 1
     lag_cost: float = 0.0
     lag_steps: float = 10.0
+    lag_integral_steps: float = 0.0
 
     def __post_init__(self):
         if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
@@ -65,12 +71,13 @@ class LoopSettings:
             raise ConfigError("regen.duration_s", self.duration_s, "a positive number of seconds")
         if not (isinstance(self.rate_cost, int | float) and self.rate_cost >= 0):
             raise ConfigError("regen.rate_cost", self.rate_cost, "a number >= 0")
-        if not (isinstance(self.lag_cost, int | float) and not isinstance(self.lag_cost, bool)
-                and self.lag_cost >= 0):
+        if not (_is_number(self.lag_cost) and self.lag_cost >= 0):
             raise ConfigError("regen.lag_cost", self.lag_cost, "a number >= 0 (0: no pull to the schedule)")
-        if not (isinstance(self.lag_steps, int | float) and not isinstance(self.lag_steps, bool)
-                and self.lag_steps > 0):
+        if not (_is_number(self.lag_steps) and self.lag_steps > 0):
             raise ConfigError("regen.lag_steps", self.lag_steps, "a positive number of nominal phase steps")
+        if not (_is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
+            raise ConfigError("regen.lag_integral_steps", self.lag_integral_steps,
+                              "a number of control steps >= 0 (0: no integral action)")
 
 
 def training_pairs(
@@ -137,12 +144,13 @@ def exploration(
 
 def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: int, delta: float = 0.0,
                 rate_cost: float = 0.0, step_nominal: float | None = None, lag_cost: float = 0.0,
-                lag_steps: float = 10.0):
+                lag_steps: float = 10.0, lag_integral_steps: float = 0.0):
     """Set ``optimiser`` up on the fitted F ``model`` and wrap it as a policy whose phase interval is
     (theta_{t-1} + delta, theta_{t-1} + delta + eps_theta]. ``rate_cost`` > 0 (phase only): the objective
     also pays for leaving the nominal phase step ``step_nominal``; ``lag_cost`` > 0: for falling behind
     (or running ahead of) the plain replay's phase, ``lag_steps`` nominal steps costing ``lag_cost`` (see
-    :mod:`hoapexp.regen.rate_cost`)."""
+    :mod:`hoapexp.regen.rate_cost`), with integral action over ``lag_integral_steps`` (0: none; the
+    reference runs at most lag_steps nominal steps ahead)."""
     if kind == "phase":
         if rate_cost > 0 or lag_cost > 0:
             from hoapexp.regen.rate_cost import RatePhaseOptimiser
@@ -151,7 +159,9 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
                                                 delta=delta, lambda_lag=lag_cost,
                                                 lag_scale=lag_steps * step_nominal)
         optimiser.setup(ShiftedPhaseModel(model, delta), rollout_step=step_nominal, history_shift=delta)
-        return PhasePolicy(optimiser, check_every, delta, reference_step=step_nominal or 0.0)
+        return PhasePolicy(optimiser, check_every, delta, reference_step=step_nominal or 0.0,
+                           lag_integral_steps=lag_integral_steps if lag_cost > 0 else 0.0,
+                           lag_limit=lag_steps * (step_nominal or 1.0))
     lo, hi = replay.channel_limits()
     p = replay.pipeline
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi)
@@ -188,7 +198,8 @@ def learning_loop(
         sensors = tuple(getattr(model, "sensors", ("gyro",)))
         model.fit(training_pairs(data, INPUT_OF[kind], sensors))
         policy = make_policy(kind, make_optimiser(), model, replay, s.check_every, delta, s.rate_cost,
-                             replay.phase_rate * s.control_dt * speed, s.lag_cost, s.lag_steps)
+                             replay.phase_rate * s.control_dt * speed, s.lag_cost, s.lag_steps,
+                             s.lag_integral_steps)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s)
         held = training_pairs([run], INPUT_OF[kind], sensors)
         held_rms = model.one_step_error(held).tolist() if held else [float("nan")] * 3

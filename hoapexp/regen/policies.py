@@ -69,25 +69,48 @@ class PhasePolicy(_Checked):
     """theta_k from :class:`~hoapexp.regen.optim_phase.PhaseOptimiser` (set up on an F with input theta,
     wrapped in :class:`ShiftedPhaseModel` with the same ``delta``). An optimiser with a lag cost
     (``n_extra`` = 1, :mod:`hoapexp.regen.rate_cost`) gets the plain replay's phase theta0 + (k + 1) x
-    ``reference_step`` at step k."""
+    ``reference_step`` at step k.
 
-    def __init__(self, optimiser, check_every: int = 0, delta: float = 0.0, reference_step: float = 0.0):
+    ``lag_integral_steps`` N > 0 adds integral action to that pull: the reference runs ahead of the plain
+    schedule by b_k = (sum of the lags theta_ref_j - theta_j of the steps so far) / N, kept within
+    +-``lag_limit`` (anti-windup), so that a lag the gyro cost holds steady is worked off (a lag held for N
+    steps moves the reference by as much); 0: none."""
+
+    def __init__(self, optimiser, check_every: int = 0, delta: float = 0.0, reference_step: float = 0.0,
+                 lag_integral_steps: float = 0.0, lag_limit: float = float("inf")):
         super().__init__(optimiser, check_every)
         self.delta = float(delta)
         self.reference_step = float(reference_step)
         if getattr(optimiser, "n_extra", 0) and not self.reference_step > 0:
             raise ConfigError("regen.lag_cost", getattr(optimiser, "lambda_lag", None),
                               "a lag cost needs the nominal phase step (PhasePolicy(reference_step > 0))")
+        if not (np.isfinite(lag_integral_steps) and lag_integral_steps >= 0):
+            raise ConfigError("regen.lag_integral_steps", lag_integral_steps, "a number of steps >= 0")
+        if not lag_limit > 0:
+            raise ConfigError("regen.lag_steps", lag_limit, "a positive lag limit")
+        self.lag_integral_steps = float(lag_integral_steps)
+        self.lag_limit = float(lag_limit)
 
     def reset(self, theta0: float) -> None:
         self.hist = [float(theta0)] * max(1, self.order - 1)  # [theta_{k-1}, theta_{k-2}, ...]
         self.theta0 = float(theta0)
+        self.lag_sum = 0.0
+        self.reference_bias: list[float] = []  # b_k of every step (0 without integral action)
 
     def command(self, gyro_hist: np.ndarray, k: int):
         g = np.asarray(gyro_hist, float).ravel()
         theta_hist = np.array(self.hist) + self.delta
-        extra = [self.theta0 + (k + 1) * self.reference_step] if self.opt.n_extra else None
+        extra = None
+        if self.opt.n_extra:
+            plain = self.theta0 + (k + 1) * self.reference_step
+            bias = 0.0
+            if self.lag_integral_steps > 0:
+                bias = float(np.clip(self.lag_sum / self.lag_integral_steps, -self.lag_limit, self.lag_limit))
+            self.reference_bias.append(bias)
+            extra = [plain + bias]
         theta, info = self.opt.step(g, theta_hist, extra)
+        if extra is not None:
+            self.lag_sum += plain - theta
         self._check(k, info["objective"], lambda: self.opt.dense_search(g, theta_hist, extra))
         self.hist = [theta] + self.hist[:-1]
         return theta, None, info

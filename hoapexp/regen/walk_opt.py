@@ -105,8 +105,10 @@ def regenerate(
                 }
             )
             rows.append(_summary_row(r["run"].name, m))
+        phase = kind == "phase"
         metrics["optimisers"][kind] = {"eps_theta": eps_of[kind], "iterations": its, "final": its[-1],
-                                       "lag_cost": settings.lag_cost if kind == "phase" else 0.0}
+                                       "lag_cost": settings.lag_cost if phase else 0.0,
+                                       "lag_integral_steps": settings.lag_integral_steps if phase else 0.0}
         final_data[kind] = data
         best[kind] = res[-1]["run"]
     log.info("\n%s", tabulate(rows, headers=HEADER, floatfmt=".3f"))

@@ -233,6 +233,7 @@ def loop_settings(cfg: DictConfig, s: dict):
         explore_hold_steps=s["explore_hold_steps"],
         lag_cost=s["lag_cost"],
         lag_steps=s["lag_steps"],
+        lag_integral_steps=s.get("lag_integral_steps", 0.0),
     )
 
 
