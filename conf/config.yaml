@@ -73,6 +73,9 @@ regen:
   speedup_duration_s: null
   # learning iterations at each faster gait (after one exploration run at that speed)
   speedup_iterations: 1
+  # settings of the phase optimiser at the faster gaits only, e.g. {horizon: 30, rollout_rate: held}: a
+  # long horizon that keeps each candidate's rate shows where a rate leads (conf/optimiser/phase.yaml)
+  speedup_phase: {}
   # compare the optimiser with its dense grid every this many steps (0: never)
   check_every: 20
   # frames of the walks side by side (offscreen MuJoCo in software: slow)

@@ -345,6 +345,41 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
         PhaseOptimiser(dense_rollout="yes")
 
 
+def test_held_rate_rollout_keeps_the_candidates_own_step():
+    """rollout_rate="held": the horizon's later steps advance by theta_t - theta_{t-1} (the true step, the
+    history shift counted back in), not by the nominal step."""
+    from hoapexp.regen.policies import ShiftedPhaseModel
+
+    order, shift, H, nominal = 3, 0.03, 5, 0.05
+    runs = phase_runs(n_runs=3, T=300, eps_theta=0.3, seed=4)
+    model = TimeDelayRBF(order=order, seed=0).fit(runs)
+    opt = PhaseOptimiser(eps_theta=0.2, horizon=H, rollout_rate="held")
+    opt.setup(ShiftedPhaseModel(model, shift), rollout_step=nominal, history_shift=shift)
+    g, th = runs[0]
+    t = 120
+    gh = np.concatenate([g[t - i] for i in range(order)])
+    true_past = [th[t - 1 - i] for i in range(order - 1)]
+    thh = np.array(true_past) + shift
+    cand = thh[0] + 0.2 * np.array([0.05, 0.5, 1.0])
+    want = []
+    for c in cand:
+        step = c - true_past[0]
+        G, us, total, cur = gh.copy(), list(true_past), 0.0, c
+        for _ in range(H):
+            w = model.predict(G, np.array([cur, *us[: order - 1]]))
+            total += float(w[:3] @ w[:3])
+            G, us, cur = np.concatenate([w, G[:-3]]), [cur, *us], cur + step
+        want.append(total)
+    np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
+    nominal_opt = PhaseOptimiser(eps_theta=0.2, horizon=H)
+    nominal_opt.setup(ShiftedPhaseModel(model, shift), rollout_step=nominal, history_shift=shift)
+    assert not np.allclose(nominal_opt.objective(gh, thh, cand), want, rtol=1e-6)  # a different objective
+    theta, info = opt.step(gh, thh)
+    assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
+    with pytest.raises(ConfigError, match="rollout_rate"):
+        PhaseOptimiser(rollout_rate="fast")
+
+
 def test_latent_with_a_sensory_state_scores_the_predicted_gyro():
     """sensors=[gyro, tilt] with input z: the latent optimiser takes (5*order,) states and its Gamma is on
     the gyro part of F's prediction."""

@@ -308,6 +308,9 @@ BAD_REGEN = [
     ("regen.lag_integral_steps=-5", "regen.lag_integral_steps"),
     ("regen.speedup_lag_cost=-2", "regen.speedup_lag_cost"),
     ("sensorimotor.form=arx", "sensorimotor.form"),
+    ("+regen.speedup_phase.bogus=1", "regen.speedup_phase.bogus"),
+    ("+regen.speedup_phase.rollout_rate=fast", "optimiser.rollout_rate"),
+    ("optimiser.rollout_rate=fast", "optimiser.rollout_rate"),
 ]
 
 
@@ -351,6 +354,20 @@ def test_walk_opt_with_the_rbf_arx_form_and_a_lag_cost(seg_run, tmp_path):
     assert np.isfinite(metrics["optimisers"]["latent3d"]["final"]["gyro_rms"]).all()
     assert metrics["optimisers"]["phase"]["lag_cost"] == 1.0
     assert metrics["speedups"]["x3"]["phase"]["lag_cost"] == 0.0
+
+
+def test_walk_opt_speedup_phase_sets_the_faster_gaits_optimiser(seg_run, tmp_path):
+    """regen.speedup_phase changes the phase optimiser at the faster gaits only: here a longer horizon that
+    holds each candidate's rate; metrics.json records both optimisers' settings."""
+    from hoapexp.app import run
+
+    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "optimiser.horizon=3", "regen.optimisers=[phase]",
+               "+regen.speedup_phase={horizon: 6, rollout_rate: held}", "regen.check_every=10")
+    metrics = run(cfg, tmp_path / "w")
+    oc = metrics["optimiser_config"]
+    assert (oc["phase"]["horizon"], oc["phase"]["rollout_rate"]) == (3, "nominal")
+    assert (oc["phase@speedup"]["horizon"], oc["phase@speedup"]["rollout_rate"]) == (6, "held")
+    assert np.isfinite(metrics["speedups"]["x3"]["phase"]["gyro_rms"]).all()
 
 
 def test_phase_model_type():

@@ -18,3 +18,6 @@ qpsol: qrqp
 horizon: 1
 # horizon > 1: the rollout through F's dense MX form (false: its scalar SX expression, about 10x slower)
 dense_rollout: true
+# horizon > 1: the rollout's later steps advance by the nominal step, or "held": by theta_t's own step (each
+# candidate scored as its rate kept over the horizon; see regen.speedup_phase)
+rollout_rate: nominal

@@ -52,7 +52,11 @@ class PhaseOptimiser:
     NLP, whose optimum often sits on a bound); ``horizon`` control steps F is rolled out over (1: the
     papers' one-step Gamma); ``dense_rollout`` (horizon > 1): build that rollout from F's dense MX form
     (matrix products, the grids one batched rollout) rather than its scalar SX expression, about ten
-    times faster (False is kept as the reference of ``benchmarks/bench_optim.py --horizon``).
+    times faster (False is kept as the reference of ``benchmarks/bench_optim.py --horizon``);
+    ``rollout_rate`` (horizon > 1): how the rollout's later steps advance, "nominal" (by ``rollout_step``,
+    the gait's own step, whatever theta_t was) or "held" (by theta_t's own step theta_t - theta_{t-1}: each
+    candidate is scored as that rate kept for the whole horizon, so a long horizon sees where a rate leads,
+    e.g. a gait too fast to walk).
     """
 
     def __init__(
@@ -71,6 +75,7 @@ class PhaseOptimiser:
         qpsol: str = "qrqp",
         horizon: int = 1,
         dense_rollout: bool = True,
+        rollout_rate: str = "nominal",
     ):
         check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= 200):
@@ -99,6 +104,9 @@ class PhaseOptimiser:
         if not isinstance(dense_rollout, bool):
             raise ConfigError("optimiser.dense_rollout", dense_rollout, "true or false")
         self.dense_rollout = dense_rollout
+        if rollout_rate not in ("nominal", "held"):
+            raise ConfigError("optimiser.rollout_rate", rollout_rate, "'nominal' or 'held'")
+        self.rollout_rate = rollout_rate
 
     # ------------------------------------------------------------------ construction
     def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0) -> PhaseOptimiser:
@@ -166,8 +174,10 @@ class PhaseOptimiser:
     def _gamma_expr(self, s, p, F=None):
         """Gamma of F's prediction at theta_t = p[0] + eps s; with ``horizon`` H > 1 the sum of Gamma over
         F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each predicted reading
-        fed back as the newest gyro (a receding-horizon objective; still one variable). ``s`` may be a row
-        of N values, with ``F`` a model function taking N columns: the result is then the (1, N) row."""
+        fed back as the newest gyro (a receding-horizon objective; still one variable); with
+        ``rollout_rate`` "held" theta advances by theta_t's own step instead (history_shift counted back in).
+        ``s`` may be a row of N values, with ``F`` a model function taking N columns: the result is then the
+        (1, N) row."""
         F = F or self.F_
         if isinstance(F, list):
             return sum(self._gamma_expr(s, p, f) for f in F) / len(F)
@@ -183,10 +193,12 @@ class PhaseOptimiser:
             shift = self.history_shift_
             past_list = [past[i, :] for i in range(o - 1)]
             g, th = gyro_hist, theta
+            # the true step theta_t - theta_{t-1}: p[0] is theta_{t-1} + shift
+            step = self.eps_theta * s + shift if self.rollout_rate == "held" else self.rollout_step_
             for _ in range(self.horizon - 1):
                 past_list = ([th + shift] + past_list)[: o - 1]
                 g = casadi.vertcat(w, g[: ns * (o - 1), :])
-                th = th + self.rollout_step_
+                th = th + step
                 w = F(g, casadi.vertcat(th, *past_list))
                 total = total + casadi.mtimes(lam, w[:3, :] ** 2)
         return total

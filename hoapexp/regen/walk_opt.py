@@ -61,7 +61,8 @@ def regenerate(
     make_opt: Callable[..., Callable[[], object]],
     out: Path,
 ) -> dict:
-    """Run the study; ``make_opt(kind, eps_scale=1.0)`` gives a factory of fresh optimisers of that kind."""
+    """Run the study; ``make_opt(kind, eps_scale=1.0, speedup=False)`` gives a factory of fresh optimisers of
+    that kind (``speedup``: as set for the faster gaits)."""
     from tabulate import tabulate
 
     runs_dir = Path(out) / "runs"
@@ -153,7 +154,7 @@ def regenerate(
                 replay,
                 kind,
                 make_model,
-                make_opt(kind, scale),
+                make_opt(kind, scale, speedup=True),
                 data,
                 fast,
                 iterations=int(s.get("speedup_iterations", 1)),

@@ -92,12 +92,19 @@ def optimiser_node(cfg: DictConfig, kind: str, eps_default: float | None, extra:
     root.node = OmegaConf.load(CONF_DIR / "optimiser" / f"{kind}.yaml")
     if eps_default is not None:
         root.node.eps_theta = float(eps_default)
+    return _with(root.node, extra, "regen.latent", kind)
+
+
+def _with(node: DictConfig, extra: dict | None, key: str, kind: str) -> DictConfig:
+    """A copy of an optimiser ``node`` with the keys of ``extra`` set (each a key of the optimiser's config;
+    ``key`` names the regen setting in the error)."""
+    node = OmegaConf.create(OmegaConf.to_container(node, resolve=True))
     for k, v in (extra or {}).items():
-        if k not in root.node:
-            raise ConfigError(f"regen.latent.{k}", v, "keys of conf/optimiser/latent3d.yaml: "
-                              + ", ".join(str(x) for x in root.node if not str(x).startswith("_")))
-        root.node[k] = v
-    return root.node
+        if k not in node or str(k).startswith("_"):
+            raise ConfigError(f"{key}.{k}", v, f"keys of conf/optimiser/{kind}.yaml: "
+                              + ", ".join(str(x) for x in node if not str(x).startswith("_")))
+        node[k] = v
+    return node
 
 
 def _segmentation(cfg: DictConfig, s: dict, out: Path) -> Path:
@@ -254,6 +261,13 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
                 raise ConfigError("regen.latent_eps_theta", exc.value, exc.allowed) from None
             raise
         opt_nodes[kind] = node
+        if kind == "phase" and s["speedups"]:  # the faster gaits' optimiser, checked as it will be built
+            fast = s["speedup_phase"]
+            if not isinstance(fast, dict):
+                raise ConfigError("regen.speedup_phase", fast, "a mapping of phase optimiser settings, e.g. "
+                                  "{horizon: 30, rollout_rate: held}")
+            opt_nodes["phase@speedup"] = _with(node, fast, "regen.speedup_phase", "phase")
+            instantiate_checked("optimiser", opt_nodes["phase@speedup"])
     for inp in ("theta", "z"):
         instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
     return s, opt_nodes, loop_settings(cfg, s)
@@ -280,8 +294,8 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     def make_model(inp: str):
         return instantiate_checked("sensorimotor", sm, input=inp)
 
-    def make_opt(kind: str, eps_scale: float = 1.0):
-        node = opt_nodes[kind]
+    def make_opt(kind: str, eps_scale: float = 1.0, speedup: bool = False):
+        node = opt_nodes.get(f"{kind}@speedup", opt_nodes[kind]) if speedup else opt_nodes[kind]
         extra = {} if eps_scale == 1.0 else {"eps_theta": float(node.eps_theta) * eps_scale}
         return lambda: instantiate_checked("optimiser", node, **extra)
 
@@ -295,6 +309,7 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         "retimed": replay.frames is not None,
         "n_steady_frames": None if replay.frames is None else int(len(replay.frames)),
     }
+    # by kind; "phase@speedup": the phase optimiser at the faster gaits (regen.speedup_phase)
     metrics["optimiser_config"] = {k: OmegaConf.to_container(v, resolve=True) for k, v in opt_nodes.items()}
     write_json(out / "metrics.json", metrics)
     return metrics
