@@ -79,7 +79,8 @@ def report(m: dict) -> str:
             rate = f.get("phase_rate_rad_s")
             pace = f", phase rate {rate / rate1:.2f}x the 1x rate" if rate and rate1 else ""
             verdict = "walks" if walked else "fails"
-            parts.append(f"{name}: {verdict} (dist {f['distance_m']:.3f} m, fell {f['fell']}{pace})")
+            solve = f", solve median {f['solve_ms_median']:.2f} ms" if f.get("solve_ms_median") else ""
+            parts.append(f"{name}: {verdict} (dist {f['distance_m']:.3f} m, fell {f['fell']}{pace}{solve})")
         lines.append(f"speed {k}: " + "; ".join(parts))
         if k == "x3" and not walks.get("baseline", True):
             for name in (n for n in walks if n != "baseline"):

@@ -10,7 +10,8 @@
 #   (compiled with gcc);
 # - a lag cost (regen.lag_cost) pulls the phase towards the plain replay's schedule, so the optimiser slows
 #   where the predicted gyro is high only if it catches up where it is low, and the walk keeps its distance;
-# - the faster gaits may slow down (regen.speedup_floor, no lag cost there).
+# - the faster gaits may slow down (regen.speedup_floor, no lag cost there), and there the optimiser scores
+#   each candidate as its rate held over 30 steps (regen.speedup_phase), so that it sees where a rate leads.
 defaults:
   - walk_opt
   - _self_
@@ -35,6 +36,7 @@ regen:
   explore_hold_steps: 10
   exploration_runs: 4
   speedup_floor: 0.3
+  speedup_phase: {horizon: 30, rollout_rate: held}
 hydra:
   job:
     name: walk_opt_state
