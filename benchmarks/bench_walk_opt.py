@@ -108,7 +108,10 @@ def main(argv: list[str] | None = None) -> int:
         torch.set_num_threads(1)
         a.run = Path(tempfile.mkdtemp(prefix="bench_walk_opt_"))
         run(compose(["+experiment=walk_opt", "progress=false", *a.overrides]), a.run)
-    m = json.loads((a.run / "metrics.json").read_text())
+    f = a.run / "metrics.json"
+    if not f.is_file():
+        sys.exit(f"error: {f} not found: pass --run the folder of a finished +experiment=walk_opt run")
+    m = json.loads(f.read_text())
     print(f"run folder: {a.run}")
     print(report(m))
     return 0
