@@ -2,6 +2,8 @@
 
     python benchmarks/bench_lookahead.py --run DIR        # DIR from python -m hoapexp +experiment=walk_opt
     python benchmarks/bench_lookahead.py --run DIR --duration 20 --speedups 3
+    python benchmarks/bench_lookahead.py --run DIR --duration 20 --horizons --speedups 1.2 1.5 2 3
+                                                          # the plain replay only: which speeds walk
 
 The learned controllers of walk_opt predict the gyro with the RBF model F. Here F is replaced by the
 simulator itself (:class:`hoapexp.regen.lookahead.SimulatorLookahead`: every candidate phase step is
@@ -58,7 +60,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", type=Path, required=True, help="a walk_opt run folder")
     ap.add_argument("--duration", type=float, default=10.0, help="seconds walked per row (default 10)")
-    ap.add_argument("--horizons", type=int, nargs="+", default=[1, 10])
+    ap.add_argument("--horizons", type=int, nargs="*", default=[1, 10],
+                    help="lookahead horizons (none: only the plain replay at each speed, which speeds walk)")
     ap.add_argument("--candidates", type=int, default=5)
     ap.add_argument("--lo", type=float, default=0.8, help="smallest candidate step / nominal step")
     ap.add_argument("--hi", type=float, default=1.2, help="largest candidate step / nominal step")
@@ -73,7 +76,19 @@ def main(argv=None) -> int:
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
                     help="model check: change the folder's sensorimotor config, e.g. sensors=[gyro] order=3")
     a = ap.parse_args(argv)
+    from omegaconf import OmegaConf
 
+    from hoapexp.app import limited_threads
+
+    # the task's thread count (conf/config.yaml threads): the replay's networks are refitted here, and torch
+    # with another thread count sums in another order, giving a replay a little off the run's own
+    cfg_file = a.run / ".hydra" / "config.yaml"
+    threads = int(OmegaConf.load(cfg_file).get("threads", 1)) if cfg_file.is_file() else 1
+    with limited_threads(threads):
+        return _run(a)
+
+
+def _run(a) -> int:
     import numpy as np
     from tabulate import tabulate
 

@@ -24,7 +24,7 @@ def run(cfg: DictConfig, out_dir: str | Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     task = cfg.task
     threads = int(cfg.get("threads", 1))
-    with _limited_threads(threads):
+    with limited_threads(threads):
         if task == "info":
             from hoapexp.tasks.info import run_info as fn
         elif task == "data":
@@ -39,7 +39,7 @@ def run(cfg: DictConfig, out_dir: str | Path) -> dict:
 
 
 @contextmanager
-def _limited_threads(n: int):
+def limited_threads(n: int):
     """torch's and the BLAS libraries' thread pools limited to ``n`` for the run, restored after."""
     import torch
     from threadpoolctl import threadpool_limits

@@ -6,6 +6,7 @@ segmentation run folder, so the tests do not need the whole soccer segmentation.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -256,6 +257,14 @@ def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):
     for bad in ("bogus=1", "_target_=x"):
         with pytest.raises(SystemExit, match=f"--model '{bad}'"):
             bench.main([*argv, "--model-check", "--model", bad])
+    # no horizons: the plain replay only, rebuilt as the run built it, so its row is the run's own baseline
+    # (the thread count matters on the full walk, whose replay networks are larger: not visible here)
+    capsys.readouterr()
+    assert bench.main(["--run", str(out), "--duration", "2", "--horizons", "--speedups"]) == 0
+    row = next(line.split() for line in capsys.readouterr().out.splitlines() if line.startswith("x1 "))
+    assert row[1] == "baseline"
+    metrics = json.loads((out / "metrics.json").read_text())
+    np.testing.assert_allclose([float(v) for v in row[2:5]], metrics["baseline"]["gyro_rms"], atol=6e-4)
 
 
 @pytest.mark.parametrize("eps", ["0", "7.0", "-0.1"])
