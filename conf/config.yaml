@@ -74,7 +74,8 @@ regen:
   # learning iterations at each faster gait (after one exploration run at that speed)
   speedup_iterations: 1
   # settings of the phase optimiser at the faster gaits only, e.g. {horizon: 30, rollout_rate: held}: a
-  # long horizon that keeps each candidate's rate shows where a rate leads (conf/optimiser/phase.yaml)
+  # long horizon that keeps each candidate's rate shows where a rate leads (conf/optimiser/phase.yaml).
+  # On the command line: +regen.speedup_phase.horizon=30, or ++regen.speedup_phase={horizon:30,...}
   speedup_phase: {}
   # compare the optimiser with its dense grid every this many steps (0: never)
   check_every: 20

@@ -117,22 +117,32 @@ def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError
         key = ov.split("=")[0].lstrip("+~")
         if f"'{key}'" in full and ("not in struct" in full or "Could not override" in full):
             parent, _, leaf = key.rpartition(".")
-            allowed = _keys_at(parent, overrides)
+            allowed = _keys_at(parent, overrides) or []
+            if leaf in allowed and _keys_at(key, overrides) is not None:  # a mapping given keys it lacks
+                inner = _keys_at(key, overrides)
+                return ConfigError(key, ov.split("=", 1)[-1], "a mapping" + (
+                    f" with the keys {', '.join(inner)}" if inner else " (empty here)")
+                    + f": add a key with +{key}.NAME=VALUE, or give the whole mapping with ++{key}={{...}}")
             return ConfigError(key, ov.split("=", 1)[-1], "no such key; keys here: " + ", ".join(allowed)
                                + f" (use +{key}=... to add a new key on purpose)")
     return ConfigError("command line", " ".join(overrides), msg)
 
 
-def _keys_at(parent: str, overrides: list[str]) -> list[str]:
-    """Keys of the composed config at ``parent`` (composing without the offending key overrides)."""
-    keep = [o for o in overrides if o.split("=")[0].lstrip("+~").rpartition(".")[0] != parent]
+def _keys_at(parent: str, overrides: list[str]) -> list[str] | None:
+    """Keys of the composed config at ``parent`` (composing without the overrides at or below it); None
+    where ``parent`` is not a mapping."""
+    def below(o: str) -> bool:
+        k = o.split("=")[0].lstrip("+~")
+        return k == parent or k.rpartition(".")[0] == parent or k.startswith(parent + ".")
+
+    keep = [o for o in overrides if not below(o)] if parent else []
     try:
         cfg = compose(keep)
     except HoapexpError:
-        return []
+        return None
     node = OmegaConf.select(cfg, parent) if parent else cfg
     if not isinstance(node, DictConfig):
-        return []
+        return None
     return sorted(str(k) for k in node.keys() if not str(k).startswith("_"))
 
 

@@ -45,6 +45,21 @@ def test_misspelled_key_names_it_and_what_is_allowed():
     assert "segmenter.alhpa" in str(e.value) and "alpha" in str(e.value)
 
 
+def test_a_mapping_given_a_key_it_lacks_says_how_to_add_one():
+    """regen.speedup_phase is a mapping of optimiser settings: a dict with a key it lacks is refused by
+    Hydra's struct mode; the error says how to add the key (not "no such key" of the mapping itself)."""
+    with pytest.raises(ConfigError) as e:
+        precheck_command_line(["+experiment=walk_opt", "regen.speedup_phase={horizon:30}"])
+    msg = str(e.value)
+    assert "regen.speedup_phase" in msg and "a mapping" in msg and "no such key" not in msg
+    assert "+regen.speedup_phase.NAME=VALUE" in msg and "++regen.speedup_phase={...}" in msg
+    with pytest.raises(ConfigError, match="with the keys horizon, rollout_rate"):
+        precheck_command_line(["+experiment=walk_opt_state", "regen.speedup_phase={lambdas:[1,1,1]}"])
+    # the two ways it names work
+    for ov in ("+regen.speedup_phase.horizon=30", "++regen.speedup_phase={horizon:30}"):
+        assert compose(["+experiment=walk_opt", ov]).regen.speedup_phase.horizon == 30
+
+
 def test_negative_rate_stops_before_work():
     with pytest.raises(ConfigError) as e:
         precheck_command_line(["data.rate_hz=-5"])
