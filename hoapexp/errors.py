@@ -30,6 +30,11 @@ class DataError(HoapexpError, ValueError):
         super().__init__(msg)
 
 
+def is_number(v: object) -> bool:
+    """A real number given in a config: an int or a float, not a bool (YAML's true is an int to Python)."""
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
 def require(cond: bool, key: str, value: object, allowed: str) -> None:
     """Raise :class:`ConfigError` unless ``cond`` holds."""
     if not cond:

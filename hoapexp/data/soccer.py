@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from hoapexp.data.recording import Recording
-from hoapexp.errors import ConfigError, DataError, require
+from hoapexp.errors import ConfigError, DataError, is_number, require
 from hoapexp.gait.footsteps import StepParams
 from hoapexp.gait.generator import BEHAVIOURS, ArmSwing, GaitGenerator
 from hoapexp.gait.kick import KickParams
@@ -108,7 +108,7 @@ class SoccerSession:
     # ------------------------------------------------------------------ configuration
     def _noise(self) -> dict[str, float]:
         ns = self.noise_std
-        if isinstance(ns, int | float) and not isinstance(ns, bool):
+        if is_number(ns):
             require(np.isfinite(ns) and ns >= 0, "noise_std", ns, "a std >= 0 or a dict of them")
             return {k: float(ns) for k in ("q", "gyro", "acc")} if ns > 0 else {}
         if not hasattr(ns, "items"):

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hoapexp.errors import ConfigError
+from hoapexp.errors import ConfigError, is_number
 from hoapexp.regen.execute import ConstantRate, RandomRate, Run, run_policy
 from hoapexp.regen.policies import LatentPolicy, PhasePolicy, ShiftedPhaseModel, check_summary
 from hoapexp.regen.replay import ActionReplay
@@ -27,10 +27,6 @@ log = logging.getLogger("hoapexp")
 
 OPTIMISERS = ("phase", "latent3d")
 INPUT_OF = {"phase": "theta", "latent3d": "z"}
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 @dataclass
@@ -71,11 +67,11 @@ class LoopSettings:
             raise ConfigError("regen.duration_s", self.duration_s, "a positive number of seconds")
         if not (isinstance(self.rate_cost, int | float) and self.rate_cost >= 0):
             raise ConfigError("regen.rate_cost", self.rate_cost, "a number >= 0")
-        if not (_is_number(self.lag_cost) and self.lag_cost >= 0):
+        if not (is_number(self.lag_cost) and self.lag_cost >= 0):
             raise ConfigError("regen.lag_cost", self.lag_cost, "a number >= 0 (0: no pull to the schedule)")
-        if not (_is_number(self.lag_steps) and self.lag_steps > 0):
+        if not (is_number(self.lag_steps) and self.lag_steps > 0):
             raise ConfigError("regen.lag_steps", self.lag_steps, "a positive number of nominal phase steps")
-        if not (_is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
+        if not (is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
             raise ConfigError("regen.lag_integral_steps", self.lag_integral_steps,
                               "a number of control steps >= 0 (0: no integral action)")
 

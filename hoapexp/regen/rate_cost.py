@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import inspect
 
-from hoapexp.errors import ConfigError
+from hoapexp.errors import ConfigError, is_number
 from hoapexp.regen.optim_phase import PhaseOptimiser
 
 
@@ -48,7 +48,7 @@ class RatePhaseOptimiser(PhaseOptimiser):
             raise ConfigError("regen.rate_cost", lambda_rate, "a number >= 0")
         if not step_nominal > 0:
             raise ConfigError("regen.rate_cost", step_nominal, "a positive nominal phase step")
-        if not (isinstance(lambda_lag, int | float) and not isinstance(lambda_lag, bool) and lambda_lag >= 0):
+        if not (is_number(lambda_lag) and lambda_lag >= 0):
             raise ConfigError("regen.lag_cost", lambda_lag, "a number >= 0")
         if not (isinstance(lag_scale, int | float) and lag_scale > 0):
             raise ConfigError("regen.lag_steps", lag_scale, "a positive lag")

@@ -16,7 +16,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.config_check import instantiate_checked
-from hoapexp.errors import ConfigError, DataError
+from hoapexp.errors import ConfigError, DataError, is_number
 from hoapexp.io import write_json
 from hoapexp.paths import CONF_DIR
 
@@ -71,11 +71,10 @@ def regen_settings(cfg: DictConfig) -> dict:
     if not (isinstance(si, int) and not isinstance(si, bool) and si >= 1):
         raise ConfigError("regen.speedup_iterations", si, "an integer >= 1")
     slc = s.get("speedup_lag_cost")
-    if slc is not None and not (isinstance(slc, int | float) and not isinstance(slc, bool) and slc >= 0):
+    if slc is not None and not (is_number(slc) and slc >= 0):
         raise ConfigError("regen.speedup_lag_cost", slc, "null (regen.lag_cost) or a number >= 0")
     sf = s.get("speedup_floor")
-    if sf is not None and not (isinstance(sf, int | float) and not isinstance(sf, bool)
-                               and 0 <= sf <= s["phase_floor"]):
+    if sf is not None and not (is_number(sf) and 0 <= sf <= s["phase_floor"]):
         raise ConfigError("regen.speedup_floor", sf, f"null or a fraction in [0, regen.phase_floor = "
                           f"{s['phase_floor']}] of the faster phase step")
     return s
