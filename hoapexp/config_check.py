@@ -118,8 +118,8 @@ def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError
         if f"'{key}'" in full and ("not in struct" in full or "Could not override" in full):
             parent, _, leaf = key.rpartition(".")
             allowed = _keys_at(parent, overrides) or []
-            if leaf in allowed and _keys_at(key, overrides) is not None:  # a mapping given keys it lacks
-                inner = _keys_at(key, overrides)
+            inner = _keys_at(key, overrides) if leaf in allowed else None
+            if inner is not None:  # a mapping given keys it lacks
                 return ConfigError(key, ov.split("=", 1)[-1], "a mapping" + (
                     f" with the keys {', '.join(inner)}" if inner else " (empty here)")
                     + f": add a key with +{key}.NAME=VALUE, or give the whole mapping with ++{key}={{...}}")

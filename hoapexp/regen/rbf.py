@@ -49,6 +49,7 @@ from sklearn.cluster import KMeans
 from sklearn.linear_model import Ridge
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.regen.nlp_options import blas_plugin
 from hoapexp.regen.sensors import check_sensors, state_dim
 
 _INPUTS = ("theta", "z")
@@ -120,8 +121,6 @@ def make_histories(
 def _mm(A: np.ndarray, X):
     """The constant matrix A times X: for MX through the BLAS plugin of
     :func:`~hoapexp.regen.nlp_options.blas_plugin` (dense products; the same numbers to rounding)."""
-    from hoapexp.regen.nlp_options import blas_plugin
-
     plugin = blas_plugin() if isinstance(X, casadi.MX) else None
     if plugin:
         return casadi.mtimes(casadi.MX(casadi.DM(A)), X, plugin)
