@@ -156,7 +156,7 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
                                                 lag_scale=lag_steps * step_nominal)
         optimiser.setup(ShiftedPhaseModel(model, delta), rollout_step=step_nominal, history_shift=delta)
         return PhasePolicy(optimiser, check_every, delta, reference_step=step_nominal or 0.0,
-                           lag_integral_steps=lag_integral_steps if lag_cost > 0 else 0.0,
+                           lag_integral_steps=lag_integral_steps,
                            lag_limit=lag_steps * (step_nominal or 1.0))
     lo, hi = replay.channel_limits()
     p = replay.pipeline
