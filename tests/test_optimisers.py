@@ -443,6 +443,50 @@ def test_phase_horizon_objective_of_an_ensemble_averages_the_members_rollouts():
         TimeDelayRBF(ensemble=0).check_params()
 
 
+@pytest.mark.parametrize("rate,ensemble", [("nominal", 1), ("held", 1), ("held", 2)])
+def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_objective(rate, ensemble):
+    """sqpmethod gets its gradient from jac_fg: for a dense rollout the models' written-out forward
+    derivatives, plus CasADi's for the rate and lag costs. It equals central differences of the objective
+    the grid and the dense check score; and the grid (a batched rollout of each ensemble member) counts
+    the rate and lag costs once, as the NLP does (it once counted them per member, on top)."""
+    from hoapexp.regen.policies import ShiftedPhaseModel
+    from hoapexp.regen.rate_cost import RatePhaseOptimiser
+
+    runs = phase_runs(n_runs=3, T=250, eps_theta=0.3, seed=6)
+    model = TimeDelayRBF(order=3, n_centres=20, seed=0, form="rbf_arx", ensemble=ensemble).fit(runs)
+    shift, step = 0.02, 0.05
+    opt = RatePhaseOptimiser(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=4, rollout_rate=rate,
+                             lambda_rate=0.5, step_nominal=step, delta=shift, lambda_lag=2.0, lag_scale=0.1)
+    opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
+    plain = PhaseOptimiser(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=4, rollout_rate=rate)
+    plain.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
+    jac = opt.nlp_.get_function("nlp_jac_fg")
+    g, th = runs[1]
+    for t in (60, 170):
+        gh = np.concatenate([g[t - i] for i in range(3)])
+        thh = np.array([th[t - 1], th[t - 2]]) + shift
+        extra = [th[t - 1] + 0.07]
+        p = opt._params(gh, thh, extra)
+        s_grid = opt.grid_s_
+        grid = np.asarray(opt.grid_fn_(p)).ravel()
+        cand = thh[0] + 0.2 * s_grid
+        np.testing.assert_allclose(grid, opt.objective(gh, thh, cand, extra), rtol=1e-10)
+        # the rate and lag costs, once: the plain rollout's Gamma plus them
+        r = (shift + 0.2 * s_grid) / step - 1.0
+        lag = 2.0 * ((extra[0] - cand) / 0.1) ** 2
+        np.testing.assert_allclose(grid, plain.objective(gh, thh, cand) + 0.5 * r**2 + lag, rtol=1e-10)
+        p[1] = 1.7  # the objective's scale, as a solve sets it
+        for s in (0.1, 0.45, 0.9):
+            f, df = (float(v) for v in jac(s, p)[:2])
+            h = 1e-6
+            central = (float(opt.gamma_(s + h, p)) - float(opt.gamma_(s - h, p))) / (2 * h) * 1.7
+            assert f == pytest.approx(float(opt.gamma_(s, p)) * 1.7, rel=1e-10)
+            assert df == pytest.approx(central, rel=1e-6, abs=1e-9)
+        theta, info = opt.step(gh, thh, extra)
+        assert info["success"]
+        assert info["objective"] <= opt.dense_search(gh, thh, extra)[1] * (1 + 1e-6) + 1e-14
+
+
 def test_compile_needs_gcc(monkeypatch):
     """compile=true without a C compiler stops at construction, saying what to do (not deep in CasADi)."""
     import shutil

@@ -55,6 +55,40 @@ def test_to_casadi_equals_predict(order, input, steps, form):
     np.testing.assert_allclose(np.asarray(Fb(G.T, U.T)).T, batch, rtol=0, atol=1e-10)
 
 
+@pytest.mark.parametrize(
+    "input,steps,form,ensemble",
+    [("theta", True, "rbf", 1), ("z", False, "rbf", 1), ("theta", False, "rbf_arx", 1),
+     ("z", False, "rbf_arx", 1), ("theta", False, "rbf_arx", 2)],
+)
+def test_jvp_is_the_forward_derivative_of_the_dense_form(input, steps, form, ensemble):
+    """to_casadi_jvp: the dense form's value and its directional derivative (written out, each constant
+    product on [value, tangent] columns) equal CasADi's own forward mode and central differences."""
+    import casadi
+
+    order, rng = 3, np.random.default_rng(5)
+    if input == "theta":
+        runs = phase_runs(n_runs=2, T=150, seed=2)
+    else:
+        runs, _ = latent_runs(latent_curve(0), n_runs=2, T=150, seed=2)
+    m = TimeDelayRBF(order=order, n_centres=12, input=input, seed=1, phase_steps=steps, form=form,
+                     ensemble=ensemble).fit(runs)
+    n = 4
+    F, J = m.to_casadi(dense=True, batch=n), m.to_casadi_jvp(batch=n)
+    g, dg = casadi.MX.sym("g", 3 * order, n), casadi.MX.sym("dg", 3 * order, n)
+    u, du = casadi.MX.sym("u", m.u_dim, n), casadi.MX.sym("du", m.u_dim, n)
+    ad = casadi.Function("ad", [g, u, dg, du], [casadi.jtimes(casadi.vec(F(g, u)), casadi.vertcat(
+        casadi.vec(g), casadi.vec(u)), casadi.vertcat(casadi.vec(dg), casadi.vec(du)))])
+    args = [rng.normal(scale=0.5, size=(3 * order, n)), rng.uniform(-6, 6, size=(m.u_dim, n)),
+            rng.normal(size=(3 * order, n)), rng.normal(size=(m.u_dim, n))]
+    y, dy = (np.asarray(a) for a in J(*args))
+    np.testing.assert_allclose(y, np.asarray(F(*args[:2])), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(dy.ravel(order="F"), np.asarray(ad(*args)).ravel(), rtol=1e-9, atol=1e-10)
+    h = 1e-6
+    central = (np.asarray(F(args[0] + h * args[2], args[1] + h * args[3]))
+               - np.asarray(F(args[0] - h * args[2], args[1] - h * args[3]))) / (2 * h)
+    np.testing.assert_allclose(dy, central, rtol=1e-5, atol=1e-6)
+
+
 def test_fits_phase_system_held_out(phase_data, phase_model):
     held = phase_data[4:]
     err = phase_model.one_step_error(held)

@@ -9,6 +9,7 @@ import shutil
 import sys
 
 import casadi
+import numpy as np
 
 from hoapexp.errors import ConfigError
 
@@ -118,9 +119,12 @@ def nlp_solver(
     tol: float,
     hessian: str = "limited-memory",
     qpsol: str = "qrqp",
+    jac_fg: casadi.Function | None = None,
 ) -> casadi.Function:
     """A quiet nlpsol: sqpmethod (qrqp QP; ``hessian`` "limited-memory" BFGS or "exact" made convex by
-    eigenvalue clipping, since the objectives are not convex) or IPOPT (exact Hessian).
+    eigenvalue clipping, since the objectives are not convex) or IPOPT (exact Hessian). ``jac_fg``
+    (sqpmethod only): the Function of the objective's gradient and the constraints' Jacobian that
+    sqpmethod would otherwise derive itself (see :func:`forward_jac_fg`).
 
     CasADi 3.8's qrqp corrupted the heap (glibc ``free(): invalid next size``) on NLPs without any
     constraint row; callers give sqpmethod at least one constraint.
@@ -143,6 +147,8 @@ def nlp_solver(
         )
         if hessian == "exact":
             opts["convexify_strategy"] = "eigen-clip"
+        if jac_fg is not None:
+            opts["jac_fg"] = jac_fg
     elif solver == "ipopt":
         opts.update(
             {
@@ -167,6 +173,20 @@ def nlp_solver(
         return casadi.nlpsol(name, solver, nlp, opts)
 
 
+def forward_jac_fg(x, p, f, g, compile: bool, df=None) -> casadi.Function:
+    """sqpmethod's ``jac_fg`` (x, p) -> (f, df/dx, g, dg/dx) for a scalar decision x, with df/dx given
+    (``df``) or by one forward directional derivative. CasADi derives the objective's gradient in reverse
+    mode, which for one variable costs more than the forward sweep: about 1.5x on the phase optimiser's
+    rollout objective (dense MX products). The same numbers to rounding."""
+    if x.numel() != 1:
+        raise ValueError("forward_jac_fg is for one decision variable")
+    if df is None:
+        df = casadi.jtimes(f, x, type(x)(1), False)
+    with compiling(compile):
+        return casadi.Function("jac_fg", [x, p], [f, df, g, casadi.jacobian(g, x)],
+                               ["x", "p"], ["f", "jac_f_x", "g", "jac_g_x"], jit_options(compile))
+
+
 @contextlib.contextmanager
 def _c_stdout_silenced():
     """Send file descriptor 1 (C-level stdout) to /dev/null for the duration; Python's buffer is flushed."""
@@ -184,3 +204,33 @@ def _c_stdout_silenced():
     finally:
         os.dup2(saved, fd)
         os.close(saved)
+
+
+class BufferedCall:
+    """Evaluate a CasADi Function on bound numpy arrays (``Function.buffer``): no argument conversion per
+    call. Converting a numpy array to a DM costs about 30 us here, several times a whole small Function
+    call, so a per-step solve spends less time in Python. ``call(*args)`` copies each argument into its
+    input array (a scalar fills it) and returns the output arrays themselves, overwritten by the next call;
+    a nonzero return code raises RuntimeError (as an ordinary call would), and ``stats()`` is the
+    Function's stats of that evaluation."""
+
+    def __init__(self, fn: casadi.Function):
+        self.fn = fn
+        self._buf, self._eval = fn.buffer()
+        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        for i, a in enumerate(self.args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self.res):
+            self._buf.set_res(i, memoryview(a))
+
+    def call(self, *args) -> list[np.ndarray]:
+        for a, v in zip(self.args, args, strict=False):
+            a[:] = v
+        self._eval()
+        if self._buf.ret() != 0:
+            raise RuntimeError(f"{self.fn.name()} returned code {self._buf.ret()}")
+        return self.res
+
+    def stats(self) -> dict:
+        return self._buf.stats()

@@ -25,7 +25,15 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import QPSOLS, check_common, compiling, jit_options, nlp_solver
+from hoapexp.regen.nlp_options import (
+    QPSOLS,
+    BufferedCall,
+    check_common,
+    compiling,
+    forward_jac_fg,
+    jit_options,
+    nlp_solver,
+)
 
 log = logging.getLogger(__name__)
 
@@ -153,17 +161,30 @@ class PhaseOptimiser:
         self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
         self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
         self.grid_fn_ = self._grid_function(self.grid_s_, "grid", self.compile)
+        self._grid_call = BufferedCall(self.grid_fn_)
         self._dense_fn = None  # built on first dense_search: only checks and benchmarks need it
         self.nlp_ = None
         if self.solver != "grid":
             nlp = {"x": s, "p": p, "f": gamma * p[1]}
+            jac_fg = None
             if self._dummy_row():
                 # g = s repeats the box as a constraint: CasADi 3.8's qrqp corrupted the heap (glibc abort)
                 # on this 1-variable NLP without a constraint row; with one it ran clean under MALLOC_CHECK_
                 nlp["g"] = s
-            self.nlp_ = nlp_solver(
-                "phase_nlp", nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian, self.qpsol
-            )
+            if self.solver == "sqpmethod":
+                df = None
+                if dense:  # the rollout's derivative written out (one product per F call), see _rollout
+                    J = [m.to_casadi_jvp() for m in self.rollout_models_]
+                    dr = self._rollout(s, p, self.F_, J if len(J) > 1 else J[0])[1]
+                    extra = self._extra_cost(s, p)
+                    d_extra = 0.0
+                    if isinstance(extra, casadi.MX):
+                        d_extra = casadi.jtimes(extra, s, casadi.MX(1), False)
+                    df = (dr + d_extra) * p[1]
+                jac_fg = forward_jac_fg(s, p, nlp["f"], nlp.get("g", sym(0, 1)), self.compile, df)
+            self.nlp_ = nlp_solver("phase_nlp", nlp, self.solver, self.compile, self.max_iter, self.tol,
+                                   self.hessian, self.qpsol, jac_fg)
+            self._nlp_call = BufferedCall(self.nlp_)
         self.solve_times_: list[float] = []
         self.fallback_steps_: list[int] = []
         return self
@@ -177,31 +198,61 @@ class PhaseOptimiser:
         fed back as the newest gyro (a receding-horizon objective; still one variable); with
         ``rollout_rate`` "held" theta advances by theta_t's own step instead (history_shift counted back in).
         ``s`` may be a row of N values, with ``F`` a model function taking N columns: the result is then the
-        (1, N) row."""
-        F = F or self.F_
+        (1, N) row. A subclass adds its own terms in :meth:`_extra_cost`."""
+        return self._rollout(s, p, F or self.F_)[0] + self._extra_cost(s, p)
+
+    def _extra_cost(self, s, p):
+        """Terms a subclass adds to the rollout's Gamma (functions of s and p only; none here)."""
+        return 0.0
+
+    def _rollout(self, s, p, F, J=None):
+        """(the rollout's Gamma, its derivative in s or None): the derivative needs ``J``, the models'
+        forward-derivative functions (``to_casadi_jvp``), one per function of ``F``. A list of models is
+        rolled out one by one and the costs averaged."""
         if isinstance(F, list):
-            return sum(self._gamma_expr(s, p, f) for f in F) / len(F)
+            parts = [self._rollout(s, p, f, j) for f, j in zip(F, J or [None] * len(F), strict=True)]
+            total = sum(a for a, _ in parts) / len(parts)
+            return total, (None if J is None else sum(b for _, b in parts) / len(parts))
         o, ns, n = self.order_, self.ns_, s.shape[1]
-        theta = p[0] + self.eps_theta * s
+        eps = self.eps_theta
+        theta = p[0] + eps * s
         gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
         past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
         lam = casadi.DM(self.lambdas).T
-        w = F(gyro_hist, casadi.vertcat(theta, past))
+        zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
+        # tangents along s: theta_t moves by eps, the histories given in p not at all
+        d_th = casadi.DM.ones(1, n) * eps
+
+        def call(g, dg, u, du):
+            if J is None:
+                return F(g, casadi.vertcat(*u)), None
+            return J(g, casadi.vertcat(*u), dg, casadi.vertcat(*du))
+
+        past_list = [past[i, :] for i in range(o - 1)]
+        w, dw = call(gyro_hist, zero_g, [theta, *past_list], [d_th, *zero_past])
         total = casadi.mtimes(lam, w[:3, :] ** 2)
+        d_total = None if J is None else casadi.mtimes(lam, 2 * w[:3, :] * dw[:3, :])
         if self.horizon > 1:
             # the model's past phases carry history_shift; the rollout's own past phases get it added
             shift = self.history_shift_
-            past_list = [past[i, :] for i in range(o - 1)]
-            g, th = gyro_hist, theta
+            g, dg, th = gyro_hist, zero_g, theta
+            d_past = list(zero_past)
             # the true step theta_t - theta_{t-1}: p[0] is theta_{t-1} + shift
-            step = self.eps_theta * s + shift if self.rollout_rate == "held" else self.rollout_step_
+            held = self.rollout_rate == "held"
+            step = eps * s + shift if held else self.rollout_step_
+            d_step = d_th if held else 0.0
             for _ in range(self.horizon - 1):
                 past_list = ([th + shift] + past_list)[: o - 1]
+                d_past = ([d_th] + d_past)[: o - 1]
                 g = casadi.vertcat(w, g[: ns * (o - 1), :])
-                th = th + step
-                w = F(g, casadi.vertcat(th, *past_list))
+                th, d_th = th + step, d_th + d_step
+                if J is not None:
+                    dg = casadi.vertcat(dw, dg[: ns * (o - 1), :])
+                w, dw = call(g, dg, [th, *past_list], [d_th, *d_past])
                 total = total + casadi.mtimes(lam, w[:3, :] ** 2)
-        return total
+                if J is not None:
+                    d_total = d_total + casadi.mtimes(lam, 2 * w[:3, :] * dw[:3, :])
+        return total, d_total
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
@@ -269,7 +320,7 @@ class PhaseOptimiser:
         """
         t0 = time.perf_counter()
         p = self._params(gyro_hist, theta_hist, extra)
-        vals = np.asarray(self.grid_fn_(p)).ravel()
+        vals = self._grid_call.call(p)[0].copy()
         starts = discrete_minima(vals, self.n_starts)
         if len(starts) == 0:  # F is NaN/inf on the whole grid: take the full step, say so
             best_s, best_f = 1.0, float("nan")
@@ -301,20 +352,38 @@ class PhaseOptimiser:
             )
         return theta, info
 
+    def _start(self, vals: np.ndarray, k: int, scale: float) -> tuple[float, float]:
+        """The NLP's start and objective scale from grid point ``k``: the vertex of the parabola through
+        it and its two neighbours (within them), and 1 / that parabola's curvature, so that the first
+        quasi-Newton step, whose Hessian starts as the identity, is about a Newton step. Where the
+        parabola is not convex (or ``k`` is an end of the grid): the grid point and ``scale``."""
+        x0 = float(self.grid_s_[k])
+        if 0 < k < len(vals) - 1:
+            (a, b, c), (fa, fb, fc) = self.grid_s_[k - 1 : k + 2], vals[k - 1 : k + 2]
+            # second divided difference: the parabola's f'' / 2
+            curv = 2.0 * ((fc - fb) / (c - b) - (fb - fa) / (b - a)) / (c - a)
+            if np.isfinite(curv) and curv > 0.0:
+                # the vertex, from the slope at the middle point
+                slope = (fc - fb) / (c - b) - 0.5 * curv * (c - b)
+                x0 = float(np.clip(b - slope / curv, a, c))
+                scale = float(np.clip(1.0 / curv, 1e-4 * scale, 1e4 * scale))
+        return x0, scale
+
     def _solve(self, p, vals, starts, best_s, best_f, info) -> None:
         """Run the NLP from each start; keep the best of grid and NLP in info['_s'], info['_f']."""
         finite = vals[np.isfinite(vals)]
-        scale = 1.0 / max(float(np.mean(np.abs(finite))) if finite.size else 1.0, 1e-12)
+        scale0 = 1.0 / max(float(np.mean(np.abs(finite))) if finite.size else 1.0, 1e-12)
         p = p.copy()
-        p[1] = scale
         ok_any, statuses, iters = False, [], 0
         for k in starts:
             try:
-                g_bounds = {"lbg": self.s_min, "ubg": 1.0} if self._dummy_row() else {}
-                r = self.nlp_(x0=self.grid_s_[k], p=p, lbx=self.s_min, ubx=1.0, **g_bounds)
-                st = self.nlp_.stats()
-                s_opt = float(np.clip(float(r["x"]), self.s_min, 1.0))
-                f_opt = float(r["f"]) / scale
+                x0, scale = self._start(vals, int(k), scale0)
+                p[1] = scale
+                # nlpsol's inputs: x0, p, lbx, ubx, lbg, ubg (the dummy row's, if any), lam_x0, lam_g0
+                x, f = self._nlp_call.call(x0, p, self.s_min, 1.0, self.s_min, 1.0, 0.0, 0.0)[:2]
+                st = self._nlp_call.stats()
+                s_opt = float(np.clip(x[0], self.s_min, 1.0))
+                f_opt = float(f[0]) / scale
                 ok = bool(st.get("success", False)) and np.isfinite(f_opt)
                 statuses.append(str(st.get("return_status", "unknown")))
                 iters += int(st.get("iter_count", 0))

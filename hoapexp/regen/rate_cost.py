@@ -68,8 +68,8 @@ class RatePhaseOptimiser(PhaseOptimiser):
         names = [n for n in inspect.signature(PhaseOptimiser.__init__).parameters if n != "self"]
         return cls(**{n: getattr(opt, n) for n in names}, **extra)
 
-    def _gamma_expr(self, s, p, F=None):
-        gamma = super()._gamma_expr(s, p, F)
+    def _extra_cost(self, s, p):
+        gamma = super()._extra_cost(s, p)
         if self.lambda_rate > 0.0:
             r = (self.delta + self.eps_theta * s) / self.step_nominal - 1.0
             gamma = gamma + self.lambda_rate * r**2

@@ -127,6 +127,17 @@ def _mm(A: np.ndarray, X):
     return casadi.mtimes(casadi.DM(A), X)
 
 
+JVP_IN = ["gyro_hist", "u_hist", "d_gyro_hist", "d_u_hist"]  # the inputs of to_casadi_jvp's functions
+
+
+def _mm2(A: np.ndarray, X, dX):
+    """(A X, A dX) from one product of A with the 2N columns [X, dX]: a small BLAS product costs about the
+    same for one column as for two, since reading A dominates."""
+    n = X.shape[1]
+    Y = _mm(A, casadi.horzcat(X, dX))
+    return Y[:, :n], Y[:, n:]
+
+
 def _cols(v: np.ndarray, n: int) -> casadi.DM:
     """A constant column repeated for N histories."""
     return casadi.repmat(casadi.DM(v), 1, n)
@@ -362,6 +373,79 @@ class TimeDelayRBF:
         local = casadi.reshape(casadi.sum1(casadi.reshape(casadi.repmat(phi, ns, 1) * P, k, ns * n)), ns, n)
         return local + _mm(W[:, k * (nr + 1):], Rs) + _cols(self.intercept_, n)
 
+    def _arx_casadi_jvp(self, gyro_hist, u_hist, d_gyro, d_u):
+        """:meth:`_arx_casadi` and its forward directional derivative along (d_gyro, d_u), each constant
+        product done once on [value, tangent] columns -> ((ns, N), (ns, N))."""
+        n = gyro_hist.shape[1]
+        w = u_width(self.input)
+        if self.input == "theta":
+            c, s = casadi.cos(u_hist[0, :]), casadi.sin(u_hist[0, :])
+            S, dS = casadi.vertcat(c, s), casadi.vertcat(-s * d_u[0, :], c * d_u[0, :])
+        else:
+            S, dS = u_hist[0:3, :], d_u[0:3, :]
+        R = casadi.vertcat(gyro_hist, *[u_hist[i, :] - u_hist[i + w, :] for i in range(self.u_dim - w)])
+        dR = casadi.vertcat(d_gyro, *[d_u[i, :] - d_u[i + w, :] for i in range(self.u_dim - w)])
+        Ss = (S - _cols(self.s_mean_, n)) / _cols(self.s_scale_, n)
+        dSs = dS / _cols(self.s_scale_, n)
+        Rs = (R - _cols(self.mean_, n)) / _cols(self.scale_, n)
+        dRs = dR / _cols(self.scale_, n)
+        k, ns, nr = self.centres_.shape[0], self.coef_.shape[0], Rs.shape[0]
+        phi, dphi = self._units_casadi_jvp(Ss, dSs)
+        W = self.coef_
+        M = W[:, : k * (nr + 1)].reshape(ns * k, nr + 1)
+        P, dP = _mm2(M, casadi.vertcat(casadi.DM.ones(1, n), Rs), casadi.vertcat(casadi.DM.zeros(1, n), dRs))
+        rep, drep = casadi.repmat(phi, ns, 1), casadi.repmat(dphi, ns, 1)
+
+        def units_sum(X):  # each output's K units summed, as in _arx_casadi
+            return casadi.reshape(casadi.sum1(casadi.reshape(X, k, ns * n)), ns, n)
+
+        lin, dlin = _mm2(W[:, k * (nr + 1):], Rs, dRs)
+        y = units_sum(rep * P) + lin + _cols(self.intercept_, n)
+        return y, units_sum(drep * P + rep * dP) + dlin
+
+    def _units_casadi_jvp(self, xs, dxs):
+        """:meth:`_units_casadi` and its tangent along dxs: (phi, dphi), each (K, N)."""
+        n, C = xs.shape[1], self.centres_
+        Cx, Cdx = _mm2(C, xs, dxs)
+        d2 = casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * Cx + _cols(np.sum(C**2, axis=1), n)
+        dd2 = casadi.repmat(2 * casadi.sum1(xs * dxs), C.shape[0], 1) - 2 * Cdx
+        w2 = _cols(self.widths_**2, n)
+        phi = casadi.exp(-0.5 * d2 / w2)
+        return phi, phi * (-0.5 * dd2 / w2)
+
+    def casadi_dense_jvp(self, gyro_hist: casadi.MX, u_hist: casadi.MX, d_gyro: casadi.MX, d_u: casadi.MX):
+        """:meth:`casadi_dense_expr` and its forward directional derivative along (d_gyro, d_u), written
+        out so that each constant product runs once on [value, tangent] columns -> (F, dF), each (ns, N).
+        CasADi's own forward mode of the dense form evaluates F again inside the derivative and does the
+        tangent's products with its reference kernel: this costs about half as much (the phase NLP's
+        gradient, see PhaseOptimiser)."""
+        if getattr(self, "members_", None):
+            parts = [m.casadi_dense_jvp(gyro_hist, u_hist, d_gyro, d_u) for m in self.members_]
+            return (sum(a for a, _ in parts) / len(parts), sum(b for _, b in parts) / len(parts))
+        if self.form == "rbf_arx":
+            return self._arx_casadi_jvp(gyro_hist, u_hist, d_gyro, d_u)
+        n = gyro_hist.shape[1]
+        if self.input == "theta":
+            rows, drows = [], []
+            for k in range(self.order):
+                c, s = casadi.cos(u_hist[k, :]), casadi.sin(u_hist[k, :])
+                rows += [c, s]
+                drows += [-s * d_u[k, :], c * d_u[k, :]]
+            if self._steps():
+                rows += [u_hist[k, :] - u_hist[k + 1, :] for k in range(self.order - 1)]
+                drows += [d_u[k, :] - d_u[k + 1, :] for k in range(self.order - 1)]
+            x, dx = casadi.vertcat(gyro_hist, *rows), casadi.vertcat(d_gyro, *drows)
+        else:
+            x, dx = casadi.vertcat(gyro_hist, u_hist), casadi.vertcat(d_gyro, d_u)
+        xs = (x - _cols(self.mean_, n)) / _cols(self.scale_, n)
+        dxs = dx / _cols(self.scale_, n)
+        k = self.centres_.shape[0]
+        phi, dphi = self._units_casadi_jvp(xs, dxs)
+        W = self.coef_
+        a, da = _mm2(W[:, :k], phi, dphi)
+        b, db = _mm2(W[:, k:], xs, dxs)
+        return a + b + _cols(self.intercept_, n), da + db
+
     def _units_casadi(self, xs):
         """The Gaussian units on N standardised inputs as columns, (K, N), from one (K, D) product:
         ``||x - c_k||^2 = ||x||^2 - 2 c_k . x + ||c_k||^2`` (instead of K * D scalar nodes)."""
@@ -477,3 +561,17 @@ class TimeDelayRBF:
         u = sym.sym("u_hist", self.u_dim, batch)
         expr = self.casadi_dense_expr(g, u) if dense else self.casadi_expr(g, u)
         return casadi.Function(name, [g, u], [expr], ["gyro_hist", "u_hist"], ["gyro_next"])
+
+    def to_casadi_jvp(self, name: str = "F_jvp", batch: int = 1) -> casadi.Function:
+        """``casadi.Function(name, [gyro_hist, u_hist, d_gyro_hist, d_u_hist], [gyro_next, d_gyro_next])``:
+        F's dense form (as ``to_casadi(dense=True, batch=batch)``) and its forward directional derivative
+        along the tangents (:meth:`casadi_dense_jvp`)."""
+        if not (hasattr(self, "coef_") or getattr(self, "members_", None)):
+            raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
+        g = casadi.MX.sym("gyro_hist", self.state_dim * self.order, batch)
+        u = casadi.MX.sym("u_hist", self.u_dim, batch)
+        dg = casadi.MX.sym("d_gyro_hist", self.state_dim * self.order, batch)
+        du = casadi.MX.sym("d_u_hist", self.u_dim, batch)
+        y, dy = self.casadi_dense_jvp(g, u, dg, du)
+        return casadi.Function(name, [g, u, dg, du], [y, dy],
+                               JVP_IN, ["gyro_next", "d_gyro_next"])
