@@ -28,6 +28,10 @@ optimiser:
   lambdas: [2.0, 2.0, 8.0]
   # gcc-compiled grid and NLP: the same answers, about 2.3x faster a step with this F (needs gcc)
   compile: true
+  # a 9-point grid and tol 1e-6 (in s, about the last step: 2e-8 rad of theta): the NLP still matched the
+  # dense grid on every checked step, and the solve keeps under 1 ms (notes of issue 5)
+  n_grid: 8
+  tol: 1.0e-06
 regen:
   lag_cost: 3.0
   lag_steps: 10.0

@@ -3,8 +3,10 @@
 Gamma(theta_t) = lx w_x^2 + ly w_y^2 + lz w_z^2 of ``w = F(gyro_hist, [theta_t, theta_{t-1}, ...])``.
 Gamma is not convex in theta, so each step first evaluates Gamma on a coarse grid over the interval (one
 vectorised CasADi call, ``F.map``), then solves one small bounded NLP in the scaled variable
-``s = (theta_t - theta_{t-1}) / eps_theta`` in [s_min, 1], warm-started at the grid's best point, and
-returns the better of the two. If the NLP fails the grid's best is returned and ``info['fallback_used']``
+``s = (theta_t - theta_{t-1}) / eps_theta`` in [s_min, 1], started at the vertex of the parabola through
+the grid's best point and its neighbours, with the objective divided by that parabola's curvature (so
+that sqpmethod's first quasi-Newton step is about a Newton step, and ``tol`` bounds about the last step
+in s), and returns the better of the two. If the NLP fails the grid's best is returned and ``info['fallback_used']``
 says so; ``step`` never raises on solver trouble.
 
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
