@@ -487,6 +487,22 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
         assert info["objective"] <= opt.dense_search(gh, thh, extra)[1] * (1 + 1e-6) + 1e-14
 
 
+def test_buffered_call_equals_the_ordinary_call():
+    """BufferedCall evaluates on bound arrays: the same numbers as an ordinary call, a scalar fills an
+    input, and the next call overwrites the outputs it returned."""
+    from hoapexp.regen.nlp_options import BufferedCall
+
+    x, p = casadi.MX.sym("x", 3), casadi.MX.sym("p")
+    f = casadi.Function("f", [x, p], [x * p, casadi.sumsqr(x) + p])
+    call = BufferedCall(f)
+    a, b = call.call(np.array([1.0, 2.0, 3.0]), 2.0)
+    np.testing.assert_array_equal(a, [2.0, 4.0, 6.0])
+    assert b[0] == 16.0
+    out = call.call(1.0, -1.0)[0]
+    assert out is a and np.array_equal(a, [-1.0, -1.0, -1.0])
+    assert isinstance(call.stats(), dict)
+
+
 def test_compile_needs_gcc(monkeypatch):
     """compile=true without a C compiler stops at construction, saying what to do (not deep in CasADi)."""
     import shutil
