@@ -195,6 +195,30 @@ def test_latent_failure_falls_back(latent_setup):
         assert info["tube_distance"] < 1e-9
 
 
+def test_latent_nlp_stalled_at_its_start_is_retried_on_the_twin_solver(latent_setup):
+    """A main NLP that stops where it started ("Search_Direction_Becomes_Too_Small", no progress: what
+    qpOASES's hot start did on about 1 step in 8 of a walk) is solved once more by the twin solver, from
+    the grid parabola's vertex; its answer is used and the status says so."""
+    model, curve, (dec, xm, xs, lo, hi), run, thetas = latent_setup
+    opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=0.1).setup(model, curve, dec, xm, xs, lo, hi)
+
+    class Stalled:  # returns its start, as the stalled solver did
+        def __call__(self, x0, p, **kw):
+            self.x0 = np.asarray(x0, float)
+            f = float(opt.eval_(self.x0, p)[0]) * float(p[1])
+            return {"x": casadi.DM(self.x0), "f": casadi.DM(f)}
+
+        def stats(self):
+            return {"success": False, "return_status": "Search_Direction_Becomes_Too_Small", "iter_count": 1}
+
+    opt.nlp_ = Stalled()
+    for gh, zh, th_prev in _latent_steps(run, thetas, 8, seed=7):
+        z, theta, info = opt.step(gh, zh, th_prev)
+        assert "again from s=" in info["status"] and not info["fallback_used"]
+        assert info["objective"] <= info["grid_objective"] + 1e-12
+        assert info["objective"] <= opt.dense_search(gh, zh, th_prev)[2] * (1 + 1e-6) + 1e-12
+
+
 def test_latent_bad_setup_raises(latent_setup):
     model, curve, (dec, xm, xs, lo, hi), _, _ = latent_setup
     with pytest.raises(DataError):

@@ -206,6 +206,20 @@ def _c_stdout_silenced():
         os.close(saved)
 
 
+def parabola(s: np.ndarray, f: np.ndarray, k: int) -> tuple[float, float] | None:
+    """The parabola through grid points k-1, k, k+1 of f(s): (its vertex, kept within s[k-1]..s[k+1], and
+    its curvature f''), or None where k is an end of the grid, a value is not finite or the parabola is
+    not convex. Refines a grid's best point before an NLP starts there."""
+    if not 0 < k < len(s) - 1 or not np.isfinite(f[k - 1 : k + 2]).all():
+        return None
+    (a, b, c), (fa, fb, fc) = s[k - 1 : k + 2], f[k - 1 : k + 2]
+    curv = 2.0 * ((fc - fb) / (c - b) - (fb - fa) / (b - a)) / (c - a)  # twice the second divided difference
+    if not curv > 0.0:
+        return None
+    slope = (fc - fb) / (c - b) - 0.5 * curv * (c - b)  # f'(b) of the parabola
+    return float(np.clip(b - slope / curv, a, c)), float(curv)
+
+
 class BufferedCall:
     """Evaluate a CasADi Function on bound numpy arrays (``Function.buffer``): no argument conversion per
     call. Converting a numpy array to a DM costs about 30 us here, several times a whole small Function

@@ -31,7 +31,7 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import QPSOLS, check_common, compiling, jit_options, nlp_solver
+from hoapexp.regen.nlp_options import QPSOLS, check_common, compiling, jit_options, nlp_solver, parabola
 from hoapexp.regen.nlpca_casadi import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
 
 log = logging.getLogger(__name__)
@@ -156,16 +156,12 @@ class Latent3DOptimiser:
         self.nlp_ = None
         if self.solver != "grid":
             nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(e), q)}
-            self.nlp_ = nlp_solver(
-                "latent_nlp",
-                nlp,
-                self.solver,
-                self.compile,
-                self.max_iter,
-                self.tol,
-                self.hessian,
-                self.qpsol,
-            )
+            args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian, self.qpsol)
+            self.nlp_ = nlp_solver("latent_nlp", *args)
+            # a second solver for the retry of a stalled step: qpOASES hot-starts each QP from the last
+            # one its solver saw, and right after a stall that start stalls again (the step solved on
+            # its own converged); the twin's last QP is an older step's
+            self.nlp_retry_ = nlp_solver("latent_nlp_retry", *args)
             self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
             self.ubg_ = np.concatenate([[1.0], self.q_upper_])
         self.solve_times_: list[float] = []
@@ -221,6 +217,43 @@ class Latent3DOptimiser:
         q = np.asarray(q).ravel()
         return float(dist), float(max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q)))
 
+    def _solve(self, p, s0: float, info: dict, nlp=None):
+        """One NLP (``nlp``, default the main one) from the on-curve point s0 -> (ok, x, Gamma, z), the
+        answer checked against the constraints; ``info`` gets its status and iterations (added to those
+        of an earlier try)."""
+        nlp = nlp or self.nlp_
+        xo, f_o, z_o = np.full(4, np.nan), float("nan"), np.full(3, np.nan)
+        try:
+            r = nlp(
+                x0=[0.0, 0.0, 0.0, s0],
+                p=p,
+                lbx=[-1.0] * 3 + [self.s_min],
+                ubx=[1.0] * 3 + [1.0],
+                lbg=self.lbg_,
+                ubg=self.ubg_,
+            )
+            st = nlp.stats()
+            xo = np.asarray(r["x"]).ravel()
+            xo[3] = min(max(xo[3], self.s_min), 1.0)
+            f_o = float(r["f"]) / p[1]
+            th_o = float(p[0] + self.eps_theta * xo[3])
+            z_o = np.asarray(self.eval_(xo, p)[1]).ravel()
+            dist, jv = self.constraints(z_o, th_o)
+            feasible = dist <= self.tube_radius + self.feas_tol and jv <= self.feas_tol
+            status = str(st.get("return_status", "unknown"))
+            # sqpmethod stops with this when its step is below min_step_size short of tol_du; the
+            # point is still a checked-feasible candidate, compared with the grid's best by the caller
+            converged = bool(st.get("success", False)) or status in _STALLS
+            ok = converged and np.isfinite(f_o) and bool(np.isfinite(xo).all())
+            info.update(status=status, n_iter=info.get("n_iter", 0) + int(st.get("iter_count", 0)))
+            if ok and not feasible:
+                info["status"] += f" but infeasible (tube {dist:.3g}, joints {jv:.3g})"
+            ok = ok and feasible
+        except Exception as exc:  # noqa: BLE001 - a solver crash must not stop a run
+            ok = False
+            info["status"] = f"exception: {exc}"
+        return ok, xo, f_o, z_o
+
     def step(self, gyro_hist, z_hist, theta_prev: float) -> tuple[np.ndarray, float, dict]:
         """One control step -> (z_t (3,), theta_t, info); info as the phase optimiser's plus
         ``tube_distance`` and ``joint_violation`` (both of the returned point)."""
@@ -245,35 +278,21 @@ class Latent3DOptimiser:
         elif self.nlp_ is not None:
             finite = gam[np.isfinite(gam)]
             p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
-            try:
-                r = self.nlp_(
-                    x0=[0.0, 0.0, 0.0, s_best],
-                    p=p,
-                    lbx=[-1.0] * 3 + [self.s_min],
-                    ubx=[1.0] * 3 + [1.0],
-                    lbg=self.lbg_,
-                    ubg=self.ubg_,
-                )
-                st = self.nlp_.stats()
-                xo = np.asarray(r["x"]).ravel()
-                xo[3] = min(max(xo[3], self.s_min), 1.0)
-                f_o = float(r["f"]) / p[1]
-                th_o = float(p[0] + self.eps_theta * xo[3])
-                z_o = np.asarray(self.eval_(xo, p)[1]).ravel()
-                dist, jv = self.constraints(z_o, th_o)
-                feasible = dist <= self.tube_radius + self.feas_tol and jv <= self.feas_tol
-                status = str(st.get("return_status", "unknown"))
-                # sqpmethod stops with this when its step is below min_step_size short of tol_du; the
-                # point is still a checked-feasible candidate, compared with the grid's best below
-                converged = bool(st.get("success", False)) or status in _STALLS
-                ok = converged and np.isfinite(f_o) and bool(np.isfinite(xo).all())
-                info.update(status=status, n_iter=int(st.get("iter_count", 0)))
-                if ok and not feasible:
-                    info["status"] += f" but infeasible (tube {dist:.3g}, joints {jv:.3g})"
-                ok = ok and feasible
-            except Exception as exc:  # noqa: BLE001 - a solver crash must not stop a run
-                ok = False
-                info["status"] = f"exception: {exc}"
+            ok, xo, f_o, z_o = self._solve(p, s_best, info)
+            stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
+            if info["status"] in _STALLS and stuck and info["grid_feasible"]:
+                # stalled where it started (on about 1 step in 8 of a walk): once more, on the twin solver,
+                # from the vertex of the grid's parabola around its best point, or at an end of the grid
+                # from halfway to its neighbour
+                fit = parabola(self.grid_s_, gam, k)
+                j = 1 if k == 0 else len(self.grid_s_) - 2
+                s_again = fit[0] if fit is not None else 0.5 * (s_best + float(self.grid_s_[j]))
+                first = info["status"]
+                ok2, xo2, f_o2, z_o2 = self._solve(p, s_again, info, self.nlp_retry_)
+                info["status"] = f"{first}; again from s={s_again:.4g}: {info['status']}"
+                if ok2 and (not ok or f_o2 < f_o):
+                    xo, f_o, z_o = xo2, f_o2, z_o2
+                ok = ok or ok2
             info.update(success=ok, fallback_used=not ok)
             if ok and (f_o < f_best or not info["grid_feasible"]):
                 z_best, s_best, f_best, info["source"] = z_o, float(xo[3]), f_o, "nlp"

@@ -6,8 +6,8 @@ vectorised CasADi call, ``F.map``), then solves one small bounded NLP in the sca
 ``s = (theta_t - theta_{t-1}) / eps_theta`` in [s_min, 1], started at the vertex of the parabola through
 the grid's best point and its neighbours, with the objective divided by that parabola's curvature (so
 that sqpmethod's first quasi-Newton step is about a Newton step, and ``tol`` bounds about the last step
-in s), and returns the better of the two. If the NLP fails the grid's best is returned and ``info['fallback_used']``
-says so; ``step`` never raises on solver trouble.
+in s), and returns the better of the two. If the NLP fails the grid's best is returned and
+``info['fallback_used']`` says so; ``step`` never raises on solver trouble.
 
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
 
@@ -35,6 +35,7 @@ from hoapexp.regen.nlp_options import (
     forward_jac_fg,
     jit_options,
     nlp_solver,
+    parabola,
 )
 
 log = logging.getLogger(__name__)
@@ -356,20 +357,13 @@ class PhaseOptimiser:
 
     def _start(self, vals: np.ndarray, k: int, scale: float) -> tuple[float, float]:
         """The NLP's start and objective scale from grid point ``k``: the vertex of the parabola through
-        it and its two neighbours (within them), and 1 / that parabola's curvature, so that the first
-        quasi-Newton step, whose Hessian starts as the identity, is about a Newton step. Where the
-        parabola is not convex (or ``k`` is an end of the grid): the grid point and ``scale``."""
-        x0 = float(self.grid_s_[k])
-        if 0 < k < len(vals) - 1:
-            (a, b, c), (fa, fb, fc) = self.grid_s_[k - 1 : k + 2], vals[k - 1 : k + 2]
-            # second divided difference: the parabola's f'' / 2
-            curv = 2.0 * ((fc - fb) / (c - b) - (fb - fa) / (b - a)) / (c - a)
-            if np.isfinite(curv) and curv > 0.0:
-                # the vertex, from the slope at the middle point
-                slope = (fc - fb) / (c - b) - 0.5 * curv * (c - b)
-                x0 = float(np.clip(b - slope / curv, a, c))
-                scale = float(np.clip(1.0 / curv, 1e-4 * scale, 1e4 * scale))
-        return x0, scale
+        it and its two neighbours, and 1 / that parabola's curvature, so that the first quasi-Newton
+        step, whose Hessian starts as the identity, is about a Newton step. Where the parabola is not
+        convex (or ``k`` is an end of the grid): the grid point and ``scale``."""
+        fit = parabola(self.grid_s_, vals, k)
+        if fit is None:
+            return float(self.grid_s_[k]), scale
+        return fit[0], float(np.clip(1.0 / fit[1], 1e-4 * scale, 1e4 * scale))
 
     def _solve(self, p, vals, starts, best_s, best_f, info) -> None:
         """Run the NLP from each start; keep the best of grid and NLP in info['_s'], info['_f']."""
