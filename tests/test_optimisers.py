@@ -195,10 +195,10 @@ def test_latent_failure_falls_back(latent_setup):
         assert info["tube_distance"] < 1e-9
 
 
-def test_latent_nlp_stalled_at_its_start_is_retried_on_the_twin_solver(latent_setup):
-    """A main NLP that stops where it started ("Search_Direction_Becomes_Too_Small", no progress: what
-    qpOASES's hot start did on about 1 step in 8 of a walk) is solved once more by the twin solver, from
-    the grid parabola's vertex; its answer is used and the status says so."""
+def test_latent_nlp_stalled_at_its_start_gets_a_new_solver_and_a_second_try(latent_setup):
+    """An NLP that stops where it started ("Search_Direction_Becomes_Too_Small", no progress: what every
+    step after a failed qpOASES QP did, its hot start broken) is replaced by a new solver, which solves
+    the step once more from the grid parabola's vertex; its answer is used and the status says so."""
     model, curve, (dec, xm, xs, lo, hi), run, thetas = latent_setup
     opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=0.1).setup(model, curve, dec, xm, xs, lo, hi)
 
@@ -211,10 +211,11 @@ def test_latent_nlp_stalled_at_its_start_is_retried_on_the_twin_solver(latent_se
         def stats(self):
             return {"success": False, "return_status": "Search_Direction_Becomes_Too_Small", "iter_count": 1}
 
-    opt.nlp_ = Stalled()
-    for gh, zh, th_prev in _latent_steps(run, thetas, 8, seed=7):
+    for n, (gh, zh, th_prev) in enumerate(_latent_steps(run, thetas, 8, seed=7)):
+        opt.nlp_ = Stalled()
         z, theta, info = opt.step(gh, zh, th_prev)
-        assert "again from s=" in info["status"] and not info["fallback_used"]
+        assert opt.rebuilds_ == n + 1 and not isinstance(opt.nlp_, Stalled)
+        assert "new solver, again from s=" in info["status"] and not info["fallback_used"]
         assert info["objective"] <= info["grid_objective"] + 1e-12
         assert info["objective"] <= opt.dense_search(gh, zh, th_prev)[2] * (1 + 1e-6) + 1e-12
 

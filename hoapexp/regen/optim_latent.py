@@ -156,12 +156,10 @@ class Latent3DOptimiser:
         self.nlp_ = None
         if self.solver != "grid":
             nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(e), q)}
-            args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian, self.qpsol)
-            self.nlp_ = nlp_solver("latent_nlp", *args)
-            # a second solver for the retry of a stalled step: qpOASES hot-starts each QP from the last
-            # one its solver saw, and right after a stall that start stalls again (the step solved on
-            # its own converged); the twin's last QP is an older step's
-            self.nlp_retry_ = nlp_solver("latent_nlp_retry", *args)
+            self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
+                              self.qpsol)
+            self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
+            self.rebuilds_ = 0
             self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
             self.ubg_ = np.concatenate([[1.0], self.q_upper_])
         self.solve_times_: list[float] = []
@@ -217,11 +215,10 @@ class Latent3DOptimiser:
         q = np.asarray(q).ravel()
         return float(dist), float(max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q)))
 
-    def _solve(self, p, s0: float, info: dict, nlp=None):
-        """One NLP (``nlp``, default the main one) from the on-curve point s0 -> (ok, x, Gamma, z), the
-        answer checked against the constraints; ``info`` gets its status and iterations (added to those
-        of an earlier try)."""
-        nlp = nlp or self.nlp_
+    def _solve(self, p, s0: float, info: dict):
+        """One NLP from the on-curve point s0 -> (ok, x, Gamma, z), the answer checked against the
+        constraints; ``info`` gets its status and iterations (added to those of an earlier try)."""
+        nlp = self.nlp_
         xo, f_o, z_o = np.full(4, np.nan), float("nan"), np.full(3, np.nan)
         try:
             r = nlp(
@@ -280,16 +277,21 @@ class Latent3DOptimiser:
             p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
             ok, xo, f_o, z_o = self._solve(p, s_best, info)
             stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
-            if info["status"] in _STALLS and stuck and info["grid_feasible"]:
-                # stalled where it started (on about 1 step in 8 of a walk): once more, on the twin solver,
-                # from the vertex of the grid's parabola around its best point, or at an end of the grid
-                # from halfway to its neighbour
+            if info["status"] in _STALLS and stuck and info["grid_feasible"] and self.qpsol == "qpoases":
+                # stalled where it started. qpOASES hot-starts each QP from its previous one, and after a
+                # QP it failed ("Abnormal termination due to TQ factorisation") every later hot start
+                # fails ("Unable to perform homotopy as previous QP is not solved"): each later step
+                # stalled where it started. So: a new solver (about 0.1 s; a few times a walk), and this
+                # step once more from the vertex of the grid's parabola around its best point, or at an
+                # end of the grid from halfway to its neighbour
+                self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
+                self.rebuilds_ += 1
                 fit = parabola(self.grid_s_, gam, k)
                 j = 1 if k == 0 else len(self.grid_s_) - 2
                 s_again = fit[0] if fit is not None else 0.5 * (s_best + float(self.grid_s_[j]))
                 first = info["status"]
-                ok2, xo2, f_o2, z_o2 = self._solve(p, s_again, info, self.nlp_retry_)
-                info["status"] = f"{first}; again from s={s_again:.4g}: {info['status']}"
+                ok2, xo2, f_o2, z_o2 = self._solve(p, s_again, info)
+                info["status"] = f"{first}; new solver, again from s={s_again:.4g}: {info['status']}"
                 if ok2 and (not ok or f_o2 < f_o):
                     xo, f_o, z_o = xo2, f_o2, z_o2
                 ok = ok or ok2
