@@ -23,12 +23,14 @@ baselines: []
 # eps 2x the step and rate_cost 0.1 every iteration fell)
 optimiser:
   eps_theta: 0.021
-# latent3d: a tube of 0.03 around the curve and eps 0.017 (on the re-timed walk eps 0.021 fell in all three
-# iterations, 0.017 in the first; a tube of 0.01 fell in two of three: fragile)
+# latent3d: a tube of 0.01 around the curve and eps 0.017 (on the re-timed walk eps 0.021 fell in all three
+# iterations, 0.017 in the first). Until the qpOASES fix of issue 5's sixth session most latent NLPs stalled
+# at their start (the grid's point); solved properly, a tube of 0.03 fell in iteration 3, 0.01 and 0.003
+# walked
 regen:
   latent_eps_theta: 0.017
   latent:
-    tube_radius: 0.03
+    tube_radius: 0.01
 hydra:
   job:
     name: walk_opt
