@@ -25,8 +25,9 @@ optimiser:
   eps_theta: 0.021
 # latent3d: a tube of 0.01 around the curve and eps 0.017 (on the re-timed walk eps 0.021 fell in all three
 # iterations, 0.017 in the first). Until the qpOASES fix of issue 5's sixth session most latent NLPs stalled
-# at their start (the grid's point); solved properly, a tube of 0.03 fell in iteration 3, 0.01 and 0.003
-# walked
+# at their start (the grid's point). Solved properly, the greedy one-step latent optimiser is fragile: with
+# a tube of 0.03 iterations 1 and 2 swayed (roll rate 3.4x the replay's) and 3 fell; with 0.01 iterations
+# 1 and 2 walked (1.4x) and 3 fell (a latent-only run walked all three, as did 0.003)
 regen:
   latent_eps_theta: 0.017
   latent:
