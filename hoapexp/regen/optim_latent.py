@@ -277,13 +277,14 @@ class Latent3DOptimiser:
             p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
             ok, xo, f_o, z_o = self._solve(p, s_best, info)
             stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
-            if info["status"] in _STALLS and stuck and info["grid_feasible"] and self.qpsol == "qpoases":
-                # stalled where it started. qpOASES hot-starts each QP from its previous one, and after a
-                # QP it failed ("Abnormal termination due to TQ factorisation") every later hot start
-                # fails ("Unable to perform homotopy as previous QP is not solved"): each later step
-                # stalled where it started. So: a new solver (about 0.1 s; a few times a walk), and this
-                # step once more from the vertex of the grid's parabola around its best point, or at an
-                # end of the grid from halfway to its neighbour
+            stalled = info["status"].startswith(_STALLS)  # also "... but infeasible"
+            if stalled and stuck and info["grid_feasible"] and self.qpsol == "qpoases":
+                # stalled where it started (or at a point outside the tube). qpOASES hot-starts each QP
+                # from its previous one, and after a QP it failed ("Abnormal termination due to TQ
+                # factorisation") every later hot start fails ("Unable to perform homotopy as previous QP
+                # is not solved"): each later step stalled where it started. So: a new solver (about
+                # 0.1 s; a few times a walk), and this step once more from the vertex of the grid's
+                # parabola around its best point, or at an end of the grid from halfway to its neighbour
                 self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
                 self.rebuilds_ += 1
                 fit = parabola(self.grid_s_, gam, k)
