@@ -50,14 +50,10 @@ _JIT_DIR: list[str] = []
 
 
 def _jit_dir() -> str:
-    """One temporary folder per process for the compiled functions, removed when the process exits."""
     if not _JIT_DIR:
-        import atexit
         import tempfile
 
-        d = tempfile.mkdtemp(prefix="hoapexp_jit_")
-        atexit.register(shutil.rmtree, d, True)
-        _JIT_DIR.append(d + os.sep)
+        _JIT_DIR.append(tempfile.mkdtemp(prefix="hoapexp_jit_") + os.sep)
     return _JIT_DIR[0]
 
 
