@@ -39,16 +39,19 @@ class ShiftedPhaseModel:
         sym = casadi.MX if dense else casadi.SX
         g = sym.sym("gyro_hist", self.state_dim * self.order, batch)
         u = sym.sym("u_hist", self.order, batch)
-        shift = casadi.repmat(casadi.DM([0.0] + [self.delta] * (self.order - 1)), 1, batch)
-        return casadi.Function(name, [g, u], [F(g, u - shift)], ["gyro_hist", "u_hist"], ["gyro_next"])
+        return casadi.Function(name, [g, u], [F(g, u - self._shift(batch))], ["gyro_hist", "u_hist"],
+                               ["gyro_next"])
+
+    def _shift(self, batch: int) -> casadi.DM:
+        """What F' takes off the phases it is given: 0 for theta_t, delta for each past phase."""
+        return casadi.repmat(casadi.DM([0.0] + [self.delta] * (self.order - 1)), 1, batch)
 
     def to_casadi_jvp(self, name: str = "F_jvp", batch: int = 1) -> casadi.Function:
         """F' and its forward directional derivative (the shift is a constant: tangents pass unchanged)."""
         J = self.model.to_casadi_jvp(batch=batch)
         g, dg = (casadi.MX.sym(k, self.state_dim * self.order, batch) for k in ("gyro_hist", "d_gyro_hist"))
         u, du = (casadi.MX.sym(k, self.order, batch) for k in ("u_hist", "d_u_hist"))
-        shift = casadi.repmat(casadi.DM([0.0] + [self.delta] * (self.order - 1)), 1, batch)
-        return casadi.Function(name, [g, u, dg, du], list(J(g, u - shift, dg, du)),
+        return casadi.Function(name, [g, u, dg, du], list(J(g, u - self._shift(batch), dg, du)),
                                JVP_IN, ["gyro_next", "d_gyro_next"])
 
 

@@ -544,6 +544,10 @@ class TimeDelayRBF:
         W = self.coef_
         return _mm(W[:, :k], phi) + _mm(W[:, k:], xs) + _cols(self.intercept_, n)
 
+    def _check_fitted(self) -> None:
+        if not (hasattr(self, "coef_") or getattr(self, "members_", None)):
+            raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
+
     def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
         """``casadi.Function(name, [gyro_hist (ns*order), u_hist (u_dim)], [gyro_next (ns)])`` = predict
         (ns = 3 for the gyro alone; with more sensors the inputs and output are whole sensory states).
@@ -552,8 +556,7 @@ class TimeDelayRBF:
 
         For ``input="theta"`` u_hist holds the raw phases ``[theta_t, theta_{t-1}, ...]`` (cos/sin inside).
         """
-        if not (hasattr(self, "coef_") or getattr(self, "members_", None)):
-            raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
+        self._check_fitted()
         if batch != 1 and not dense:
             raise DataError("to_casadi", f"batch={batch} needs dense=True")
         sym = casadi.MX if dense else casadi.SX
@@ -566,8 +569,7 @@ class TimeDelayRBF:
         """``casadi.Function(name, [gyro_hist, u_hist, d_gyro_hist, d_u_hist], [gyro_next, d_gyro_next])``:
         F's dense form (as ``to_casadi(dense=True, batch=batch)``) and its forward directional derivative
         along the tangents (:meth:`casadi_dense_jvp`)."""
-        if not (hasattr(self, "coef_") or getattr(self, "members_", None)):
-            raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
+        self._check_fitted()
         g = casadi.MX.sym("gyro_hist", self.state_dim * self.order, batch)
         u = casadi.MX.sym("u_hist", self.u_dim, batch)
         dg = casadi.MX.sym("d_gyro_hist", self.state_dim * self.order, batch)
