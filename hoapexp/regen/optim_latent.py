@@ -284,11 +284,13 @@ class Latent3DOptimiser:
                 # factorisation") every later hot start fails ("Unable to perform homotopy as previous QP
                 # is not solved"): each later step stalled where it started. So: a new solver (about
                 # 0.1 s; a few times a walk), and this step once more from the vertex of the grid's
-                # parabola around its best point, or at an end of the grid from halfway to its neighbour
+                # parabola around its best point
                 self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
                 self.rebuilds_ += 1
                 fit = parabola(self.grid_s_, gam, k)
-                j = 1 if k == 0 else len(self.grid_s_) - 2
+                last = len(self.grid_s_) - 1
+                # without a convex parabola: halfway to the neighbour (the lower one inside the grid)
+                j = 1 if k == 0 else k - 1 if k == last or gam[k - 1] < gam[k + 1] else k + 1
                 s_again = fit[0] if fit is not None else 0.5 * (s_best + float(self.grid_s_[j]))
                 first = info["status"]
                 ok2, xo2, f_o2, z_o2 = self._solve(p, s_again, info)
