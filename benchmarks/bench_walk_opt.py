@@ -22,6 +22,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 
 def _mark(ok: bool) -> str:
     return "ok  " if ok else "MISS"
@@ -94,11 +96,60 @@ def report(m: dict) -> str:
     return "\n".join(lines)
 
 
+def targets_1x(f: dict, b: dict) -> dict[str, bool]:
+    """The five 1x targets of an optimiser's final iteration ``f`` against the baseline ``b``."""
+    r = [f["gyro_rms"][i] / b["gyro_rms"][i] for i in range(3)]
+    return {
+        "z<=0.71": r[2] <= 0.71,
+        "x lower": r[0] < 1,
+        "y lower": r[1] < 1,
+        "distance": f["distance_m"] >= b["distance_m"],
+        "no fall": not f["fell"],
+        "L lower": f["angmom_rms"] < b["angmom_rms"],
+    }
+
+
+def runs_table(named: list[tuple[str, dict]]) -> str:
+    """One row per run folder and optimiser (several seeds, say): the 1x ratios, which targets hold, and
+    each optimiser's mean ratios over the runs. A ratio moved by the walk's chaos on one seed is seen as
+    such here."""
+    from tabulate import tabulate
+
+    rows, means = [], {}
+    for name, m in named:
+        b = m["baseline"]
+        for kind, v in m["optimisers"].items():
+            f = v["final"]
+            r = [f["gyro_rms"][i] / b["gyro_rms"][i] for i in range(3)]
+            dist, L = f["distance_m"] / b["distance_m"], f["angmom_rms"] / b["angmom_rms"]
+            t = targets_1x(f, b)
+            missed = [k for k, ok in t.items() if not ok]
+            rows.append([name, kind, *r, dist, L, f"{sum(t.values())}/{len(t)}", ", ".join(missed) or "-"])
+            means.setdefault(kind, []).append([*r, dist, L])
+    for kind, vals in means.items():
+        mean = np.mean(np.asarray(vals, float), axis=0)
+        rows.append([f"mean of {len(vals)}", kind, *mean.tolist(), "", ""])
+    header = ["run", "optimiser", "x ratio", "y ratio", "z ratio", "distance ratio", "L ratio", "targets",
+              "missed"]
+    return tabulate(rows, headers=header, floatfmt=".4f")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", type=Path, default=None, help="a walk_opt run folder (with metrics.json)")
+    ap.add_argument("--runs", type=Path, nargs="+", default=None,
+                    help="several run folders (seeds, say): one table of their 1x targets and mean ratios")
     ap.add_argument("overrides", nargs="*", help="config overrides for a fresh run")
     a = ap.parse_args(argv)
+    if a.runs:
+        named = []
+        for d in a.runs:
+            f = d / "metrics.json"
+            if not f.is_file():
+                sys.exit(f"error: {f} not found: each --runs folder must be a finished walk_opt run")
+            named.append((str(d), json.loads(f.read_text())))
+        print(runs_table(named))
+        return 0
     if a.run is None:
         import torch
 

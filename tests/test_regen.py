@@ -613,3 +613,40 @@ def test_run_policy_gives_the_policy_its_sensory_state(replay):
     assert np.abs(state[walk, 3:5]).max() > 1e-4  # the torso does tilt
     (pair,) = training_pairs([run], "theta", sensors)
     assert pair[0].shape[1] == 8
+
+
+def _bench(name: str):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_bench_walk_opt_runs_table(tmp_path, capsys):
+    """--runs: one row per folder with the targets it misses, and the mean ratios over the folders."""
+    bench = _bench("bench_walk_opt")
+    base = {"gyro_rms": [0.2, 0.1, 0.1], "distance_m": 1.0, "angmom_rms": 0.04, "fell": False}
+
+    def metrics(g, dist, L, fell=False):
+        return {"baseline": base, "optimisers": {"phase": {"final": {
+            "gyro_rms": g, "distance_m": dist, "angmom_rms": L, "fell": fell}}}}
+
+    runs = {"a": metrics([0.1, 0.09, 0.07], 1.01, 0.03), "b": metrics([0.3, 0.11, 0.075], 0.99, 0.05, True)}
+    for name, m in runs.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "metrics.json").write_text(json.dumps(m))
+    assert bench.main(["--runs", str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    row_a = next(s for s in lines if s.startswith(str(tmp_path / "a"))).split()
+    row_b = next(s for s in lines if s.startswith(str(tmp_path / "b")))
+    assert row_a[2:8] == ["0.5000", "0.9000", "0.7000", "1.0100", "0.7500", "6/6"]
+    assert "0/6" in row_b
+    for missed in ("z<=0.71", "x lower", "y lower", "distance", "no fall", "L lower"):
+        assert missed in row_b
+    mean = next(s for s in lines if s.startswith("mean of 2")).split()
+    np.testing.assert_allclose([float(v) for v in mean[4:9]], [1.0, 1.0, 0.725, 1.0, 1.0])
+    with pytest.raises(SystemExit, match="metrics.json not found"):
+        bench.main(["--runs", str(tmp_path / "nothing")])
