@@ -41,6 +41,12 @@ regen:
   exploration_runs: 4
   speedup_floor: 0.3
   speedup_phase: {horizon: 30, rollout_rate: held}
+  # latent3d: a tube of 0.003, not walk_opt's 0.01. With exploration steps held 10 control steps, random
+  # latent offsets held inside a 0.01 tube made the robot fall (two exploration runs, issue 5's seventh
+  # session), and the one-step latent optimiser with a 0.01 tube swayed in iteration 2 and fell in 3; with
+  # 0.003 it walked all three iterations, though with a higher gyro than the plain replay
+  latent:
+    tube_radius: 0.003
 hydra:
   job:
     name: walk_opt_state
