@@ -543,3 +543,45 @@ def test_compile_needs_gcc(monkeypatch):
         cls(compile=False)
     with pytest.raises(ConfigError, match="optimiser.compile"):
         PhaseOptimiser(compile="yes")
+
+
+@pytest.mark.parametrize("rich", [False, True])
+def test_latent_horizon_objective_is_the_rolled_out_model(rich):
+    """optimiser.horizon H > 1 for latent3d: Gamma summed over F rolled out H steps, z_t first, then the
+    curve at the rollout step with z_t's offset from the curve held, each prediction fed back as the newest
+    state (Gamma on its gyro part); the step still beats the on-curve dense grid and keeps to the tube."""
+    curve = latent_curve(0)
+    runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
+    sensors = ["gyro"]
+    if rich:
+        runs = [(np.concatenate([g, np.cumsum(0.1 * g[:, :2], axis=0)], axis=1), z) for g, z in runs]
+        sensors = ["gyro", "tilt"]
+    model = TimeDelayRBF(input="z", order=3, n_centres=20, seed=0, sensors=sensors).fit(runs[:2])
+    ns, H, step, lam, r = model.state_dim, 4, 0.07, np.array([1.0, 2.0, 0.5]), 0.05
+    opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=r, lambdas=tuple(lam), horizon=H)
+    opt.setup(model, curve, *latent_problem(curve), rollout_step=step)
+    one = Latent3DOptimiser(eps_theta=0.3, tube_radius=r, lambdas=tuple(lam)).setup(
+        model, curve, *latent_problem(curve))
+    (x, zs), th = runs[2], thetas[2]
+    rng = np.random.default_rng(1)
+    for t in (40, 90, 150):
+        gh, zh = np.concatenate([x[t], x[t - 1], x[t - 2]]), np.concatenate([zs[t - 1], zs[t - 2]])
+        e, s = rng.uniform(-0.5, 0.5, 3), 0.6
+        theta = th[t - 1] + 0.3 * s
+        want, G, Z, cur = 0.0, gh.copy(), [zs[t - 1], zs[t - 2]], theta
+        for _ in range(H):
+            zk = curve_numpy(curve, cur)[0] + r * e
+            w = model.predict(G, np.concatenate([zk, *Z[:2]]))
+            want += float(lam @ (w[:3] * w[:3]))
+            G, Z, cur = np.concatenate([w, G[:-ns]]), [zk, *Z], cur + step
+        p = opt._params(gh, zh, th[t - 1])
+        got = float(opt.eval_(np.concatenate([e, [s]]), p)[0])
+        assert got == pytest.approx(want, rel=1e-10)
+        assert float(one.eval_(np.concatenate([e, [s]]), p)[0]) != pytest.approx(want, rel=1e-6)
+        z, theta_t, info = opt.step(gh, zh, th[t - 1])
+        assert info["success"] and info["objective"] <= opt.dense_search(gh, zh, th[t - 1])[2] * (1 + 1e-9)
+        assert info["tube_distance"] <= r + 1e-6 and info["joint_violation"] <= 1e-6
+    with pytest.raises(ConfigError, match="horizon"):
+        Latent3DOptimiser(horizon=0)
+    with pytest.raises(ConfigError, match="horizon"):
+        Latent3DOptimiser(horizon=2).setup(model, curve, *latent_problem(curve), rollout_step=float("nan"))

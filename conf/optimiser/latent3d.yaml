@@ -13,3 +13,6 @@ s_min: 1.0e-06
 feas_tol: 1.0e-06
 hessian: exact
 qpsol: qpoases
+# control steps F is rolled out over (z_t, then the curve at the action's own phase step with z_t's offset
+# from the curve held): 1 is the one-step objective
+horizon: 1

@@ -160,7 +160,8 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
                            lag_limit=lag_steps * (step_nominal or 1.0))
     lo, hi = replay.channel_limits()
     p = replay.pipeline
-    optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi)
+    optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi,
+                    rollout_step=float(step_nominal) if step_nominal else float("nan"))
     return LatentPolicy(optimiser, replay.z_of_theta, check_every, delta)
 
 

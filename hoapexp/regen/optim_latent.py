@@ -14,6 +14,11 @@ two after checking the NLP's answer against the constraints itself. The NLP's va
 above, but the tube is a convex constraint and every variable is O(1). A failed or infeasible NLP
 falls back to the grid's best (``info['fallback_used']``); ``step`` never raises on solver trouble.
 
+With ``horizon`` H > 1 (beyond the papers) Gamma is summed over F rolled out H steps, as the phase
+optimiser's receding-horizon objective: z_t first, then the curve at the action's own phase step with z_t's
+offset from the curve held, each prediction fed back as the newest sensory state. The rollout uses F's
+dense MX form (one batched rollout for each grid).
+
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
 
 - ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
@@ -39,7 +44,8 @@ _STALLS = ("Search_Direction_Becomes_Too_Small",)
 
 
 class Latent3DOptimiser:
-    """Pick (z_t, theta_t) near the action's curve minimising the predicted gyro magnitude.
+    """Pick (z_t, theta_t) near the action's curve minimising the predicted gyro magnitude (with
+    ``horizon`` H > 1, its sum over F rolled out H steps).
 
     Parameters as :class:`~hoapexp.regen.optim_phase.PhaseOptimiser`, plus ``tube_radius`` (latent units)
     and ``feas_tol``: how far past a constraint the NLP's answer may be before it is rejected. Defaults:
@@ -63,6 +69,7 @@ class Latent3DOptimiser:
         feas_tol: float = 1e-6,
         hessian: str = "exact",
         qpsol: str = "qpoases",
+        horizon: int = 1,
     ):
         check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (np.isfinite(tube_radius) and tube_radius >= 0):
@@ -86,17 +93,24 @@ class Latent3DOptimiser:
         if qpsol not in QPSOLS:
             raise ConfigError("optimiser.qpsol", qpsol, "one of " + ", ".join(QPSOLS))
         self.qpsol = qpsol
+        if not (isinstance(horizon, int) and not isinstance(horizon, bool) and horizon >= 1):
+            raise ConfigError("optimiser.horizon", horizon, "an integer >= 1 (1: the one-step objective)")
+        self.horizon = horizon
 
     # ------------------------------------------------------------------ construction
     def setup(
-        self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper
+        self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper, rollout_step: float = 0.05
     ) -> Latent3DOptimiser:
         """Build the CasADi objects once.
 
         model: fitted ``TimeDelayRBF(input="z")``; curve_params: CNLPCA decoder layers, [sin, cos] -> z (3,);
         decoder_params: NLPCA decoder layers, z (3,) -> X (J,) z-scored; x_mean, x_std (J,): the z-scoring;
-        q_lower, q_upper (J,): joint limits in the joints' units (q = X * x_std + x_mean).
+        q_lower, q_upper (J,): joint limits in the joints' units (q = X * x_std + x_mean); rollout_step: with
+        ``horizon`` H > 1, the phase step of the rollout's later steps (the action's own).
         """
+        if self.horizon > 1 and not (np.isfinite(rollout_step) and rollout_step > 0):
+            raise ConfigError("optimiser.horizon", self.horizon, "1, or a positive rollout_step with it")
+        self.rollout_step_ = float(rollout_step)
         if getattr(model, "input", None) != "z":
             raise ConfigError(
                 "sensorimotor.input", getattr(model, "input", None), "'z' for optimiser=latent3d"
@@ -130,22 +144,31 @@ class Latent3DOptimiser:
         # decision x = [e (3), s]: z = curve(theta) + tube_radius * e with ||e|| <= 1 and
         # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
         # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
-        x = casadi.SX.sym("x", 4)
         n_g = self.ns_ * self.order_
-        p = casadi.SX.sym("p", 2 + n_g + n_past)  # [theta_{t-1}, scale, gyro_hist, z_hist]
-        e, s = x[:3], x[3]
-        z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
-        w = self.F_(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g :]))
-        gamma = casadi.sum1(casadi.DM(self.lambdas) * w[:3] ** 2)
+        self.n_p_ = 2 + n_g + n_past  # p = [theta_{t-1}, scale, gyro_hist, z_hist]
+        if self.horizon > 1:
+            # horizon H > 1: F's dense MX form rolled out H steps (see _rollout), one batched rollout for
+            # the grids; the scalar SX expression of the rollout was about 6x slower a step
+            self.model_ = model
+            x, p = casadi.MX.sym("x", 4), casadi.MX.sym("p", self.n_p_)
+            e, s = x[:3], x[3]
+            gamma, z = self._rollout(e, p[0] + self.eps_theta * s, p, model.to_casadi(dense=True), 1)
+        else:
+            x, p = casadi.SX.sym("x", 4), casadi.SX.sym("p", self.n_p_)
+            e, s = x[:3], x[3]
+            z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
+            w = self.F_(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g :]))
+            gamma = casadi.sum1(casadi.DM(self.lambdas) * w[:3] ** 2)
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
         # on-curve grid (e = 0): Gamma and the worst joint-limit violation at z = curve(theta_k)
         self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
         self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
-        sg = casadi.SX.sym("s")
-        g_on, _, q_on = self.eval_(casadi.vertcat(0, 0, 0, sg), p)
-        viol = casadi.mmax(casadi.fmax(q_on - casadi.DM(self.q_upper_), casadi.DM(self.q_lower_) - q_on))
-        self.on_curve_ = casadi.Function("on_curve", [sg, p], [g_on, casadi.fmax(viol, 0)])
+        if self.horizon == 1:
+            sg = casadi.SX.sym("s")
+            g_on, _, q_on = self.eval_(casadi.vertcat(0, 0, 0, sg), p)
+            viol = casadi.mmax(casadi.fmax(q_on - casadi.DM(self.q_upper_), casadi.DM(self.q_lower_) - q_on))
+            self.on_curve_ = casadi.Function("on_curve", [sg, p], [g_on, casadi.fmax(viol, 0)])
         zq = casadi.SX.sym("z", 3)
         th = casadi.SX.sym("theta")
         qz = mlp_casadi(self.decoder_params_, zq) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
@@ -166,9 +189,53 @@ class Latent3DOptimiser:
         self.fallback_steps_: list[int] = []
         return self
 
+    @staticmethod
+    def _mlp(params, h, n: int):
+        """:func:`mlp_casadi` on n columns at once."""
+        for W, b, act in params:
+            h = casadi.mtimes(casadi.DM(W), h) + casadi.repmat(casadi.DM(b), 1, n)
+            if act == "tanh":
+                h = casadi.tanh(h)
+        return h
+
+    def _rollout(self, e, theta, p, F, n: int):
+        """(Gamma summed over F rolled out ``horizon`` steps (1, n), z_t (3, n)) for n candidates: z_t =
+        curve(theta_t) + tube_radius * e, then the curve at theta_t + k * rollout_step with the offset e
+        held, each prediction fed back as the newest sensory state (the phase optimiser's receding-horizon
+        objective). ``theta`` (1, n), ``e`` (3, 1) or (3, n); F: the model's dense function for n columns."""
+        ns, o, n_past = self.ns_, self.order_, self.n_past_
+        n_g = ns * o
+        g = casadi.repmat(p[2 : 2 + n_g], 1, n)
+        zp = casadi.repmat(p[2 + n_g : 2 + n_g + n_past], 1, n)
+        off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
+        lam = casadi.DM(self.lambdas).T
+        total, z0, th = 0.0, None, theta
+        for _ in range(self.horizon):
+            zk = self._mlp(self.curve_params_, casadi.vertcat(casadi.sin(th), casadi.cos(th)), n) + off
+            z0 = zk if z0 is None else z0
+            w = F(g, casadi.vertcat(zk, zp))
+            total = total + casadi.mtimes(lam, w[:3, :] ** 2)
+            g = casadi.vertcat(w, g[: ns * (o - 1), :])
+            zp = casadi.vertcat(zk, zp)[:n_past, :]
+            th = th + self.rollout_step_
+        return total, z0
+
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
-        p = casadi.MX.sym("p", self.on_curve_.size1_in(1))
+        p = casadi.MX.sym("p", self.n_p_)
+        if self.horizon > 1:  # one batched rollout of the n on-curve points
+            theta = p[0] + self.eps_theta * casadi.DM(s_values).T
+            F_n = self.model_.to_casadi(dense=True, batch=n)
+            g, z = self._rollout(casadi.DM.zeros(3, 1), theta, p, F_n, n)
+            q = self._mlp(self.decoder_params_, z, n) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
+            q = q + casadi.repmat(casadi.DM(self.x_mean_), 1, n)
+            over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
+                               casadi.repmat(casadi.DM(self.q_lower_), 1, n) - q)
+            v = over[0, :]
+            for j in range(1, over.shape[0]):
+                v = casadi.fmax(v, over[j, :])
+            with compiling(compile):
+                return casadi.Function(name, [p], [g, casadi.fmax(v, 0)], jit_options(compile))
         g, v = self.on_curve_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
         with compiling(compile):
             return casadi.Function(name, [p], [g, v], jit_options(compile))
