@@ -98,6 +98,8 @@ regen:
   # integral action on that pull: the reference runs ahead by the summed lag so far / lag_integral_steps
   # (at most lag_steps nominal steps), so that a steady lag is worked off (0: none)
   lag_integral_steps: 0.0
+  # the same pull for latent3d, on the phase of its curve point (0: none; the same lag_steps)
+  latent_lag_cost: 0.0
   # the lag cost at the faster gaits (null: lag_cost); 0 lets a gait too fast to walk slow down for good
   speedup_lag_cost: null
   # replay the action's curve re-timed (phase uniform in time) and refitted on its steady cycles, at their

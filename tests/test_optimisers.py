@@ -585,3 +585,31 @@ def test_latent_horizon_objective_is_the_rolled_out_model(rich):
         Latent3DOptimiser(horizon=0)
     with pytest.raises(ConfigError, match="horizon"):
         Latent3DOptimiser(horizon=2).setup(model, curve, *latent_problem(curve), rollout_step=float("nan"))
+
+
+@pytest.mark.parametrize("horizon", [1, 3])
+def test_latent_lag_cost_adds_the_pull_to_the_schedule(horizon):
+    """A lag cost (regen.latent_lag_cost): Gamma + lambda_lag * ((theta_ref - theta_t) / lag_scale)^2 in the
+    NLP's objective and in the grids (the step's extra is theta_ref); without the extra the step refuses."""
+    curve = latent_curve(0)
+    runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
+    model = TimeDelayRBF(input="z", n_centres=20, seed=0).fit(runs[:2])
+    kw = dict(eps_theta=0.3, tube_radius=0.05, horizon=horizon)
+    plain = Latent3DOptimiser(**kw).setup(model, curve, *latent_problem(curve), rollout_step=0.05)
+    lagged = Latent3DOptimiser(**kw, lambda_lag=2.0, lag_scale=0.4)
+    lagged.setup(model, curve, *latent_problem(curve), rollout_step=0.05)
+    (x, zs), th = runs[2], thetas[2]
+    t = 90
+    gh, zh, ref = np.concatenate([x[t], x[t - 1]]), zs[t - 1], th[t - 1] + 0.25
+    xs = np.array([0.2, -0.1, 0.3, 0.4])
+    p0, p1 = plain._params(gh, zh, th[t - 1]), lagged._params(gh, zh, th[t - 1], [ref])
+    want = float(plain.eval_(xs, p0)[0]) + 2.0 * ((ref - th[t - 1] - 0.12) / 0.4) ** 2
+    assert float(lagged.eval_(xs, p1)[0]) == pytest.approx(want, rel=1e-12)
+    grid = np.asarray(lagged.grid_fn_(p1)[0]).ravel()
+    on_curve = [float(lagged.eval_(np.array([0, 0, 0, s]), p1)[0]) for s in lagged.grid_s_]
+    np.testing.assert_allclose(grid, on_curve, rtol=1e-10)
+    z, theta, info = lagged.step(gh, zh, th[t - 1], [ref])
+    best = lagged.dense_search(gh, zh, th[t - 1], [ref])[2]
+    assert info["success"] and info["objective"] <= best * (1 + 1e-9)
+    with pytest.raises(DataError, match="extra"):
+        lagged.step(gh, zh, th[t - 1])

@@ -38,7 +38,8 @@ class LoopSettings:
     explore_hold_steps: control steps each random exploration step is held for (1: a new one every step);
     lag_cost, lag_steps: lambda_lag of the same optimiser and its lag scale in nominal steps (a pull towards
     the plain replay's schedule; 0: none); lag_integral_steps: integral action on that pull
-    (:class:`~hoapexp.regen.policies.PhasePolicy`; 0: none)."""
+    (:class:`~hoapexp.regen.policies.PhasePolicy`; 0: none); latent_lag_cost: the same pull for latent3d
+    (on its theta_t, the same lag_steps; 0: none)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -55,6 +56,7 @@ class LoopSettings:
     lag_cost: float = 0.0
     lag_steps: float = 10.0
     lag_integral_steps: float = 0.0
+    latent_lag_cost: float = 0.0
 
     def __post_init__(self):
         if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
@@ -69,6 +71,8 @@ class LoopSettings:
             raise ConfigError("regen.rate_cost", self.rate_cost, "a number >= 0")
         if not (is_number(self.lag_cost) and self.lag_cost >= 0):
             raise ConfigError("regen.lag_cost", self.lag_cost, "a number >= 0 (0: no pull to the schedule)")
+        if not (is_number(self.latent_lag_cost) and self.latent_lag_cost >= 0):
+            raise ConfigError("regen.latent_lag_cost", self.latent_lag_cost, "a number >= 0 (0: no pull)")
         if not (is_number(self.lag_steps) and self.lag_steps > 0):
             raise ConfigError("regen.lag_steps", self.lag_steps, "a positive number of nominal phase steps")
         if not (is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
@@ -146,7 +150,8 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
     also pays for leaving the nominal phase step ``step_nominal``; ``lag_cost`` > 0: for falling behind
     (or running ahead of) the plain replay's phase, ``lag_steps`` nominal steps costing ``lag_cost`` (see
     :mod:`hoapexp.regen.rate_cost`), with integral action over ``lag_integral_steps`` (0: none; the
-    reference runs at most lag_steps nominal steps ahead)."""
+    reference runs at most lag_steps nominal steps ahead). For latent3d the lag cost is on the phase of its
+    curve point (no integral action, no rate cost)."""
     if kind == "phase":
         if rate_cost > 0 or lag_cost > 0:
             from hoapexp.regen.rate_cost import RatePhaseOptimiser
@@ -160,9 +165,11 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
                            lag_limit=lag_steps * (step_nominal or 1.0))
     lo, hi = replay.channel_limits()
     p = replay.pipeline
+    if lag_cost > 0:
+        optimiser.lambda_lag, optimiser.lag_scale = float(lag_cost), lag_steps * step_nominal
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi,
                     rollout_step=float(step_nominal) if step_nominal else float("nan"))
-    return LatentPolicy(optimiser, replay.z_of_theta, check_every, delta)
+    return LatentPolicy(optimiser, replay.z_of_theta, check_every, delta, reference_step=step_nominal or 0.0)
 
 
 def learning_loop(
@@ -194,8 +201,9 @@ def learning_loop(
         model = make_model(INPUT_OF[kind])
         sensors = tuple(getattr(model, "sensors", ("gyro",)))
         model.fit(training_pairs(data, INPUT_OF[kind], sensors))
+        lag = s.lag_cost if kind == "phase" else s.latent_lag_cost
         policy = make_policy(kind, make_optimiser(), model, replay, s.check_every, delta, s.rate_cost,
-                             replay.phase_rate * s.control_dt * speed, s.lag_cost, s.lag_steps,
+                             replay.phase_rate * s.control_dt * speed, lag, s.lag_steps,
                              s.lag_integral_steps)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s)
         held = training_pairs([run], INPUT_OF[kind], sensors)

@@ -70,6 +70,8 @@ class Latent3DOptimiser:
         hessian: str = "exact",
         qpsol: str = "qpoases",
         horizon: int = 1,
+        lambda_lag: float = 0.0,
+        lag_scale: float = 0.5,
     ):
         check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (np.isfinite(tube_radius) and tube_radius >= 0):
@@ -96,6 +98,18 @@ class Latent3DOptimiser:
         if not (isinstance(horizon, int) and not isinstance(horizon, bool) and horizon >= 1):
             raise ConfigError("optimiser.horizon", horizon, "an integer >= 1 (1: the one-step objective)")
         self.horizon = horizon
+        if not (np.isfinite(lambda_lag) and lambda_lag >= 0):
+            raise ConfigError("regen.lag_cost", lambda_lag, "a number >= 0")
+        if not (np.isfinite(lag_scale) and lag_scale > 0):
+            raise ConfigError("regen.lag_steps", lag_scale, "a positive lag")
+        self.lambda_lag = float(lambda_lag)
+        self.lag_scale = float(lag_scale)
+
+    @property
+    def n_extra(self) -> int:
+        """Values ``step`` takes as ``extra``: [theta_ref_t], the plain replay's phase, with a lag cost (the
+        lag cost of :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser`, on theta_t)."""
+        return 1 if self.lambda_lag > 0 else 0
 
     # ------------------------------------------------------------------ construction
     def setup(
@@ -145,7 +159,7 @@ class Latent3DOptimiser:
         # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
         # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
         n_g = self.ns_ * self.order_
-        self.n_p_ = 2 + n_g + n_past  # p = [theta_{t-1}, scale, gyro_hist, z_hist]
+        self.n_p_ = 2 + n_g + n_past + self.n_extra  # p = [theta_{t-1}, scale, gyro_hist, z_hist, extra]
         if self.horizon > 1:
             # horizon H > 1: F's dense MX form rolled out H steps (see _rollout), one batched rollout for
             # the grids; the scalar SX expression of the rollout was about 6x slower a step
@@ -157,8 +171,11 @@ class Latent3DOptimiser:
             x, p = casadi.SX.sym("x", 4), casadi.SX.sym("p", self.n_p_)
             e, s = x[:3], x[3]
             z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
-            w = self.F_(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g :]))
+            w = self.F_(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
             gamma = casadi.sum1(casadi.DM(self.lambdas) * w[:3] ** 2)
+        if self.n_extra:
+            lag = p[2 + n_g + n_past] - (p[0] + self.eps_theta * s)
+            gamma = gamma + self.lambda_lag * (lag / self.lag_scale) ** 2
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
         # on-curve grid (e = 0): Gamma and the worst joint-limit violation at z = curve(theta_k)
@@ -227,6 +244,8 @@ class Latent3DOptimiser:
             theta = p[0] + self.eps_theta * casadi.DM(s_values).T
             F_n = self.model_.to_casadi(dense=True, batch=n)
             g, z = self._rollout(casadi.DM.zeros(3, 1), theta, p, F_n, n)
+            if self.n_extra:
+                g = g + self.lambda_lag * ((p[self.n_p_ - 1] - theta) / self.lag_scale) ** 2
             q = self._mlp(self.decoder_params_, z, n) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
             q = q + casadi.repmat(casadi.DM(self.x_mean_), 1, n)
             over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
@@ -241,7 +260,7 @@ class Latent3DOptimiser:
             return casadi.Function(name, [p], [g, v], jit_options(compile))
 
     # ------------------------------------------------------------------ per step
-    def _params(self, gyro_hist, z_hist, theta_prev) -> np.ndarray:
+    def _params(self, gyro_hist, z_hist, theta_prev, extra=None) -> np.ndarray:
         if not hasattr(self, "eval_"):
             raise DataError("Latent3DOptimiser", "is not set up", "call setup(...) first")
         g = np.asarray(gyro_hist, dtype=float).ravel()
@@ -256,7 +275,11 @@ class Latent3DOptimiser:
                 f"has {zh.size} values, expected at least 3*(order-1) = {self.n_past_}",
                 "pass [z_t-1, z_t-2, ...] flattened",
             )
-        return np.concatenate([[float(theta_prev), 1.0], g, zh[: self.n_past_]])
+        ex = np.zeros(0) if extra is None else np.asarray(extra, dtype=float).ravel()
+        if ex.size != self.n_extra:
+            raise DataError("extra", f"has {ex.size} values, expected {self.n_extra}",
+                            "pass [theta_ref_t] with a lag cost, nothing without")
+        return np.concatenate([[float(theta_prev), 1.0], g, zh[: self.n_past_], ex])
 
     def _pick(self, gam: np.ndarray, viol: np.ndarray) -> int:
         """Best on-curve grid point: feasible and lowest Gamma, else least violation."""
@@ -266,9 +289,9 @@ class Latent3DOptimiser:
             return int(np.argmin(np.where(feas, gam, np.inf)))
         return int(np.argmin(np.where(np.isfinite(viol), viol, np.inf)))
 
-    def dense_search(self, gyro_hist, z_hist, theta_prev) -> tuple[np.ndarray, float, float]:
+    def dense_search(self, gyro_hist, z_hist, theta_prev, extra=None) -> tuple[np.ndarray, float, float]:
         """Reference: the best of ``dense_grid`` on-curve points -> (z, theta, Gamma)."""
-        p = self._params(gyro_hist, z_hist, theta_prev)
+        p = self._params(gyro_hist, z_hist, theta_prev, extra)
         if self._dense_fn is None:
             self._dense_fn = self._grid_function(self.dense_s_, "latent_dense", False)
         gam, viol = (np.asarray(a).ravel() for a in self._dense_fn(p))
@@ -318,11 +341,12 @@ class Latent3DOptimiser:
             info["status"] = f"exception: {exc}"
         return ok, xo, f_o, z_o
 
-    def step(self, gyro_hist, z_hist, theta_prev: float) -> tuple[np.ndarray, float, dict]:
+    def step(self, gyro_hist, z_hist, theta_prev: float, extra=None) -> tuple[np.ndarray, float, dict]:
         """One control step -> (z_t (3,), theta_t, info); info as the phase optimiser's plus
-        ``tube_distance`` and ``joint_violation`` (both of the returned point)."""
+        ``tube_distance`` and ``joint_violation`` (both of the returned point). ``extra``: [theta_ref_t]
+        with a lag cost (``n_extra`` 1)."""
         t0 = time.perf_counter()
-        p = self._params(gyro_hist, z_hist, theta_prev)
+        p = self._params(gyro_hist, z_hist, theta_prev, extra)
         gam, viol = (np.asarray(a).ravel() for a in self.grid_fn_(p))
         k = self._pick(gam, viol)
         s_best = float(self.grid_s_[k])

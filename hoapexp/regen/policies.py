@@ -132,13 +132,20 @@ class PhasePolicy(_Checked):
 class LatentPolicy(_Checked):
     """(z_k, theta_k) from :class:`~hoapexp.regen.optim_latent.Latent3DOptimiser` (F with input z)."""
 
-    def __init__(self, optimiser, curve, check_every: int = 0, delta: float = 0.0):
+    def __init__(self, optimiser, curve, check_every: int = 0, delta: float = 0.0,
+                 reference_step: float = 0.0):
         super().__init__(optimiser, check_every)
         self.delta = float(delta)  # the interval starts at theta_{k-1} + delta (F takes z, not theta)
         self.curve = curve  # theta -> z, for the history before the first step
+        # with a lag cost (n_extra 1): the plain replay's phase theta0 + (k + 1) x reference_step at step k
+        self.reference_step = float(reference_step)
+        if getattr(optimiser, "n_extra", 0) and not self.reference_step > 0:
+            raise ConfigError("regen.lag_cost", getattr(optimiser, "lambda_lag", None),
+                              "a lag cost needs the nominal phase step (LatentPolicy(reference_step > 0))")
 
     def reset(self, theta0: float) -> None:
         z0 = self.curve(np.array([theta0]))[0]
+        self.theta0 = float(theta0)
         self.theta = float(theta0)
         self.zhist = [z0] * max(1, self.order - 1)
 
@@ -146,10 +153,11 @@ class LatentPolicy(_Checked):
         g = np.asarray(gyro_hist, float).ravel()
         zh = np.concatenate(self.zhist)
         theta_prev = self.theta + self.delta
-        z, theta, info = self.opt.step(g, zh, theta_prev)
+        extra = [self.theta0 + (k + 1) * self.reference_step] if getattr(self.opt, "n_extra", 0) else None
+        z, theta, info = self.opt.step(g, zh, theta_prev, extra)
 
         def dense():
-            _, th, f = self.opt.dense_search(g, zh, theta_prev)
+            _, th, f = self.opt.dense_search(g, zh, theta_prev, extra)
             return th, f
 
         self._check(k, info["objective"], dense)

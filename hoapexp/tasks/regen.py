@@ -240,6 +240,7 @@ def loop_settings(cfg: DictConfig, s: dict):
         lag_cost=s["lag_cost"],
         lag_steps=s["lag_steps"],
         lag_integral_steps=s.get("lag_integral_steps", 0.0),
+        latent_lag_cost=s["latent_lag_cost"],
     )
 
 
