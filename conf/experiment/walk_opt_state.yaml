@@ -43,10 +43,14 @@ regen:
   speedup_phase: {horizon: 30, rollout_rate: held}
   # latent3d: a tube of 0.003, not walk_opt's 0.01. With exploration steps held 10 control steps, random
   # latent offsets held inside a 0.01 tube made the robot fall (two exploration runs, issue 5's seventh
-  # session), and the one-step latent optimiser with a 0.01 tube swayed in iteration 2 and fell in 3; with
-  # 0.003 it walked all three iterations, though with a higher gyro than the plain replay
+  # session), and the one-step latent optimiser with a 0.01 tube swayed in iteration 2 and fell in 3.
+  # Its objective is the phase optimiser's: Gamma summed over F rolled out 5 steps, the same lambdas and
+  # the same lag cost (one-step, it walked with 0.003 but with a higher gyro than the plain replay on every
+  # axis). L-BFGS with tol 1e-4: the exact Hessian through the rollout took about 13 ms a step
   latent:
     tube_radius: 0.003
-hydra:
-  job:
-    name: walk_opt_state
+    horizon: 5
+    lambdas: [2.0, 2.0, 8.0]
+    hessian: limited-memory
+    tol: 1.0e-04
+  latent_lag_cost: 3.0
