@@ -54,3 +54,6 @@ regen:
     hessian: limited-memory
     tol: 1.0e-04
   latent_lag_cost: 3.0
+hydra:
+  job:
+    name: walk_opt_state
