@@ -178,6 +178,8 @@ class Latent3DOptimiser:
             gamma = gamma + self.lambda_lag * (lag / self.lag_scale) ** 2
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
+        if self.horizon > 1:
+            self.grad_ = casadi.Function("latent_grad", [x, p], [casadi.gradient(gamma, x)])
         # on-curve grid (e = 0): Gamma and the worst joint-limit violation at z = curve(theta_k)
         self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
         self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
@@ -305,14 +307,14 @@ class Latent3DOptimiser:
         q = np.asarray(q).ravel()
         return float(dist), float(max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q)))
 
-    def _solve(self, p, s0: float, info: dict):
+    def _solve(self, p, s0: float, info: dict, e0=(0.0, 0.0, 0.0)):
         """One NLP from the on-curve point s0 -> (ok, x, Gamma, z), the answer checked against the
         constraints; ``info`` gets its status and iterations (added to those of an earlier try)."""
         nlp = self.nlp_
         xo, f_o, z_o = np.full(4, np.nan), float("nan"), np.full(3, np.nan)
         try:
             r = nlp(
-                x0=[0.0, 0.0, 0.0, s0],
+                x0=[*e0, s0],
                 p=p,
                 lbx=[-1.0] * 3 + [self.s_min],
                 ubx=[1.0] * 3 + [1.0],
@@ -366,7 +368,15 @@ class Latent3DOptimiser:
         elif self.nlp_ is not None:
             finite = gam[np.isfinite(gam)]
             p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
-            ok, xo, f_o, z_o = self._solve(p, s_best, info)
+            e0 = (0.0, 0.0, 0.0)
+            if self.horizon > 1:
+                # through the rollout Gamma is nearly linear in the offset e (curvature about 1e-4 against
+                # 0.3 in s, objective scaled to O(1)): start e on the tube's boundary against its gradient,
+                # where the linearised problem has its best point (L-BFGS: 8 -> 5 iterations a step)
+                ge = np.asarray(self.grad_(np.array([0.0, 0.0, 0.0, s_best]), p)).ravel()[:3]
+                if np.linalg.norm(ge) > 0:
+                    e0 = tuple(-ge / np.linalg.norm(ge))
+            ok, xo, f_o, z_o = self._solve(p, s_best, info, e0)
             stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
             stalled = info["status"].startswith(_STALLS)  # also "... but infeasible"
             if stalled and stuck and info["grid_feasible"] and self.qpsol == "qpoases":
