@@ -68,10 +68,11 @@ def mlp_numpy(params: Sequence, X: np.ndarray) -> np.ndarray:
 
 
 def mlp_casadi(params: Sequence, x: casadi.SX | casadi.MX) -> casadi.SX | casadi.MX:
-    """The network as a CasADi expression of a column vector ``x`` (in,) -> (out,)."""
+    """The network as a CasADi expression of a column vector ``x`` (in,) -> (out,), or of n columns at once
+    (in, n) -> (out, n)."""
     h = x
     for W, b, act in check_params(params):
-        h = casadi.mtimes(casadi.DM(W), h) + casadi.DM(b)
+        h = casadi.mtimes(casadi.DM(W), h) + casadi.repmat(casadi.DM(b), 1, h.shape[1])
         if act == "tanh":
             h = casadi.tanh(h)
     return h
@@ -84,7 +85,8 @@ def mlp_function(params: Sequence, name: str = "mlp") -> casadi.Function:
 
 
 def curve_casadi(curve_params: Sequence, theta: casadi.SX | casadi.MX) -> casadi.SX | casadi.MX:
-    """CNLPCA decoder on the unit circle: theta -> z = decoder([sin theta, cos theta])."""
+    """CNLPCA decoder on the unit circle: theta -> z = decoder([sin theta, cos theta]); a row of n phases
+    (1, n) gives (3, n)."""
     if n_in(curve_params) != 2:
         raise DataError(
             "curve params", f"the CNLPCA decoder takes {n_in(curve_params)} inputs, expected 2 (p, q)"

@@ -151,7 +151,6 @@ class Latent3DOptimiser:
         self.order_ = int(model.order)
         self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
         self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
-        self.F_ = model.to_casadi()
         n_past = 3 * (self.order_ - 1)
         self.n_past_ = n_past
 
@@ -171,11 +170,9 @@ class Latent3DOptimiser:
             x, p = casadi.SX.sym("x", 4), casadi.SX.sym("p", self.n_p_)
             e, s = x[:3], x[3]
             z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
-            w = self.F_(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
+            w = model.to_casadi()(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
             gamma = casadi.sum1(casadi.DM(self.lambdas) * w[:3] ** 2)
-        if self.n_extra:
-            lag = p[2 + n_g + n_past] - (p[0] + self.eps_theta * s)
-            gamma = gamma + self.lambda_lag * (lag / self.lag_scale) ** 2
+        gamma = gamma + self._lag_cost(p[0] + self.eps_theta * s, p)
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
         if self.horizon > 1:
@@ -208,14 +205,13 @@ class Latent3DOptimiser:
         self.fallback_steps_: list[int] = []
         return self
 
-    @staticmethod
-    def _mlp(params, h, n: int):
-        """:func:`mlp_casadi` on n columns at once."""
-        for W, b, act in params:
-            h = casadi.mtimes(casadi.DM(W), h) + casadi.repmat(casadi.DM(b), 1, n)
-            if act == "tanh":
-                h = casadi.tanh(h)
-        return h
+    def _lag_cost(self, theta, p):
+        """lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2 (the lag cost of
+        :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser`; theta_ref_t is p's last value), for a row of
+        candidates theta_t; 0 without a lag cost."""
+        if not self.n_extra:
+            return 0.0
+        return self.lambda_lag * ((p[self.n_p_ - 1] - theta) / self.lag_scale) ** 2
 
     def _rollout(self, e, theta, p, F, n: int):
         """(Gamma summed over F rolled out ``horizon`` steps (1, n), z_t (3, n)) for n candidates: z_t =
@@ -230,7 +226,7 @@ class Latent3DOptimiser:
         lam = casadi.DM(self.lambdas).T
         total, z0, th = 0.0, None, theta
         for _ in range(self.horizon):
-            zk = self._mlp(self.curve_params_, casadi.vertcat(casadi.sin(th), casadi.cos(th)), n) + off
+            zk = curve_casadi(self.curve_params_, th) + off
             z0 = zk if z0 is None else z0
             w = F(g, casadi.vertcat(zk, zp))
             total = total + casadi.mtimes(lam, w[:3, :] ** 2)
@@ -246,9 +242,8 @@ class Latent3DOptimiser:
             theta = p[0] + self.eps_theta * casadi.DM(s_values).T
             F_n = self.model_.to_casadi(dense=True, batch=n)
             g, z = self._rollout(casadi.DM.zeros(3, 1), theta, p, F_n, n)
-            if self.n_extra:
-                g = g + self.lambda_lag * ((p[self.n_p_ - 1] - theta) / self.lag_scale) ** 2
-            q = self._mlp(self.decoder_params_, z, n) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
+            g = g + self._lag_cost(theta, p)
+            q = mlp_casadi(self.decoder_params_, z) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
             q = q + casadi.repmat(casadi.DM(self.x_mean_), 1, n)
             over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
                                casadi.repmat(casadi.DM(self.q_lower_), 1, n) - q)
