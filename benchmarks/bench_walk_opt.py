@@ -48,14 +48,15 @@ def report(m: dict) -> str:
             f"{kind} (eps {v['eps_theta']:.4f}, iteration {f['iteration']}): gyro RMS x {g[0]:.4f} "
             f"y {g[1]:.4f} z {g[2]:.4f}; ratio x {r[0]:.3f} y {r[1]:.3f} z {r[2]:.3f}"
         )
+        t = targets_1x(f, b)
         lines.append(
-            f"  {_mark(r[2] <= 0.71)} Z (vertical) ratio <= 0.71 (by {r[2] - 0.71:+.3f})   "
-            f"{_mark(r[0] < 1)} X lower   {_mark(r[1] < 1)} Y lower"
+            f"  {_mark(t['z<=0.71'])} Z (vertical) ratio <= 0.71 (by {r[2] - 0.71:+.3f})   "
+            f"{_mark(t['x lower'])} X lower   {_mark(t['y lower'])} Y lower"
         )
         lines.append(
-            f"  {_mark(f['distance_m'] >= b['distance_m'])} distance {f['distance_m']:.3f} m "
-            f"(baseline {b['distance_m']:.3f})   {_mark(not f['fell'])} fell {f['fell']}   "
-            f"{_mark(f['angmom_rms'] < b['angmom_rms'])} L rms {f['angmom_rms']:.4f} "
+            f"  {_mark(t['distance'])} distance {f['distance_m']:.3f} m "
+            f"(baseline {b['distance_m']:.3f})   {_mark(t['no fall'])} fell {f['fell']}   "
+            f"{_mark(t['L lower'])} L rms {f['angmom_rms']:.4f} "
             f"(ratio {f['angmom_rms_ratio']:.3f})   heading {f['heading_drift_deg']:.1f} deg"
         )
         limit = 1.0 if kind == "phase" else 5.0
