@@ -613,3 +613,31 @@ def test_latent_lag_cost_adds_the_pull_to_the_schedule(horizon):
     assert info["success"] and info["objective"] <= best * (1 + 1e-9)
     with pytest.raises(DataError, match="extra"):
         lagged.step(gh, zh, th[t - 1])
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
+def test_compiled_latent_horizon_optimiser_gives_the_same_answer(tmp_path, monkeypatch):
+    """optimiser.compile for latent3d with a horizon (walk_opt_state): the grid and the NLP compiled with gcc,
+    an RBF-ARX F (dense products through CasADi's BLAS, linked into the compiled code), a lag cost. Same grid
+    values, same answers, no C files left in the working directory."""
+    monkeypatch.chdir(tmp_path)
+    curve = latent_curve(0)
+    runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
+    model = TimeDelayRBF(input="z", order=3, n_centres=12, form="rbf_arx", ridge=1e-3, seed=0).fit(runs[:2])
+    kw = dict(eps_theta=0.3, tube_radius=0.05, horizon=4, hessian="limited-memory", tol=1e-6,
+              lambda_lag=1.0, lag_scale=0.5)
+    plain = Latent3DOptimiser(**kw).setup(model, curve, *latent_problem(curve), rollout_step=0.05)
+    jit = Latent3DOptimiser(**kw, compile=True).setup(model, curve, *latent_problem(curve), rollout_step=0.05)
+    assert list(tmp_path.iterdir()) == []
+    (x, zs), th = runs[2], thetas[2]
+    for t in (40, 90, 150):
+        gh, zh = np.concatenate([x[t], x[t - 1], x[t - 2]]), np.concatenate([zs[t - 1], zs[t - 2]])
+        ref = [th[t - 1] + 0.2]
+        p = plain._params(gh, zh, th[t - 1], ref)
+        for a, b in zip(jit.grid_fn_(p), plain.grid_fn_(p), strict=True):
+            np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-10, atol=1e-14)
+        z_p, th_p, info_p = plain.step(gh, zh, th[t - 1], ref)
+        z_j, th_j, info_j = jit.step(gh, zh, th[t - 1], ref)
+        assert info_j["success"] and info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-8)
+        assert th_j == pytest.approx(th_p, abs=1e-6)
+        np.testing.assert_allclose(z_j, z_p, atol=1e-6)

@@ -46,13 +46,15 @@ regen:
   # session), and the one-step latent optimiser with a 0.01 tube swayed in iteration 2 and fell in 3.
   # Its objective is the phase optimiser's: Gamma summed over F rolled out 5 steps, the same lambdas and
   # the same lag cost (one-step, it walked with 0.003 but with a higher gyro than the plain replay on every
-  # axis). L-BFGS with tol 1e-4: the exact Hessian through the rollout took about 13 ms a step
+  # axis). L-BFGS with tol 1e-4: the exact Hessian through the rollout took about 13 ms a step; compiled
+  # with gcc, as the phase optimiser: the same answers, 4.9 -> 3.7 ms a step (notes of issue 5)
   latent:
     tube_radius: 0.003
     horizon: 5
     lambdas: [2.0, 2.0, 8.0]
     hessian: limited-memory
     tol: 1.0e-04
+    compile: true
   latent_lag_cost: 3.0
 hydra:
   job:
