@@ -77,6 +77,8 @@ regen:
   # long horizon that keeps each candidate's rate shows where a rate leads (conf/optimiser/phase.yaml).
   # On the command line: +regen.speedup_phase.horizon=30, or ++regen.speedup_phase={horizon:30,...}
   speedup_phase: {}
+  # the same for the latent optimiser at the faster gaits (keys of conf/optimiser/latent3d.yaml over regen.latent)
+  speedup_latent: {}
   # compare the optimiser with its dense grid every this many steps (0: never)
   check_every: 20
   # frames of the walks side by side (offscreen MuJoCo in software: slow)

@@ -641,3 +641,38 @@ def test_compiled_latent_horizon_optimiser_gives_the_same_answer(tmp_path, monke
         assert info_j["success"] and info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-8)
         assert th_j == pytest.approx(th_p, abs=1e-6)
         np.testing.assert_allclose(z_j, z_p, atol=1e-6)
+
+
+def test_latent_held_rollout_keeps_each_candidates_step():
+    """rollout_rate "held" for latent3d (regen.speedup_latent): the rollout's later steps advance by theta_t's
+    own step theta_t - theta_{t-1} (the policy's floor delta counted back in), not by the action's step."""
+    curve = latent_curve(0)
+    runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
+    model = TimeDelayRBF(input="z", order=2, n_centres=20, seed=0).fit(runs[:2])
+    H, r, lam, delta = 5, 0.05, np.array([1.0, 2.0, 0.5]), 0.04
+    kw = dict(eps_theta=0.3, tube_radius=r, lambdas=tuple(lam), horizon=H)
+    held = Latent3DOptimiser(**kw, rollout_rate="held")
+    held.setup(model, curve, *latent_problem(curve), rollout_step=0.07, history_shift=delta)
+    nominal = Latent3DOptimiser(**kw).setup(model, curve, *latent_problem(curve), rollout_step=0.07,
+                                             history_shift=delta)
+    (x, zs), th = runs[2], thetas[2]
+    t = 90
+    gh, zh = np.concatenate([x[t], x[t - 1]]), zs[t - 1]
+    e, s = np.array([0.3, -0.2, 0.1]), 0.7
+    theta_prev = th[t - 1]
+    theta = theta_prev + delta + 0.3 * s
+    want, G, zp, cur = 0.0, gh.copy(), zs[t - 1], theta
+    for _ in range(H):
+        zk = curve_numpy(curve, cur)[0] + r * e
+        w = model.predict(G, np.concatenate([zk, zp]))
+        want += float(lam @ (w * w))
+        G, zp, cur = np.concatenate([w, G[:3]]), zk, cur + (theta - theta_prev)
+    p = held._params(gh, zh, theta_prev + delta)
+    xs = np.concatenate([e, [s]])
+    assert float(held.eval_(xs, p)[0]) == pytest.approx(want, rel=1e-10)
+    assert float(nominal.eval_(xs, p)[0]) != pytest.approx(want, rel=1e-6)
+    grid = np.asarray(held.grid_fn_(p)[0]).ravel()
+    on_curve = [float(held.eval_(np.array([0, 0, 0, v]), p)[0]) for v in held.grid_s_]
+    np.testing.assert_allclose(grid, on_curve, rtol=1e-10)
+    with pytest.raises(ConfigError, match="rollout_rate"):
+        Latent3DOptimiser(rollout_rate="fast")

@@ -319,6 +319,8 @@ BAD_REGEN = [
     ("sensorimotor.form=arx", "sensorimotor.form"),
     ("+regen.speedup_phase.bogus=1", "regen.speedup_phase.bogus"),
     ("+regen.speedup_phase.rollout_rate=fast", "optimiser.rollout_rate"),
+    ("+regen.speedup_latent.bogus=1", "regen.speedup_latent.bogus"),
+    ("+regen.speedup_latent.rollout_rate=fast", "optimiser.rollout_rate"),
     ("optimiser.rollout_rate=fast", "optimiser.rollout_rate"),
 ]
 
@@ -365,18 +367,22 @@ def test_walk_opt_with_the_rbf_arx_form_and_a_lag_cost(seg_run, tmp_path):
     assert metrics["speedups"]["x3"]["phase"]["lag_cost"] == 0.0
 
 
-def test_walk_opt_speedup_phase_sets_the_faster_gaits_optimiser(seg_run, tmp_path):
-    """regen.speedup_phase changes the phase optimiser at the faster gaits only: here a longer horizon that
-    holds each candidate's rate; metrics.json records both optimisers' settings."""
+def test_walk_opt_speedup_settings_set_the_faster_gaits_optimisers(seg_run, tmp_path):
+    """regen.speedup_phase and regen.speedup_latent change the optimisers at the faster gaits only: here a
+    longer horizon that holds each candidate's rate; metrics.json records both settings of each."""
     from hoapexp.app import run
 
-    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "optimiser.horizon=3", "regen.optimisers=[phase]",
-               "+regen.speedup_phase={horizon: 6, rollout_rate: held}", "regen.check_every=10")
+    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "optimiser.horizon=3",
+               "+regen.speedup_phase={horizon: 6, rollout_rate: held}", "+regen.latent.horizon=2",
+               "+regen.speedup_latent={horizon: 4, rollout_rate: held}", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
     oc = metrics["optimiser_config"]
     assert (oc["phase"]["horizon"], oc["phase"]["rollout_rate"]) == (3, "nominal")
     assert (oc["phase@speedup"]["horizon"], oc["phase@speedup"]["rollout_rate"]) == (6, "held")
-    assert np.isfinite(metrics["speedups"]["x3"]["phase"]["gyro_rms"]).all()
+    assert (oc["latent3d"]["horizon"], oc["latent3d"]["rollout_rate"]) == (2, "nominal")
+    assert (oc["latent3d@speedup"]["horizon"], oc["latent3d@speedup"]["rollout_rate"]) == (4, "held")
+    for kind in ("phase", "latent3d"):
+        assert np.isfinite(metrics["speedups"]["x3"][kind]["gyro_rms"]).all()
 
 
 def test_phase_model_type():

@@ -16,3 +16,6 @@ qpsol: qpoases
 # control steps F is rolled out over (z_t, then the curve at the action's own phase step with z_t's offset
 # from the curve held): 1 is the one-step objective
 horizon: 1
+# with a horizon, how the rollout's later steps advance: "nominal" (the action's own phase step) or "held"
+# (theta_t's own step kept: a long horizon sees where a rate leads; see regen.speedup_latent)
+rollout_rate: nominal

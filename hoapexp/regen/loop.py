@@ -168,7 +168,7 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: 
     if lag_cost > 0:
         optimiser.lambda_lag, optimiser.lag_scale = float(lag_cost), lag_steps * step_nominal
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi,
-                    rollout_step=float(step_nominal) if step_nominal else float("nan"))
+                    rollout_step=float(step_nominal) if step_nominal else float("nan"), history_shift=delta)
     return LatentPolicy(optimiser, replay.z_of_theta, check_every, delta, reference_step=step_nominal or 0.0)
 
 

@@ -48,7 +48,10 @@ class Latent3DOptimiser:
     ``horizon`` H > 1, its sum over F rolled out H steps).
 
     Parameters as :class:`~hoapexp.regen.optim_phase.PhaseOptimiser`, plus ``tube_radius`` (latent units)
-    and ``feas_tol``: how far past a constraint the NLP's answer may be before it is rejected. Defaults:
+    and ``feas_tol``: how far past a constraint the NLP's answer may be before it is rejected;
+    ``rollout_rate`` (horizon > 1) as the phase optimiser's: the rollout's later steps advance by the
+    action's own step ("nominal") or by theta_t's own step ("held", so a long horizon sees where a rate
+    leads; the faster gaits of ``walk_opt_state``, regen.speedup_latent). Defaults:
     sqpmethod with an exact Hessian (eigenvalue-clipped) and qpOASES; with qrqp sqpmethod stalled at
     infeasible points on ~8 % of the steps, L-BFGS needs about twice the iterations and IPOPT about three
     times the time (benchmarks/bench_optim.py).
@@ -72,6 +75,7 @@ class Latent3DOptimiser:
         horizon: int = 1,
         lambda_lag: float = 0.0,
         lag_scale: float = 0.5,
+        rollout_rate: str = "nominal",
     ):
         check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (np.isfinite(tube_radius) and tube_radius >= 0):
@@ -98,6 +102,9 @@ class Latent3DOptimiser:
         if not (isinstance(horizon, int) and not isinstance(horizon, bool) and horizon >= 1):
             raise ConfigError("optimiser.horizon", horizon, "an integer >= 1 (1: the one-step objective)")
         self.horizon = horizon
+        if rollout_rate not in ("nominal", "held"):
+            raise ConfigError("optimiser.rollout_rate", rollout_rate, "'nominal' or 'held'")
+        self.rollout_rate = rollout_rate
         if not (np.isfinite(lambda_lag) and lambda_lag >= 0):
             raise ConfigError("regen.lag_cost", lambda_lag, "a number >= 0")
         if not (np.isfinite(lag_scale) and lag_scale > 0):
@@ -113,18 +120,22 @@ class Latent3DOptimiser:
 
     # ------------------------------------------------------------------ construction
     def setup(
-        self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper, rollout_step: float = 0.05
+        self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper,
+        rollout_step: float = 0.05, history_shift: float = 0.0,
     ) -> Latent3DOptimiser:
         """Build the CasADi objects once.
 
         model: fitted ``TimeDelayRBF(input="z")``; curve_params: CNLPCA decoder layers, [sin, cos] -> z (3,);
         decoder_params: NLPCA decoder layers, z (3,) -> X (J,) z-scored; x_mean, x_std (J,): the z-scoring;
         q_lower, q_upper (J,): joint limits in the joints' units (q = X * x_std + x_mean); rollout_step: with
-        ``horizon`` H > 1, the phase step of the rollout's later steps (the action's own).
+        ``horizon`` H > 1, the phase step of the rollout's later steps (the action's own); history_shift:
+        the policy's floor delta, theta_prev = theta_{t-1} + delta (``rollout_rate`` "held" needs the
+        true step theta_t - theta_{t-1}).
         """
         if self.horizon > 1 and not (np.isfinite(rollout_step) and rollout_step > 0):
             raise ConfigError("optimiser.horizon", self.horizon, "1, or a positive rollout_step with it")
         self.rollout_step_ = float(rollout_step)
+        self.history_shift_ = float(history_shift)
         if getattr(model, "input", None) != "z":
             raise ConfigError(
                 "sensorimotor.input", getattr(model, "input", None), "'z' for optimiser=latent3d"
@@ -217,7 +228,9 @@ class Latent3DOptimiser:
         """(Gamma summed over F rolled out ``horizon`` steps (1, n), z_t (3, n)) for n candidates: z_t =
         curve(theta_t) + tube_radius * e, then the curve at theta_t + k * rollout_step with the offset e
         held, each prediction fed back as the newest sensory state (the phase optimiser's receding-horizon
-        objective). ``theta`` (1, n), ``e`` (3, 1) or (3, n); F: the model's dense function for n columns."""
+        objective); with ``rollout_rate`` "held" at theta_t + k * (theta_t - theta_{t-1}), each candidate's
+        own step kept. ``theta`` (1, n), ``e`` (3, 1) or (3, n); F: the model's dense function for n
+        columns."""
         ns, o, n_past = self.ns_, self.order_, self.n_past_
         n_g = ns * o
         g = casadi.repmat(p[2 : 2 + n_g], 1, n)
@@ -225,6 +238,8 @@ class Latent3DOptimiser:
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
         lam = casadi.DM(self.lambdas).T
         total, z0, th = 0.0, None, theta
+        # p[0] is theta_{t-1} + history_shift
+        step = theta - p[0] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
         for _ in range(self.horizon):
             zk = curve_casadi(self.curve_params_, th) + off
             z0 = zk if z0 is None else z0
@@ -232,7 +247,7 @@ class Latent3DOptimiser:
             total = total + casadi.mtimes(lam, w[:3, :] ** 2)
             g = casadi.vertcat(w, g[: ns * (o - 1), :])
             zp = casadi.vertcat(zk, zp)[:n_past, :]
-            th = th + self.rollout_step_
+            th = th + step
         return total, z0
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:

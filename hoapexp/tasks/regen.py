@@ -261,13 +261,15 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
                 raise ConfigError("regen.latent_eps_theta", exc.value, exc.allowed) from None
             raise
         opt_nodes[kind] = node
-        if kind == "phase" and s["speedups"]:  # the faster gaits' optimiser, checked as it will be built
-            fast = s["speedup_phase"]
-            if not isinstance(fast, dict):
-                raise ConfigError("regen.speedup_phase", fast, "a mapping of phase optimiser settings, e.g. "
-                                  "{horizon: 30, rollout_rate: held}")
-            opt_nodes["phase@speedup"] = _with(node, fast, "regen.speedup_phase", "phase")
-            instantiate_checked("optimiser", opt_nodes["phase@speedup"])
+        # the faster gaits' optimiser, checked as it will be built
+        key = "speedup_phase" if kind == "phase" else "speedup_latent"
+        fast = s.get(key, {})
+        if s["speedups"] and not isinstance(fast, dict):
+            raise ConfigError(f"regen.{key}", fast, f"a mapping of {kind} optimiser settings, e.g. "
+                              "{horizon: 30, rollout_rate: held}")
+        if s["speedups"]:
+            opt_nodes[f"{kind}@speedup"] = _with(node, fast, f"regen.{key}", kind)
+            instantiate_checked("optimiser", opt_nodes[f"{kind}@speedup"])
     for inp in ("theta", "z"):
         instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
     return s, opt_nodes, loop_settings(cfg, s)
@@ -309,7 +311,8 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         "retimed": replay.frames is not None,
         "n_steady_frames": None if replay.frames is None else int(len(replay.frames)),
     }
-    # by kind; "phase@speedup": the phase optimiser at the faster gaits (regen.speedup_phase)
+    # by kind; "phase@speedup", "latent3d@speedup": the optimisers at the faster gaits (regen.speedup_phase,
+    # regen.speedup_latent)
     metrics["optimiser_config"] = {k: OmegaConf.to_container(v, resolve=True) for k, v in opt_nodes.items()}
     write_json(out / "metrics.json", metrics)
     return metrics
