@@ -318,9 +318,10 @@ BAD_REGEN = [
     ("regen.speedup_lag_cost=-2", "regen.speedup_lag_cost"),
     ("sensorimotor.form=arx", "sensorimotor.form"),
     ("+regen.speedup_phase.bogus=1", "regen.speedup_phase.bogus"),
-    ("+regen.speedup_phase.rollout_rate=fast", "optimiser.rollout_rate"),
+    ("+regen.speedup_phase.rollout_rate=fast", "regen.speedup_phase.rollout_rate"),
     ("+regen.speedup_latent.bogus=1", "regen.speedup_latent.bogus"),
-    ("+regen.speedup_latent.rollout_rate=fast", "optimiser.rollout_rate"),
+    ("+regen.speedup_latent.rollout_rate=fast", "regen.speedup_latent.rollout_rate"),
+    ("+regen.speedup_latent.horizon=0", "regen.speedup_latent.horizon"),
     ("optimiser.rollout_rate=fast", "optimiser.rollout_rate"),
 ]
 

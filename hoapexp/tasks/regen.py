@@ -269,7 +269,13 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
                               "{horizon: 30, rollout_rate: held}")
         if s["speedups"]:
             opt_nodes[f"{kind}@speedup"] = _with(node, fast, f"regen.{key}", kind)
-            instantiate_checked("optimiser", opt_nodes[f"{kind}@speedup"])
+            try:
+                instantiate_checked("optimiser", opt_nodes[f"{kind}@speedup"])
+            except ConfigError as exc:  # name the key the user gave, not the optimiser's own
+                sub = exc.key.split(".", 1)[-1]
+                if exc.key.startswith("optimiser.") and sub in fast:
+                    raise ConfigError(f"regen.{key}.{sub}", exc.value, exc.allowed) from None
+                raise
     for inp in ("theta", "z"):
         instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
     return s, opt_nodes, loop_settings(cfg, s)
