@@ -11,8 +11,8 @@
 # - a lag cost (regen.lag_cost) pulls the phase towards the plain replay's schedule, so the optimiser slows
 #   where the predicted gyro is high only if it catches up where it is low, and the walk keeps its distance;
 # - the faster gaits may slow down (regen.speedup_floor, no lag cost there), and there the optimiser scores
-#   each candidate as its rate held over 30 steps (regen.speedup_phase, regen.speedup_latent), so that it
-#   sees where a rate leads.
+#   each candidate as its rate held over 30 steps (regen.speedup_phase; the latent optimiser over 20,
+#   regen.speedup_latent), so that it sees where a rate leads.
 defaults:
   - walk_opt
   - _self_
@@ -57,10 +57,11 @@ regen:
     tol: 1.0e-04
     compile: true
   latent_lag_cost: 3.0
-  # at the faster gaits the latent optimiser, too, scores each candidate as its rate held over 30 steps:
-  # with it, it walked at 1.5x (seeds 0, 2) and 2x (seeds 0, 1, 2) and fell at 3x; without, it fell at all
-  # three (seed 0; notes of issue 5's eighth session)
-  speedup_latent: {horizon: 30, rollout_rate: held}
+  # at the faster gaits the latent optimiser, too, scores each candidate as its rate held over the horizon,
+  # 20 steps (not the phase optimiser's 30): with 20 it walked at 1.5x, 2x and 3x on seed 1 and fell at 3x
+  # on seed 2; with 30 it fell at 3x on seeds 0, 1 and 2 (and at 1.5x on seed 1); with its 1x settings it
+  # fell at all three speeds (seed 0). Notes of issue 5's eighth session
+  speedup_latent: {horizon: 20, rollout_rate: held}
 hydra:
   job:
     name: walk_opt_state
