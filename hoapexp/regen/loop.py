@@ -79,6 +79,10 @@ class LoopSettings:
             raise ConfigError("regen.lag_integral_steps", self.lag_integral_steps,
                               "a number of control steps >= 0 (0: no integral action)")
 
+    def lag_cost_of(self, kind: str) -> float:
+        """The lag cost of optimiser ``kind``: lag_cost for phase, latent_lag_cost for latent3d."""
+        return self.lag_cost if kind == "phase" else self.latent_lag_cost
+
 
 def training_pairs(
     runs: list[Run], input: str, sensors: tuple[str, ...] = ("gyro",)
@@ -201,9 +205,8 @@ def learning_loop(
         model = make_model(INPUT_OF[kind])
         sensors = tuple(getattr(model, "sensors", ("gyro",)))
         model.fit(training_pairs(data, INPUT_OF[kind], sensors))
-        lag = s.lag_cost if kind == "phase" else s.latent_lag_cost
         policy = make_policy(kind, make_optimiser(), model, replay, s.check_every, delta, s.rate_cost,
-                             replay.phase_rate * s.control_dt * speed, lag, s.lag_steps,
+                             replay.phase_rate * s.control_dt * speed, s.lag_cost_of(kind), s.lag_steps,
                              s.lag_integral_steps)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s)
         held = training_pairs([run], INPUT_OF[kind], sensors)

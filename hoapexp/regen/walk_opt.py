@@ -108,7 +108,7 @@ def regenerate(
             rows.append(_summary_row(r["run"].name, m))
         phase = kind == "phase"
         metrics["optimisers"][kind] = {"eps_theta": eps_of[kind], "iterations": its, "final": its[-1],
-                                       "lag_cost": settings.lag_cost if phase else settings.latent_lag_cost,
+                                       "lag_cost": settings.lag_cost_of(kind),
                                        "lag_integral_steps": settings.lag_integral_steps if phase else 0.0}
         final_data[kind] = data
         best[kind] = res[-1]["run"]
@@ -168,7 +168,7 @@ def regenerate(
             m = ms[-1]
             per_it = [{key: mi[key] for key in ("distance_m", "fell", "gyro_rms")} for mi in ms]
             entry[kind] = {**m, "eps_theta": eps_k, "phase_floor_rad": delta_k, "iterations": per_it,
-                           "lag_cost": fast.lag_cost if kind == "phase" else fast.latent_lag_cost}
+                           "lag_cost": fast.lag_cost_of(kind)}
             speed_rows.append(
                 [f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"]
             )
