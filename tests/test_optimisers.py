@@ -676,3 +676,61 @@ def test_latent_held_rollout_keeps_each_candidates_step():
     np.testing.assert_allclose(grid, on_curve, rtol=1e-10)
     with pytest.raises(ConfigError, match="rollout_rate"):
         Latent3DOptimiser(rollout_rate="fast")
+
+
+@pytest.mark.parametrize("kind", ["phase", "latent3d"])
+@pytest.mark.parametrize("horizon", [1, 3])
+def test_lambdas_beyond_the_gyro_weigh_the_predicted_states_next_values(kind, horizon):
+    """With sensors [gyro, tilt] (5 values) the optimisers take up to 5 weights: Gamma is then
+    sum_i lambda_i w_i^2 over the predicted state's first len(lambdas) values (the gyro's, then the tilt's),
+    in the one-step objective, the horizon rollout and the grid alike; more weights than F predicts stop at
+    setup, fewer than three at construction."""
+    from hoapexp.regen.synthetic import tilt_phase_runs
+
+    lam = np.array([1.0, 2.0, 0.5, 3.0, 0.0])
+    if kind == "phase":
+        runs = tilt_phase_runs(n_runs=3, T=200, eps_theta=0.3, seed=1)
+        model = TimeDelayRBF(order=2, seed=0, n_centres=20, sensors=["gyro", "tilt"]).fit(runs)
+        make = lambda w: PhaseOptimiser(eps_theta=0.2, lambdas=tuple(w), horizon=horizon)  # noqa: E731
+        setup = lambda o: o.setup(model, rollout_step=0.05)  # noqa: E731
+    else:
+        curve = latent_curve(0)
+        runs, _ = latent_runs(curve, n_runs=3, T=200, seed=4)
+        runs = [(np.concatenate([g, np.cumsum(0.1 * g[:, :2], axis=0)], axis=1), z) for g, z in runs]
+        model = TimeDelayRBF(input="z", n_centres=20, seed=0, sensors=["gyro", "tilt"]).fit(runs)
+        make = lambda w: Latent3DOptimiser(eps_theta=0.3, lambdas=tuple(w), horizon=horizon)  # noqa: E731
+        setup = lambda o: o.setup(model, curve, *latent_problem(curve), rollout_step=0.05)  # noqa: E731
+    opt = setup(make(lam))
+    gyro_only = setup(make(lam[:3]))
+    x, u = runs[0]
+    t = 60
+    gh = np.concatenate([x[t], x[t - 1]])
+    if kind == "phase":
+        thh = np.array([u[t - 1]])
+        cand = thh[0] + 0.2 * np.array([0.2, 0.7])
+        got, ref = opt.objective(gh, thh, cand), gyro_only.objective(gh, thh, cand)
+        want = []
+        for c in cand:
+            G, past, cur, total = gh.copy(), [thh[0]], c, 0.0
+            for _ in range(horizon):
+                w = model.predict(G, np.array([cur, past[0]]))
+                total += float(lam @ (w[:5] ** 2))
+                G, past, cur = np.concatenate([w, G[:-5]]), [cur], cur + 0.05
+            want.append(total)
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-14)
+        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
+        np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
+        assert np.all(got > ref)  # the tilt weight adds to the gyro's Gamma
+    else:
+        zh, th_prev = u[t - 1], 0.4
+        z, theta, info = opt.step(gh, zh, th_prev)
+        _, _, ref = gyro_only.step(gh, zh, th_prev)
+        assert info["success"] or info["fallback_used"]
+        if horizon == 1:
+            w = model.predict(gh, np.concatenate([z, zh]))
+            assert info["objective"] == pytest.approx(float(lam @ (w[:5] ** 2)), rel=1e-7)
+        assert info["objective"] > ref["objective"]
+    with pytest.raises(ConfigError, match="optimiser.lambdas.*at most 5"):
+        setup(make([1.0] * 6))
+    with pytest.raises(ConfigError, match="optimiser.lambdas"):
+        make([1.0, 1.0])

@@ -323,6 +323,10 @@ BAD_REGEN = [
     ("+regen.speedup_latent.rollout_rate=fast", "regen.speedup_latent.rollout_rate"),
     ("+regen.speedup_latent.horizon=0", "regen.speedup_latent.horizon"),
     ("optimiser.rollout_rate=fast", "optimiser.rollout_rate"),
+    # more weights than F's state has values (sensors [gyro]: 3), before any work
+    ("optimiser.lambdas=[1.0,1.0,1.0,1.0]", "optimiser.lambdas"),
+    ("+regen.speedup_latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.speedup_latent.lambdas"),
+    ("optimiser.lambdas=[1.0,1.0]", "optimiser.lambdas"),
 ]
 
 
@@ -586,14 +590,16 @@ def test_simulator_lookahead_in_the_tube(replay):
 
 
 def test_run_policy_gives_the_policy_its_sensory_state(replay):
-    """A policy with sensors [gyro, tilt, acc] gets (order, 8) states, newest first, equal to what the
-    run records (the state at the start of each control step); training_pairs builds the same states."""
-    from hoapexp.regen.execute import Policy, run_policy
+    """A policy with sensors [gyro, tilt, acc, angmom] gets (order, 11) states, newest first, equal to what
+    the run records (the state at the start of each control step); training_pairs builds the same states.
+    The angmom channel is 3 x MuJoCo's subtree angular momentum at the recorded states (what the metrics'
+    Pinocchio check compares), and a run without it cannot train an F that needs it."""
+    from hoapexp.regen.execute import Policy, Run, run_policy, subtree_angmom
     from hoapexp.regen.loop import training_pairs
-    from hoapexp.regen.sensors import recording_state
+    from hoapexp.regen.sensors import ANGMOM_SCALE, recording_state
 
     sim, rp = replay
-    sensors = ("gyro", "tilt", "acc")
+    sensors = ("gyro", "tilt", "acc", "angmom")
 
     class Probe(Policy):
         order = 2
@@ -611,15 +617,23 @@ def test_run_policy_gives_the_policy_its_sensory_state(replay):
 
     pol = Probe()
     run = run_policy(sim, rp, pol, 0.3, "probe")
-    state = recording_state(run.recording, sensors)
+    state = recording_state(run.recording, sensors, run.extras["angmom"])
     walk = np.flatnonzero(run.extras["walking"])
     seen = np.array(pol.seen)
-    assert seen.shape == (len(walk), 2, 8)
+    assert seen.shape == (len(walk), 2, 11)
     np.testing.assert_allclose(seen[:, 0], state[walk], atol=1e-12)
     np.testing.assert_allclose(seen[1:, 1], state[walk[:-1]], atol=1e-12)
     assert np.abs(state[walk, 3:5]).max() > 1e-4  # the torso does tilt
+    h = subtree_angmom(sim, run.extras["qpos"], run.extras["qvel"])
+    np.testing.assert_allclose(state[:, 8:11], ANGMOM_SCALE * h, rtol=1e-9, atol=1e-12)
+    assert np.abs(h[walk]).max() > 1e-3  # the body does swing
     (pair,) = training_pairs([run], "theta", sensors)
-    assert pair[0].shape[1] == 8
+    assert pair[0].shape[1] == 11
+    np.testing.assert_allclose(pair[0], state[walk], atol=1e-12)
+    old = Run("old", run.recording, {k: v for k, v in run.extras.items() if k != "angmom"})
+    with pytest.raises(DataError, match="angular momentum"):
+        training_pairs([old], "theta", sensors)
+    assert training_pairs([old], "theta", ("gyro", "tilt"))[0][0].shape[1] == 5
 
 
 def _bench(name: str):

@@ -31,6 +31,8 @@ from hoapexp.sim.simulator import Simulator
 
 #: arrays saved beside the Recording's keys in runs/*.npz
 EXTRA_KEYS = ("qpos", "qvel", "theta", "z", "walking", "solve_time_s", "fallback", "nlp_success")
+#: saved where present (runs written before it lack it)
+OPTIONAL_KEYS = ("angmom",)
 
 
 @dataclass
@@ -38,6 +40,7 @@ class Run:
     """One executed run: the Recording (contract keys) and its per-control-step extras.
 
     extras: qpos (T, nq), qvel (T, nv) MuJoCo states; theta (T,) phase sent; z (T, 3) latent point sent;
+    angmom (T, 3) MuJoCo's subtree angular momentum of the base body (kg m^2/s, world axes) at those states;
     walking (T,) bool, False during the blend; solve_time_s (T,) NaN where no optimiser ran; fallback (T,)
     bool, the NLP failed and the grid's answer was used; nlp_success (T,) bool; status: list of solver
     statuses; fell, fall_time.
@@ -50,6 +53,7 @@ class Run:
     def save(self, path: str | os.PathLike) -> Path:
         arrays = self.recording.to_arrays()
         arrays.update({k: np.asarray(self.extras[k]) for k in EXTRA_KEYS})
+        arrays.update({k: np.asarray(self.extras[k]) for k in OPTIONAL_KEYS if k in self.extras})
         arrays["status"] = np.asarray(self.extras.get("status", []), dtype=str)
         arrays["fell"] = np.asarray(bool(self.extras.get("fell", False)))
         arrays["fall_time"] = np.asarray(
@@ -64,7 +68,7 @@ class Run:
             missing = [k for k in EXTRA_KEYS if k not in z.files]
             if missing:
                 raise DataError(str(path), f"not a regeneration run (missing {', '.join(missing)})")
-            ex = {k: z[k] for k in EXTRA_KEYS}
+            ex = {k: z[k] for k in (*EXTRA_KEYS, *OPTIONAL_KEYS) if k in z.files}
             ex["status"] = [str(s) for s in z["status"]]
             ex["fell"] = bool(z["fell"])
             ft = float(z["fall_time"])
@@ -174,9 +178,10 @@ def run_policy(
     sensors = check_sensors(getattr(policy, "sensors", ("gyro",)), "policy sensors")
 
     rec = {k: [] for k in ("q", "q_cmd", "gyro", "acc", "base_pos", "base_quat", "foot_force")}
-    ex = {k: [] for k in ("qpos", "qvel", "theta", "z", "walking", "solve_time_s", "fallback", "nlp_success")}
+    ex = {k: [] for k in (*EXTRA_KEYS, *OPTIONAL_KEYS)}
     status: list[str] = []
-    gyro_hist = [observation_state(obs, sensors) for _ in range(order)]  # newest first
+    angmom = sim.robot.angular_momentum_mj(d)  # of the state obs reads
+    gyro_hist = [observation_state(obs, sensors, angmom) for _ in range(order)]  # newest first
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
     for k in tqdm(range(T), disable=not progress, desc=name, unit="step", mininterval=2.0):
@@ -204,6 +209,7 @@ def run_policy(
         rec["foot_force"].append(obs.foot_force)
         ex["qpos"].append(d.qpos.copy())
         ex["qvel"].append(d.qvel.copy())
+        ex["angmom"].append(angmom)
         ex["theta"].append(theta)
         ex["z"].append(np.asarray(z, float))
         ex["walking"].append(k >= n_blend)
@@ -216,7 +222,8 @@ def run_policy(
             obs = sim.step(target)
         applied = targets[-1]
         prev_cmd = cmd
-        gyro_hist = [observation_state(obs, sensors)] + gyro_hist[:-1]
+        angmom = sim.robot.angular_momentum_mj(d)
+        gyro_hist = [observation_state(obs, sensors, angmom)] + gyro_hist[:-1]
     dt = control_dt
     recording = Recording(
         t=np.arange(T) * dt,

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hoapexp.errors import ConfigError, is_number
+from hoapexp.errors import ConfigError, DataError, is_number
 from hoapexp.regen.execute import ConstantRate, RandomRate, Run, run_policy
 from hoapexp.regen.policies import LatentPolicy, PhasePolicy, ShiftedPhaseModel, check_summary
 from hoapexp.regen.replay import ActionReplay
@@ -95,7 +95,11 @@ def training_pairs(
         if len(idx) < 4:
             continue
         u = r.extras["theta"][idx] if input == "theta" else r.extras["z"][idx]
-        out.append((recording_state(r.recording, sensors)[idx], u))
+        angmom = r.extras.get("angmom")
+        if "angmom" in sensors and angmom is None:
+            raise DataError(r.name, "has no angular momentum (extras['angmom']), which the sensors' angmom "
+                            "channel needs", "record it again with this version (run_policy records it)")
+        out.append((recording_state(r.recording, sensors, angmom)[idx], u))
     return out
 
 

@@ -21,6 +21,20 @@ _QP_OPTIONS = {
 }
 
 
+LAMBDAS_WANT = ("three finite numbers >= 0 (lx, ly, lz, on the predicted gyro), or more: weights on the "
+                "predicted state's next values, in sensorimotor.sensors' order (e.g. [gyro, angmom])")
+
+
+def check_lambdas_fit(lambdas, ns: int, sensors) -> None:
+    """ConfigError unless there are no more ``lambdas`` than the ``ns`` values of the model's sensory state
+    (channels ``sensors``): the weights apply to the predicted state's first len(lambdas) values, the
+    gyro's three, then the next channels'. Checked where the optimiser meets its model."""
+    if len(lambdas) > ns:
+        raise ConfigError("optimiser.lambdas", list(lambdas),
+                          f"at most {ns} weights: the model predicts {ns} values ({', '.join(sensors)}); "
+                          "add the channel to sensorimotor.sensors or drop the extra weights")
+
+
 def check_common(eps_theta: float, lambdas, solver: str, n_grid: int, compile: bool = False) -> None:
     """Raise ConfigError for settings both optimisers share (checked at construction)."""
     if not isinstance(compile, bool):
@@ -38,8 +52,8 @@ def check_common(eps_theta: float, lambdas, solver: str, n_grid: int, compile: b
         lam = [float(v) for v in lambdas]
     except (TypeError, ValueError):
         lam = []
-    if len(lam) != 3 or not all(math.isfinite(v) and v >= 0 for v in lam):
-        raise ConfigError("optimiser.lambdas", lambdas, "three finite numbers >= 0 (lx, ly, lz)")
+    if len(lam) < 3 or not all(math.isfinite(v) and v >= 0 for v in lam):
+        raise ConfigError("optimiser.lambdas", lambdas, LAMBDAS_WANT)
     if solver not in SOLVERS:
         raise ConfigError("optimiser.solver", solver, "one of " + ", ".join(SOLVERS))
     if not (isinstance(n_grid, int) and n_grid >= 2):

@@ -36,7 +36,15 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import QPSOLS, check_common, compiling, jit_options, nlp_solver, parabola
+from hoapexp.regen.nlp_options import (
+    QPSOLS,
+    check_common,
+    check_lambdas_fit,
+    compiling,
+    jit_options,
+    nlp_solver,
+    parabola,
+)
 from hoapexp.regen.nlpca_casadi import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
 
 log = logging.getLogger(__name__)
@@ -61,7 +69,7 @@ class Latent3DOptimiser:
         self,
         eps_theta: float = 0.1,
         tube_radius: float = 0.1,
-        lambdas: tuple[float, float, float] = (1.0, 1.0, 1.0),
+        lambdas: tuple[float, ...] = (1.0, 1.0, 1.0),
         solver: str = "sqpmethod",
         n_grid: int = 16,
         dense_grid: int = 2000,
@@ -162,6 +170,7 @@ class Latent3DOptimiser:
         self.order_ = int(model.order)
         self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
         self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
+        check_lambdas_fit(self.lambdas, self.ns_, self.sensors_)
         n_past = 3 * (self.order_ - 1)
         self.n_past_ = n_past
 
@@ -182,7 +191,7 @@ class Latent3DOptimiser:
             e, s = x[:3], x[3]
             z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
             w = model.to_casadi()(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
-            gamma = casadi.sum1(casadi.DM(self.lambdas) * w[:3] ** 2)
+            gamma = casadi.sum1(casadi.DM(self.lambdas) * w[: len(self.lambdas)] ** 2)
         gamma = gamma + self._lag_cost(p[0] + self.eps_theta * s, p)
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
@@ -237,6 +246,7 @@ class Latent3DOptimiser:
         zp = casadi.repmat(p[2 + n_g : 2 + n_g + n_past], 1, n)
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
         lam = casadi.DM(self.lambdas).T
+        nw = len(self.lambdas)  # the gyro's 3 values, or more of the predicted state
         total, z0, th = 0.0, None, theta
         # p[0] is theta_{t-1} + history_shift
         step = theta - p[0] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
@@ -244,7 +254,7 @@ class Latent3DOptimiser:
             zk = curve_casadi(self.curve_params_, th) + off
             z0 = zk if z0 is None else z0
             w = F(g, casadi.vertcat(zk, zp))
-            total = total + casadi.mtimes(lam, w[:3, :] ** 2)
+            total = total + casadi.mtimes(lam, w[:nw, :] ** 2)
             g = casadi.vertcat(w, g[: ns * (o - 1), :])
             zp = casadi.vertcat(zk, zp)[:n_past, :]
             th = th + step

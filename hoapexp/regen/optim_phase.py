@@ -31,6 +31,7 @@ from hoapexp.regen.nlp_options import (
     QPSOLS,
     BufferedCall,
     check_common,
+    check_lambdas_fit,
     compiling,
     forward_jac_fg,
     jit_options,
@@ -53,7 +54,9 @@ def discrete_minima(values: np.ndarray, n: int) -> np.ndarray:
 class PhaseOptimiser:
     """Pick theta_t in (theta_{t-1}, theta_{t-1} + eps_theta] minimising the predicted gyro magnitude.
 
-    Parameters: ``eps_theta`` in (0, 2 pi); ``lambdas`` (lx, ly, lz); ``solver`` "sqpmethod", "ipopt" or
+    Parameters: ``eps_theta`` in (0, 2 pi); ``lambdas`` (lx, ly, lz) on the predicted gyro, or more values:
+    weights on the predicted state's next values (e.g. the ``angmom`` channel of
+    :mod:`hoapexp.regen.sensors`); ``solver`` "sqpmethod", "ipopt" or
     "grid" (coarse grid only); ``n_grid``: the coarse grid is ``theta_{t-1} + eps * s`` for
     s in {s_min, 1/n_grid, 2/n_grid, ..., 1}; ``dense_grid`` points of :meth:`dense_search` (checks only);
     ``compile`` JIT-compiles the grid function and the NLP with gcc; ``n_starts`` NLPs, started from the
@@ -73,7 +76,7 @@ class PhaseOptimiser:
     def __init__(
         self,
         eps_theta: float = 0.1,
-        lambdas: tuple[float, float, float] = (1.0, 1.0, 1.0),
+        lambdas: tuple[float, ...] = (1.0, 1.0, 1.0),
         solver: str = "sqpmethod",
         n_grid: int = 16,
         dense_grid: int = 2000,
@@ -140,6 +143,7 @@ class PhaseOptimiser:
         self.order_ = int(model.order)
         self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
         self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
+        check_lambdas_fit(self.lambdas, self.ns_, self.sensors_)
         # a rollout calls F H times: its dense MX form keeps the objective a few matrix products per call
         # (the scalar SX form inlines K * D nodes per call); one step keeps the SX form, which is faster there
         dense = self.horizon > 1 and self.dense_rollout
@@ -222,6 +226,7 @@ class PhaseOptimiser:
         gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
         past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
         lam = casadi.DM(self.lambdas).T
+        nw = len(self.lambdas)  # the gyro's 3 values, or more of the predicted state
         zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
         # tangents along s: theta_t moves by eps, the histories given in p not at all
         d_th = casadi.DM.ones(1, n) * eps
@@ -233,8 +238,8 @@ class PhaseOptimiser:
 
         past_list = [past[i, :] for i in range(o - 1)]
         w, dw = call(gyro_hist, zero_g, [theta, *past_list], [d_th, *zero_past])
-        total = casadi.mtimes(lam, w[:3, :] ** 2)
-        d_total = None if J is None else casadi.mtimes(lam, 2 * w[:3, :] * dw[:3, :])
+        total = casadi.mtimes(lam, w[:nw, :] ** 2)
+        d_total = None if J is None else casadi.mtimes(lam, 2 * w[:nw, :] * dw[:nw, :])
         if self.horizon > 1:
             # the model's past phases carry history_shift; the rollout's own past phases get it added
             shift = self.history_shift_
@@ -252,9 +257,9 @@ class PhaseOptimiser:
                 if J is not None:
                     dg = casadi.vertcat(dw, dg[: ns * (o - 1), :])
                 w, dw = call(g, dg, [th, *past_list], [d_th, *d_past])
-                total = total + casadi.mtimes(lam, w[:3, :] ** 2)
+                total = total + casadi.mtimes(lam, w[:nw, :] ** 2)
                 if J is not None:
-                    d_total = d_total + casadi.mtimes(lam, 2 * w[:3, :] * dw[:3, :])
+                    d_total = d_total + casadi.mtimes(lam, 2 * w[:nw, :] * dw[:nw, :])
         return total, d_total
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:

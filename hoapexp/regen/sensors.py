@@ -10,7 +10,13 @@ does not tell how far the torso is tilted, only how fast it turns. ``sensorimoto
 - ``acc`` (3): the IMU's accelerometer, m/s^2, divided by 10 so that it is of the gyro's size;
 - ``yaw`` (1): the torso's heading, rad in (-pi, pi] (Z-Y-X Euler angle), so that F sees where in its
   left-right twist the torso is, which the yaw rate alone does not show. It wraps at +-pi: meant for
-  actions that turn less than half a turn in a run (the walk), not for turning on the spot.
+  actions that turn less than half a turn in a run (the walk), not for turning on the spot;
+- ``angmom`` (3): the whole body's angular momentum about its centre of mass, world axes, kg m^2/s times 3
+  (about the gyro's size): MuJoCo's subtree angular momentum of the base body, the quantity Pinocchio checks
+  in ``metrics.json``. On the robot it is an estimate from what it senses: it depends on the base's angular
+  rate (the gyro), the joint angles and their rates (the encoders) and the orientation, not on the base's
+  linear velocity (that term sums to zero about the centre of mass). With weights on it
+  (``optimiser.lambdas`` beyond the gyro's three) the optimiser can lower it directly.
 
 The state of one sample is the channels concatenated in that order (gyro, then the others as listed).
 """
@@ -21,11 +27,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hoapexp.errors import ConfigError
+from hoapexp.errors import ConfigError, DataError
 
 #: channel -> number of values
-WIDTHS = {"gyro": 3, "tilt": 2, "acc": 3, "yaw": 1}
+WIDTHS = {"gyro": 3, "tilt": 2, "acc": 3, "yaw": 1, "angmom": 3}
 ACC_SCALE = 0.1
+ANGMOM_SCALE = 3.0
 
 
 def check_sensors(sensors, key: str = "sensorimotor.sensors") -> tuple[str, ...]:
@@ -58,20 +65,28 @@ def yaw_from_quat(quat: np.ndarray) -> np.ndarray:
 
 
 def sensor_state(
-    gyro: np.ndarray, base_quat: np.ndarray, acc: np.ndarray, sensors: Sequence[str]
+    gyro: np.ndarray, base_quat: np.ndarray, acc: np.ndarray, sensors: Sequence[str],
+    angmom: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The state (..., state_dim) from gyro (..., 3), base_quat (..., 4) w x y z and acc (..., 3): works for
-    one observation or a whole recording's arrays alike."""
+    """The state (..., state_dim) from gyro (..., 3), base_quat (..., 4) w x y z, acc (..., 3) and, for the
+    ``angmom`` channel, the angular momentum (..., 3) kg m^2/s: works for one observation or a whole
+    recording's arrays alike."""
+    if "angmom" in sensors and angmom is None:
+        raise DataError("angmom", "is needed by the sensors' angmom channel but was not given",
+                        "pass the angular momentum at the same samples, e.g. a run's extras['angmom']")
     parts = {"gyro": lambda: np.asarray(gyro, float), "tilt": lambda: tilt_from_quat(base_quat),
-             "acc": lambda: ACC_SCALE * np.asarray(acc, float), "yaw": lambda: yaw_from_quat(base_quat)}
+             "acc": lambda: ACC_SCALE * np.asarray(acc, float), "yaw": lambda: yaw_from_quat(base_quat),
+             "angmom": lambda: ANGMOM_SCALE * np.asarray(angmom, float)}
     return np.concatenate([parts[s]() for s in sensors], axis=-1)
 
 
-def recording_state(rec, sensors: Sequence[str]) -> np.ndarray:
-    """(T, state_dim) of a :class:`~hoapexp.data.recording.Recording`."""
-    return sensor_state(rec.gyro, rec.base_quat, rec.acc, sensors)
+def recording_state(rec, sensors: Sequence[str], angmom: np.ndarray | None = None) -> np.ndarray:
+    """(T, state_dim) of a :class:`~hoapexp.data.recording.Recording` (``angmom`` (T, 3): the angular
+    momentum at its samples, needed only for the ``angmom`` channel)."""
+    return sensor_state(rec.gyro, rec.base_quat, rec.acc, sensors, angmom)
 
 
-def observation_state(obs, sensors: Sequence[str]) -> np.ndarray:
-    """(state_dim,) of a simulator :class:`~hoapexp.sim.simulator.Observation`."""
-    return sensor_state(obs.gyro, obs.base_quat, obs.acc, sensors)
+def observation_state(obs, sensors: Sequence[str], angmom: np.ndarray | None = None) -> np.ndarray:
+    """(state_dim,) of a simulator :class:`~hoapexp.sim.simulator.Observation` (``angmom`` (3,) at the same
+    state, needed only for the ``angmom`` channel)."""
+    return sensor_state(obs.gyro, obs.base_quat, obs.acc, sensors, angmom)

@@ -248,6 +248,8 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
     """Every check of a regen run that needs no files (the precheck runs it before Hydra makes the run
     folder): the ``regen`` block, each optimiser as it will be built, F for both inputs, the loop's
     settings -> (regen settings, optimiser nodes by kind, LoopSettings)."""
+    from hoapexp.regen.nlp_options import check_lambdas_fit
+
     s = regen_settings(cfg)
     opt_nodes = {}
     eps = float(cfg.optimiser.eps_theta) if "eps_theta" in cfg.optimiser else None
@@ -277,7 +279,22 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
                     raise ConfigError(f"regen.{key}.{sub}", exc.value, exc.allowed) from None
                 raise
     for inp in ("theta", "z"):
-        instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
+        model = instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
+    # each optimiser's weights against the state F predicts (setup checks it too, but after the heavy work)
+    ns, sensors = int(getattr(model, "state_dim", 3)), tuple(getattr(model, "sensors", ("gyro",)))
+    for name, node in opt_nodes.items():
+        try:
+            check_lambdas_fit(list(node.lambdas), ns, sensors)
+        except ConfigError as exc:
+            kind, _, fast = name.partition("@")
+            where = {"phase": "speedup_phase", "latent3d": "speedup_latent"}[kind] if fast else None
+            if where and "lambdas" in s.get(where, {}):
+                key = f"regen.{where}.lambdas"
+            elif kind == "latent3d" and "lambdas" in (s["latent"] or {}):
+                key = "regen.latent.lambdas"
+            else:
+                key = "optimiser.lambdas"
+            raise ConfigError(key, exc.value, exc.allowed) from None
     return s, opt_nodes, loop_settings(cfg, s)
 
 
