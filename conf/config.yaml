@@ -64,6 +64,9 @@ regen:
   optimisers: [phase, latent3d]
   # eps_theta of latent3d when it is not the selected optimiser group (null: optimiser.eps_theta)
   latent_eps_theta: null
+  # eps_theta of iteration 0's random replays (null: the largest eps_theta of the optimisers run, so a run
+  # of one optimiser explores as a run of both does only when their eps agree)
+  explore_eps_theta: null
   # faster gaits: the cycle period divided by each factor (eps_theta and the floor scale with it)
   speedups: [1.5, 2, 3]
   # the interval's lower end at the faster gaits, as a fraction of the faster phase step (null: phase_floor).

@@ -327,6 +327,8 @@ BAD_REGEN = [
     ("optimiser.lambdas=[1.0,1.0,1.0,1.0]", "optimiser.lambdas"),
     ("+regen.speedup_latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.speedup_latent.lambdas"),
     ("optimiser.lambdas=[1.0,1.0]", "optimiser.lambdas"),
+    ("regen.explore_eps_theta=0", "regen.explore_eps_theta"),
+    ("regen.explore_eps_theta=7", "regen.explore_eps_theta"),
 ]
 
 
@@ -388,6 +390,25 @@ def test_walk_opt_speedup_settings_set_the_faster_gaits_optimisers(seg_run, tmp_
     assert (oc["latent3d@speedup"]["horizon"], oc["latent3d@speedup"]["rollout_rate"]) == (4, "held")
     for kind in ("phase", "latent3d"):
         assert np.isfinite(metrics["speedups"]["x3"][kind]["gyro_rms"]).all()
+
+
+def test_explore_eps_theta_sets_iteration_0s_interval(seg_run, tmp_path):
+    """regen.explore_eps_theta: a latent-only run explores with the given eps (here the phase optimiser's
+    0.021, as a run of both optimisers does), not with its own 0.017; metrics.json records it."""
+    from hoapexp.app import run
+    from hoapexp.regen.execute import Run
+
+    cfg = _cfg(seg_run[0], "regen.optimisers=[latent3d]", "regen.speedups=[]", "regen.check_every=0",
+               "regen.explore_eps_theta=0.021", "regen.explore_hold_steps=1")
+    out = tmp_path / "w"
+    metrics = run(cfg, out)
+    assert metrics["explore_eps_theta"] == pytest.approx(0.021)
+    assert metrics["optimisers"]["latent3d"]["eps_theta"] == pytest.approx(0.017)
+    r = Run.load(out / "runs" / "explore0.npz")
+    steps = np.diff(r.extras["theta"][r.extras["walking"]])
+    delta = 0.8 * metrics["action"]["phase_rate_rad_s"] * 0.01
+    assert steps.min() > delta and steps.max() <= delta + 0.021 + 1e-12
+    assert steps.max() > delta + 0.017  # wider than the latent optimiser's own interval
 
 
 def test_phase_model_type():

@@ -1,6 +1,8 @@
 # Per step: theta_t in (theta_{t-1}, theta_{t-1}+eps_theta] minimising the predicted gyro (CasADi NLP).
 _target_: hoapexp.regen.optim_phase.PhaseOptimiser
 eps_theta: 0.1
+# Gamma = sum_i lambda_i w_i^2: lx, ly, lz on the predicted gyro; more weights go on the predicted state's
+# next values, in sensorimotor.sensors' order (e.g. sensors [gyro, angmom]: six weights)
 lambdas: [1.0, 1.0, 1.0]
 solver: sqpmethod
 n_grid: 16

@@ -8,8 +8,9 @@ input: theta
 seed: ${seed}
 # theta only: also give F the phase steps theta_t - theta_{t-1}, ... as inputs (beyond the papers)
 phase_steps: false
-# the sensory state F predicts: [gyro] (the papers), or also tilt (torso roll, pitch) and acc; see
-# hoapexp/regen/sensors.py. More than the gyro lets F be rolled out over an optimiser.horizon
+# the sensory state F predicts: [gyro] (the papers), or also tilt (torso roll, pitch), acc, yaw and angmom
+# (the whole body's angular momentum); see hoapexp/regen/sensors.py. More than the gyro lets F be rolled out
+# over an optimiser.horizon, and optimiser.lambdas may then weigh the next channels too
 sensors: [gyro]
 # 1: one network; N > 1: N networks on bootstrap resamples, F their mean, a horizon objective averaging the
 # members' rollout costs (so that the optimiser cannot exploit one network's error)

@@ -79,7 +79,8 @@ def regenerate(
     metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {}}
     rows = [_summary_row("baseline", mb)]
     eps_of = {k: float(make_opt(k)().eps_theta) for k in s["optimisers"]}
-    eps_explore = max(eps_of.values()) if eps_of else 0.1
+    eps_explore = s.get("explore_eps_theta") or (max(eps_of.values()) if eps_of else 0.1)
+    metrics["explore_eps_theta"] = float(eps_explore)
     explore = exploration(sim, replay, settings, eps_explore, delta=delta)
     for r in explore:
         save(r)

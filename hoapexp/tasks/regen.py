@@ -73,6 +73,10 @@ def regen_settings(cfg: DictConfig) -> dict:
     slc = s.get("speedup_lag_cost")
     if slc is not None and not (is_number(slc) and slc >= 0):
         raise ConfigError("regen.speedup_lag_cost", slc, "null (regen.lag_cost) or a number >= 0")
+    ee = s.get("explore_eps_theta")
+    if ee is not None and not (is_number(ee) and 0 < ee < 2 * np.pi):
+        raise ConfigError("regen.explore_eps_theta", ee, "null (the largest eps_theta of regen.optimisers) "
+                          "or a number in the open interval (0, 2 pi)")
     sf = s.get("speedup_floor")
     if sf is not None and not (is_number(sf) and 0 <= sf <= s["phase_floor"]):
         raise ConfigError("regen.speedup_floor", sf, f"null or a fraction in [0, regen.phase_floor = "
