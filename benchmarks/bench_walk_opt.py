@@ -112,11 +112,11 @@ def targets_1x(f: dict, b: dict) -> dict[str, bool]:
 
 def runs_table(named: list[tuple[str, dict]]) -> str:
     """One row per run folder and optimiser (several seeds, say): the 1x ratios, which targets hold, and
-    each optimiser's mean ratios over the runs. A ratio moved by the walk's chaos on one seed is seen as
-    such here."""
+    each optimiser's mean ratios over the runs, then for each target on how many runs it holds. A ratio
+    moved by the walk's chaos on one seed is seen as such here."""
     from tabulate import tabulate
 
-    rows, means = [], {}
+    rows, means, held = [], {}, {}
     for name, m in named:
         b = m["baseline"]
         for kind, v in m["optimisers"].items():
@@ -127,12 +127,17 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
             missed = [k for k, ok in t.items() if not ok]
             rows.append([name, kind, *r, dist, L, f"{sum(t.values())}/{len(t)}", ", ".join(missed) or "-"])
             means.setdefault(kind, []).append([*r, dist, L])
+            held.setdefault(kind, []).append(t)
     for kind, vals in means.items():
         mean = np.mean(np.asarray(vals, float), axis=0)
         rows.append([f"mean of {len(vals)}", kind, *mean.tolist(), "", ""])
     header = ["run", "optimiser", "x ratio", "y ratio", "z ratio", "distance ratio", "L ratio", "targets",
               "missed"]
-    return tabulate(rows, headers=header, floatfmt=".4f")
+    lines = [tabulate(rows, headers=header, floatfmt=".4f"), "",
+             "each target, on how many of the runs it holds:"]
+    for kind, ts in held.items():
+        lines.append(f"  {kind}: " + ", ".join(f"{k} {sum(t[k] for t in ts)}/{len(ts)}" for k in ts[0]))
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:

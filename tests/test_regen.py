@@ -690,5 +690,7 @@ def test_bench_walk_opt_runs_table(tmp_path, capsys):
         assert missed in row_b
     mean = next(s for s in lines if s.startswith("mean of 2")).split()
     np.testing.assert_allclose([float(v) for v in mean[4:9]], [1.0, 1.0, 0.725, 1.0, 1.0])
+    held = next(s for s in lines if s.strip().startswith("phase:"))
+    assert "z<=0.71 1/2, x lower 1/2" in held and "no fall 1/2, L lower 1/2" in held
     with pytest.raises(SystemExit, match="metrics.json not found"):
         bench.main(["--runs", str(tmp_path / "nothing")])
