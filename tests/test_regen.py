@@ -328,6 +328,10 @@ BAD_REGEN = [
     ("+regen.speedup_latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.speedup_latent.lambdas"),
     ("optimiser.lambdas=[1.0,1.0]", "optimiser.lambdas"),
     ("regen.explore_eps_theta=0", "regen.explore_eps_theta"),
+    # a latent3d setting given in regen.latent is named there, not as optimiser.KEY
+    ("+regen.latent.horizon=0", "regen.latent.horizon"),
+    ("regen.latent.tube_radius=-1", "regen.latent.tube_radius"),
+    ("+regen.latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.latent.lambdas"),
     ("regen.explore_eps_theta=7", "regen.explore_eps_theta"),
 ]
 

@@ -98,6 +98,27 @@ def optimiser_node(cfg: DictConfig, kind: str, eps_default: float | None, extra:
     return _with(root.node, extra, "regen.latent", kind)
 
 
+SPEEDUP_KEY = {"phase": "speedup_phase", "latent3d": "speedup_latent"}
+
+
+def _user_error(exc: ConfigError, cfg: DictConfig, s: dict, kind: str, fast: bool) -> ConfigError:
+    """``exc`` about optimiser setting ``optimiser.K`` renamed to the key the user set it with: the faster
+    gaits' ``regen.speedup_phase.K`` / ``regen.speedup_latent.K``, or for latent3d built beside the selected
+    optimiser group ``regen.latent.K`` (``regen.latent_eps_theta`` for its eps); else unchanged."""
+    if not exc.key.startswith("optimiser."):
+        return exc
+    sub = exc.key.split(".", 1)[1]
+    key = exc.key
+    in_group = str(cfg.optimiser.get("_target_")) == _TARGETS[kind]
+    if fast and sub in (s.get(SPEEDUP_KEY[kind]) or {}):
+        key = f"regen.{SPEEDUP_KEY[kind]}.{sub}"
+    elif kind == "latent3d" and not in_group and sub in (s["latent"] or {}):
+        key = f"regen.latent.{sub}"
+    elif kind == "latent3d" and sub == "eps_theta" and s["latent_eps_theta"] is not None:
+        key = "regen.latent_eps_theta"
+    return ConfigError(key, exc.value, exc.allowed)
+
+
 def _with(node: DictConfig, extra: dict | None, key: str, kind: str) -> DictConfig:
     """A copy of an optimiser ``node`` with the keys of ``extra`` set (each a key of the optimiser's config;
     ``key`` names the regen setting in the error)."""
@@ -257,48 +278,39 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
     s = regen_settings(cfg)
     opt_nodes = {}
     eps = float(cfg.optimiser.eps_theta) if "eps_theta" in cfg.optimiser else None
-    for kind in s["optimisers"]:
-        e = s["latent_eps_theta"] if kind == "latent3d" and s["latent_eps_theta"] is not None else eps
-        node = optimiser_node(cfg, kind, e, s["latent"] if kind == "latent3d" else None)
+
+    def checked(node, kind: str, fast: bool):
+        """instantiate_checked, a bad value named by the key the user gave (regen.speedup_latent.horizon,
+        regen.latent.tube_radius, regen.latent_eps_theta), not by the optimiser's own (optimiser.horizon)."""
         try:
             instantiate_checked("optimiser", node)
         except ConfigError as exc:
-            if kind == "latent3d" and exc.key == "optimiser.eps_theta" and s["latent_eps_theta"] is not None:
-                raise ConfigError("regen.latent_eps_theta", exc.value, exc.allowed) from None
-            raise
+            raise _user_error(exc, cfg, s, kind, fast) from None
+
+    for kind in s["optimisers"]:
+        e = s["latent_eps_theta"] if kind == "latent3d" and s["latent_eps_theta"] is not None else eps
+        node = optimiser_node(cfg, kind, e, s["latent"] if kind == "latent3d" else None)
+        checked(node, kind, False)
         opt_nodes[kind] = node
         # the faster gaits' optimiser, checked as it will be built
-        key = "speedup_phase" if kind == "phase" else "speedup_latent"
+        key = SPEEDUP_KEY[kind]
         fast = s.get(key, {})
         if s["speedups"] and not isinstance(fast, dict):
             raise ConfigError(f"regen.{key}", fast, f"a mapping of {kind} optimiser settings, e.g. "
                               "{horizon: 30, rollout_rate: held}")
         if s["speedups"]:
             opt_nodes[f"{kind}@speedup"] = _with(node, fast, f"regen.{key}", kind)
-            try:
-                instantiate_checked("optimiser", opt_nodes[f"{kind}@speedup"])
-            except ConfigError as exc:  # name the key the user gave, not the optimiser's own
-                sub = exc.key.split(".", 1)[-1]
-                if exc.key.startswith("optimiser.") and sub in fast:
-                    raise ConfigError(f"regen.{key}.{sub}", exc.value, exc.allowed) from None
-                raise
+            checked(opt_nodes[f"{kind}@speedup"], kind, True)
     for inp in ("theta", "z"):
         model = instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
     # each optimiser's weights against the state F predicts (setup checks it too, but after the heavy work)
     ns, sensors = int(getattr(model, "state_dim", 3)), tuple(getattr(model, "sensors", ("gyro",)))
     for name, node in opt_nodes.items():
+        kind, _, fast = name.partition("@")
         try:
             check_lambdas_fit(list(node.lambdas), ns, sensors)
         except ConfigError as exc:
-            kind, _, fast = name.partition("@")
-            where = {"phase": "speedup_phase", "latent3d": "speedup_latent"}[kind] if fast else None
-            if where and "lambdas" in s.get(where, {}):
-                key = f"regen.{where}.lambdas"
-            elif kind == "latent3d" and "lambdas" in (s["latent"] or {}):
-                key = "regen.latent.lambdas"
-            else:
-                key = "optimiser.lambdas"
-            raise ConfigError(key, exc.value, exc.allowed) from None
+            raise _user_error(exc, cfg, s, kind, bool(fast)) from None
     return s, opt_nodes, loop_settings(cfg, s)
 
 
