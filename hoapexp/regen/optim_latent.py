@@ -46,6 +46,7 @@ from hoapexp.regen.nlp_options import (
     parabola,
 )
 from hoapexp.regen.nlpca_casadi import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
+from hoapexp.regen.rate_cost import lag_term
 
 log = logging.getLogger(__name__)
 _STALLS = ("Search_Direction_Becomes_Too_Small",)
@@ -226,12 +227,12 @@ class Latent3DOptimiser:
         return self
 
     def _lag_cost(self, theta, p):
-        """lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2 (the lag cost of
-        :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser`; theta_ref_t is p's last value), for a row of
-        candidates theta_t; 0 without a lag cost."""
+        """lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2 (:func:`~hoapexp.regen.rate_cost.lag_term`,
+        the lag cost of the phase optimiser; theta_ref_t is p's last value), for a row of candidates theta_t;
+        0 without a lag cost."""
         if not self.n_extra:
             return 0.0
-        return self.lambda_lag * ((p[self.n_p_ - 1] - theta) / self.lag_scale) ** 2
+        return lag_term(self.lambda_lag, p[self.n_p_ - 1], theta, self.lag_scale)
 
     def _rollout(self, e, theta, p, F, n: int):
         """(Gamma summed over F rolled out ``horizon`` steps (1, n), z_t (3, n)) for n candidates: z_t =

@@ -31,6 +31,12 @@ from hoapexp.errors import ConfigError, is_number
 from hoapexp.regen.optim_phase import PhaseOptimiser
 
 
+def lag_term(lambda_lag: float, theta_ref, theta, lag_scale: float):
+    """lambda_lag * ((theta_ref - theta) / lag_scale)^2: the pull towards the plain replay's schedule, of the
+    phase optimiser here and of the latent one alike; numbers or CasADi expressions (a row of candidates)."""
+    return lambda_lag * ((theta_ref - theta) / lag_scale) ** 2
+
+
 class RatePhaseOptimiser(PhaseOptimiser):
     """PhaseOptimiser whose objective adds ``lambda_rate * ((delta + eps_theta s) / step_nominal - 1)^2``
     and ``lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2``.
@@ -75,5 +81,5 @@ class RatePhaseOptimiser(PhaseOptimiser):
             gamma = gamma + self.lambda_rate * r**2
         if self.lambda_lag > 0.0:
             ref = p[self.extra_at_]  # theta_ref_t, the step's extra
-            gamma = gamma + self.lambda_lag * ((ref - (p[0] + self.eps_theta * s)) / self.lag_scale) ** 2
+            gamma = gamma + lag_term(self.lambda_lag, ref, p[0] + self.eps_theta * s, self.lag_scale)
         return gamma
