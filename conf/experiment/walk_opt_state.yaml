@@ -42,15 +42,16 @@ regen:
   exploration_runs: 4
   speedup_floor: 0.3
   speedup_phase: {horizon: 30, rollout_rate: held}
-  # latent3d: a tube of 0.003, not walk_opt's 0.01. With exploration steps held 10 control steps, random
-  # latent offsets held inside a 0.01 tube made the robot fall (two exploration runs, issue 5's seventh
-  # session), and the one-step latent optimiser with a 0.01 tube swayed in iteration 2 and fell in 3.
-  # Its objective is the phase optimiser's: Gamma summed over F rolled out 5 steps, the same lambdas and
-  # the same lag cost (one-step, it walked with 0.003 but with a higher gyro than the plain replay on every
-  # axis). L-BFGS with tol 1e-4: the exact Hessian through the rollout took about 13 ms a step; compiled
-  # with gcc, as the phase optimiser: the same answers, 4.9 -> 3.7 ms a step (notes of issue 5)
+  # latent3d: its objective is the phase optimiser's: Gamma summed over F rolled out 5 steps, the same
+  # lambdas and the same lag cost. A tube of 0.01 around the curve (as walk_opt's): with this objective
+  # it lowered the yaw rate more than a tube of 0.003 on each of seeds 0-7 (mean ratio 0.668 against
+  # 0.707; at most 0.71 on 8 seeds against 4); the roll, pitch, distance and angular-momentum targets held
+  # on as many seeds as before (notes of issue 5's ninth session; 0.003 had been chosen for the one-step
+  # objective, which swayed and fell with 0.01). L-BFGS with tol 1e-4: the exact Hessian through the
+  # rollout took about 13 ms a step; compiled with gcc, as the phase optimiser: the same answers, 4.9 -> 3.7
+  # ms a step (notes of issue 5)
   latent:
-    tube_radius: 0.003
+    tube_radius: 0.01
     horizon: 5
     lambdas: [2.0, 2.0, 8.0]
     hessian: limited-memory
