@@ -22,7 +22,8 @@ dense MX form (one batched rollout for each grid).
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
 
 - ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
-  sensory states, gyro first; Gamma is on the predicted gyro);
+  sensory states, gyro first; Gamma is on the predicted gyro, or with more than three ``lambdas`` also
+  on the state's next values);
 - ``z_hist`` (>= 3*(order-1),) = ``[z_{t-1} (3), z_{t-2} (3), ...]``: the latent points already sent;
   F gets ``[z_t, z_hist[:3*(order-1)]]``; ``theta_prev`` = theta_{t-1}, the interval's left end.
 """

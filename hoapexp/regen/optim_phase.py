@@ -12,8 +12,9 @@ in s), and returns the better of the two. If the NLP fails the grid's best is re
 History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
 
 - ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``: the latest reading first (with more
-  ``sensors``, ns*order: whole sensory states, gyro first; Gamma is on the predicted gyro, and a horizon
-  rollout feeds the whole predicted state back);
+  ``sensors``, ns*order: whole sensory states, gyro first; Gamma is on the predicted gyro, or with more
+  than three ``lambdas`` also on the state's next values, and a horizon rollout feeds the whole predicted
+  state back);
 - ``theta_hist`` (>= max(1, order-1),) = ``[theta_{t-1}, theta_{t-2}, ...]``: the phases already sent;
   ``theta_hist[0]`` is the interval's left end; F gets ``[theta_t, theta_hist[0], ..., theta_hist[order-2]]``.
 """

@@ -4,7 +4,8 @@ Paper 1's Eq 9 writes F over the "sensory state" s_t; both papers use only the g
 F predicts the next reading well but drifts when it is rolled out over many steps, since the gyro alone
 does not tell how far the torso is tilted, only how fast it turns. ``sensorimotor.sensors`` adds channels:
 
-- ``gyro`` (3): the IMU's angular rate, rad/s (always first; the objective Gamma is on it alone);
+- ``gyro`` (3): the IMU's angular rate, rad/s (always first; the objective Gamma is on it, and on the next
+  channels only where ``optimiser.lambdas`` has more than three weights);
 - ``tilt`` (2): the torso's roll and pitch, rad (Z-Y-X Euler angles of the base orientation; on the robot
   the attitude estimate its IMU gives);
 - ``acc`` (3): the IMU's accelerometer, m/s^2, divided by 10 so that it is of the gyro's size;
