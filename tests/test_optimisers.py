@@ -723,6 +723,16 @@ def test_lambdas_beyond_the_gyro_weigh_the_predicted_states_next_values(kind, ho
         assert np.all(got > ref)  # the tilt weight adds to the gyro's Gamma
     else:
         zh, th_prev = u[t - 1], 0.4
+        # the objective at a point off the curve: a numpy rollout with the five weights
+        e, s_ = np.array([0.3, -0.2, 0.4]), 0.6
+        want, G, zp, cur = 0.0, gh.copy(), zh, th_prev + 0.3 * s_
+        for _ in range(horizon):
+            zk = curve_numpy(curve, cur)[0] + opt.tube_radius * e
+            w = model.predict(G, np.concatenate([zk, zp]))
+            want += float(lam @ (w[:5] ** 2))
+            G, zp, cur = np.concatenate([w, G[:-5]]), zk, cur + 0.05
+        p = opt._params(gh, zh, th_prev)
+        assert float(opt.eval_(np.concatenate([e, [s_]]), p)[0]) == pytest.approx(want, rel=1e-10)
         z, theta, info = opt.step(gh, zh, th_prev)
         _, _, ref = gyro_only.step(gh, zh, th_prev)
         assert info["success"] or info["fallback_used"]
