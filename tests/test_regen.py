@@ -326,6 +326,7 @@ BAD_REGEN = [
     # more weights than F's state has values (sensors [gyro]: 3), before any work
     ("optimiser.lambdas=[1.0,1.0,1.0,1.0]", "optimiser.lambdas"),
     ("+regen.speedup_latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.speedup_latent.lambdas"),
+    # fewer than the gyro's three
     ("optimiser.lambdas=[1.0,1.0]", "optimiser.lambdas"),
     ("regen.explore_eps_theta=0", "regen.explore_eps_theta"),
     # a latent3d setting given in regen.latent is named there, not as optimiser.KEY
