@@ -116,3 +116,6 @@ regen:
     period_tol: 0.1
     # L-BFGS iterations refining the command decoder on the re-timed curve (0: its output layer only)
     decoder_iters: 300
+    # seed of the re-timed curve's fit (null: the run's seed). The replay, the baseline walk, depends on
+    # it: fix it to compare learning seeds (seed=...) on one baseline
+    seed: null

@@ -311,6 +311,8 @@ BAD_REGEN = [
     ("sensorimotor.sensors=[tilt]", "sensorimotor.sensors"),
     ("+regen.retime.bogus=1", "regen.retime.bogus"),
     ("regen.retime.period_tol=2", "regen.retime"),
+    ("regen.retime.seed=-1", "regen.retime.seed"),
+    ("regen.retime.seed=1.5", "regen.retime.seed"),
     ("regen.rate_cost=-1", "regen.rate_cost"),
     ("regen.lag_cost=-1", "regen.lag_cost"),
     ("regen.lag_steps=0", "regen.lag_steps"),
@@ -441,6 +443,24 @@ def test_retime_curve_steady_cycles(seg_run):
     assert np.sqrt(np.mean(dphi**2)) < 0.05
     with pytest.raises(DataError, match="no whole cycle"):
         steady_cycles(m.actions[0], Z, segs, 100.0, margin_s=1e3)
+
+
+def test_retime_seed_fixes_the_replay_whatever_the_runs_seed(seg_run):
+    """regen.retime.seed fixes the re-timed curve, so the baseline walk, while the run's seed varies
+    (null: the run's seed, which changes the curve)."""
+    from hoapexp.sim.simulator import Simulator
+    from hoapexp.tasks.regen import REGEN_DEFAULTS, build_replay
+
+    folder, _, Z = seg_run
+    m, sim = load_models(folder / "models.npz"), Simulator("hoap2")
+    rt = dict(REGEN_DEFAULTS["retime"])
+    assert rt["seed"] is None
+    th = np.linspace(0.0, 2 * np.pi, 50)
+    ref = build_replay(m, Z, 0, sim, retime=rt, seed=0).curve.z(th)
+    fixed = build_replay(m, Z, 0, sim, retime=rt | {"seed": 0}, seed=5).curve.z(th)
+    own = build_replay(m, Z, 0, sim, retime=rt, seed=5).curve.z(th)
+    np.testing.assert_array_equal(fixed, ref)
+    assert np.abs(own - ref).max() > 1e-6
 
 
 def test_curve_decoder_fits_commands_better(seg_run):

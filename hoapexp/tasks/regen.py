@@ -65,6 +65,9 @@ def regen_settings(cfg: DictConfig) -> dict:
             and 0 < rt["period_tol"] < 1 and isinstance(iters, int) and iters >= 0):
         raise ConfigError("regen.retime", rt, "hidden an integer >= 2, margin_s >= 0, period_tol in (0, 1), "
                           "decoder_iters an integer >= 0")
+    if rt["seed"] is not None and not (isinstance(rt["seed"], int) and not isinstance(rt["seed"], bool)
+                                       and rt["seed"] >= 0):
+        raise ConfigError("regen.retime.seed", rt["seed"], "null (the run's seed) or an integer >= 0")
     if not (isinstance(s["phase_floor"], int | float) and s["phase_floor"] >= 0):
         raise ConfigError("regen.phase_floor", s["phase_floor"], "a fraction >= 0 of the action's phase step")
     si = s.get("speedup_iterations")
@@ -223,7 +226,8 @@ def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime:
     jr = np.array([r.mj_model.jnt_range[r.mj_model.joint(n).id] for n in names])
     rt = None
     if retime and retime.get("enabled", True):
-        rt = {k: v for k, v in retime.items() if k not in ("enabled", "decoder_iters")} | {"seed": seed}
+        rt = {k: v for k, v in retime.items() if k not in ("enabled", "decoder_iters", "seed")}
+        rt["seed"] = seed if retime.get("seed") is None else int(retime["seed"])
     return make_replay(pipeline or models.pipeline, models.actions[action], Z, models.segments, action,
                        models.rate_hz, names, r.joint_vector(r.home_qpos()), jr[:, 0], jr[:, 1], retime=rt)
 
@@ -348,6 +352,9 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         "phase_rate_rad_s": replay.phase_rate,
         "theta0": replay.theta0,
         "retimed": replay.frames is not None,
+        # the seed of the re-timed curve's fit: the baseline walk depends on it (regen.retime.seed)
+        "retime_seed": (None if replay.frames is None else
+                        int(cfg.seed if s["retime"]["seed"] is None else s["retime"]["seed"])),
         "n_steady_frames": None if replay.frames is None else int(len(replay.frames)),
     }
     # by kind; "phase@speedup", "latent3d@speedup": the optimisers at the faster gaits (regen.speedup_phase,
