@@ -112,8 +112,8 @@ def targets_1x(f: dict, b: dict) -> dict[str, bool]:
 
 def runs_table(named: list[tuple[str, dict]]) -> str:
     """One row per run folder and optimiser (several seeds, say): the 1x ratios, which targets hold, and
-    each optimiser's mean ratios over the runs, then for each target on how many runs it holds. A ratio
-    moved by the walk's chaos on one seed is seen as such here."""
+    each optimiser's mean ratios over the runs, then for each target on how many runs it holds, and a note
+    when the runs replay different walks (the seed refits the replay unless regen.retime.seed is set)."""
     from tabulate import tabulate
 
     rows, means, held = [], {}, {}
@@ -137,7 +137,25 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
              "each target, on how many of the runs it holds:"]
     for kind, ts in held.items():
         lines.append(f"  {kind}: " + ", ".join(f"{k} {sum(t[k] for t in ts)}/{len(ts)}" for k in ts[0]))
+    walks = replays(named)
+    if len(set(walks.values())) > 1:
+        groups = {}
+        for name, w in walks.items():
+            groups.setdefault(w, []).append(name)
+        lines += ["", f"note: these runs replay {len(groups)} different walks (their baselines differ), so each "
+                  "ratio is against its own replay; regen.retime.seed fixes the replay while seed varies:"]
+        lines += [f"  walk {i + 1}: " + ", ".join(g) for i, g in enumerate(groups.values())]
     return "\n".join(lines)
+
+
+def replays(named: list[tuple[str, dict]]) -> dict[str, tuple]:
+    """Each run's baseline walk, as its rounded figures (gyro RMS, distance, L): runs whose replays
+    differ (a seed refits the re-timed curve unless regen.retime.seed is set) get different keys."""
+    out = {}
+    for name, m in named:
+        b = m["baseline"]
+        out[name] = tuple(round(float(v), 9) for v in [*b["gyro_rms"], b["distance_m"], b["angmom_rms"]])
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

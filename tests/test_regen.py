@@ -717,5 +717,15 @@ def test_bench_walk_opt_runs_table(tmp_path, capsys):
     np.testing.assert_allclose([float(v) for v in mean[4:9]], [1.0, 1.0, 0.725, 1.0, 1.0])
     held = next(s for s in lines if s.strip().startswith("phase:"))
     assert "z<=0.71 1/2, x lower 1/2" in held and "no fall 1/2, L lower 1/2" in held
+    assert not any(s.startswith("note:") for s in lines)  # one replay: no note
+    # a run on another replay (another seed's re-timed curve): the table says the walks differ
+    other = metrics([0.1, 0.09, 0.07], 1.01, 0.03)
+    other["baseline"] = base | {"gyro_rms": [0.25, 0.1, 0.1]}
+    (tmp_path / "c").mkdir()
+    (tmp_path / "c" / "metrics.json").write_text(json.dumps(other))
+    assert bench.main(["--runs", *(str(tmp_path / n) for n in "abc")]) == 0
+    out = capsys.readouterr().out
+    assert "these runs replay 2 different walks" in out and "regen.retime.seed" in out
+    assert f"walk 1: {tmp_path / 'a'}, {tmp_path / 'b'}" in out and f"walk 2: {tmp_path / 'c'}" in out
     with pytest.raises(SystemExit, match="metrics.json not found"):
         bench.main(["--runs", str(tmp_path / "nothing")])
