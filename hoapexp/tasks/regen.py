@@ -218,7 +218,8 @@ def command_pipeline(cfg: DictConfig, models, Z: np.ndarray, action: int, replay
 def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime: dict | None = None,
                  seed: int = 0):
     """The :class:`~hoapexp.regen.replay.ActionReplay` of ``action`` on ``sim``'s robot; ``retime``: the
-    ``regen.retime`` settings (None or enabled false: the CNLPCA curve as it is)."""
+    ``regen.retime`` settings (None or enabled false: the CNLPCA curve as it is); ``seed``: the re-timed
+    curve's fit seed, unless ``retime["seed"]`` is set (regen.retime.seed)."""
     from hoapexp.regen.replay import make_replay
 
     r = sim.robot
