@@ -142,8 +142,9 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
         groups = {}
         for name, w in walks.items():
             groups.setdefault(w, []).append(name)
-        lines += ["", f"note: these runs replay {len(groups)} different walks (their baselines differ), so each "
-                  "ratio is against its own replay; regen.retime.seed fixes the replay while seed varies:"]
+        lines += ["", f"note: these runs replay {len(groups)} different walks (their baselines differ), "
+                  "so each ratio is against its own replay; regen.retime.seed fixes the replay while seed "
+                  "varies:"]
         lines += [f"  walk {i + 1}: " + ", ".join(g) for i, g in enumerate(groups.values())]
     return "\n".join(lines)
 
