@@ -29,7 +29,8 @@ optimiser:
   # roll weighted twice pitch: on the default walk (regen.retime.seed=0) over learning seeds 0-7 the roll
   # rate fell below the replay's on 6 seeds, against 1 with [2, 2, 8], and the yaw rate stayed at most 0.71
   # of the replay's on 7 (8); the pitch rate rose more (1.09-1.13 of the replay's, 1.01-1.09 with
-  # [2, 2, 8]); 32 of the 48 targets held, against 25 (notes of issue 5's tenth session)
+  # [2, 2, 8]); 32 of the 48 targets held, against 25. At 3x it walked on 1 of seeds 0-2, against 2 (notes
+  # of issue 5's tenth session)
   lambdas: [4.0, 2.0, 12.0]
   # gcc-compiled grid and NLP: the same answers, about 2.3x faster a step with this F (needs gcc)
   compile: true
@@ -48,8 +49,9 @@ regen:
   speedup_phase: {horizon: 30, rollout_rate: held}
   # latent3d: its objective is the phase optimiser's, Gamma summed over F rolled out 5 steps with the same
   # lag cost, but its lambdas stay [2, 2, 8]: on the default walk over learning seeds 1-4, [4, 2, 12] and
-  # [4, 4, 12] held 12 and 14 of the 24 targets, against 13 (notes of issue 5's tenth session). A tube of 0.01 around the curve (as walk_opt's): with this objective
-  # it lowered the yaw rate more than a tube of 0.003 on each of seeds 0-7 (mean ratio 0.668 against
+  # [4, 4, 12] held 12 and 14 of the 24 targets, against 13 (notes of issue 5's tenth session). A tube of
+  # 0.01 around the curve (as walk_opt's): with this objective it lowered the yaw rate more than a tube of
+  # 0.003 on each of seeds 0-7, each with its own replay (mean ratio 0.668 against
   # 0.707; at most 0.71 on 8 seeds against 4); the roll, pitch, distance and angular-momentum targets held
   # on as many seeds as before (notes of issue 5's ninth session; 0.003 had been chosen for the one-step
   # objective, which swayed and fell with 0.01). L-BFGS with tol 1e-4: the exact Hessian through the
