@@ -215,6 +215,12 @@ def command_pipeline(cfg: DictConfig, models, Z: np.ndarray, action: int, replay
     return pipe
 
 
+def retime_seed(retime: dict, seed: int) -> int:
+    """The re-timed curve's fit seed: ``retime["seed"]`` (regen.retime.seed) if set, else the run's
+    ``seed``."""
+    return int(seed if retime.get("seed") is None else retime["seed"])
+
+
 def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime: dict | None = None,
                  seed: int = 0):
     """The :class:`~hoapexp.regen.replay.ActionReplay` of ``action`` on ``sim``'s robot; ``retime``: the
@@ -228,7 +234,7 @@ def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime:
     rt = None
     if retime and retime.get("enabled", True):
         rt = {k: v for k, v in retime.items() if k not in ("enabled", "decoder_iters", "seed")}
-        rt["seed"] = seed if retime.get("seed") is None else int(retime["seed"])
+        rt["seed"] = retime_seed(retime, seed)
     return make_replay(pipeline or models.pipeline, models.actions[action], Z, models.segments, action,
                        models.rate_hz, names, r.joint_vector(r.home_qpos()), jr[:, 0], jr[:, 1], retime=rt)
 
@@ -354,8 +360,7 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         "theta0": replay.theta0,
         "retimed": replay.frames is not None,
         # the seed of the re-timed curve's fit: the baseline walk depends on it (regen.retime.seed)
-        "retime_seed": (None if replay.frames is None else
-                        int(cfg.seed if s["retime"]["seed"] is None else s["retime"]["seed"])),
+        "retime_seed": None if replay.frames is None else retime_seed(s["retime"], int(cfg.seed)),
         "n_steady_frames": None if replay.frames is None else int(len(replay.frames)),
     }
     # by kind; "phase@speedup", "latent3d@speedup": the optimisers at the faster gaits (regen.speedup_phase,
