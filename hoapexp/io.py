@@ -72,3 +72,22 @@ def save_npz(path: str | os.PathLike, **arrays) -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+# the packages whose versions change a run's figures (MuJoCo's contact solver, above all: a MuJoCo upgrade
+# moves every simulated walk)
+_VERSIONED = ("hoapexp", "mujoco", "pin", "casadi", "torch", "numpy", "scipy", "scikit-learn")
+
+
+def versions() -> dict[str, str | None]:
+    """The installed versions of the packages a run's figures depend on (None: not installed), for
+    ``metrics.json``: runs compare only where these agree."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, str | None] = {}
+    for name in _VERSIONED:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out

@@ -226,6 +226,10 @@ def test_walk_opt_smoke(seg_run, tmp_path):
     assert metrics["dynamics_check"]["angmom_max_rel_diff"] < 1e-6
     assert set(metrics["speedups"]["x3"]) == {"baseline", "phase", "latent3d"}
     assert metrics["action"]["id"] == 0 and metrics["action"]["label"] == "walk"
+    # the versions the figures depend on (a MuJoCo upgrade moves every walk)
+    import mujoco
+
+    assert metrics["versions"]["mujoco"] == mujoco.__version__ and metrics["versions"]["casadi"]
 
 
 def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):

@@ -64,6 +64,9 @@ def test_soccer_seg_preset_writes_every_output(tmp_path):
     for part in ("before_merge", "after_merge"):
         assert 0 <= on_disk[part]["precision"] <= 1 and 0 <= on_disk[part]["recall"] <= 1
     assert "kernel_cpd" in on_disk["baselines"]
+    import torch
+
+    assert on_disk["versions"]["torch"] == torch.__version__ and on_disk["versions"]["mujoco"]
     # what regeneration reads back: the action models reproduce the latent curve they were fitted on
     from hoapexp.models_io import load_models
 

@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.config_check import instantiate_checked
 from hoapexp.errors import ConfigError, DataError, is_number
-from hoapexp.io import write_json
+from hoapexp.io import versions, write_json
 from hoapexp.paths import CONF_DIR
 
 log = logging.getLogger("hoapexp")
@@ -366,5 +366,6 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     # by kind; "phase@speedup", "latent3d@speedup": the optimisers at the faster gaits (regen.speedup_phase,
     # regen.speedup_latent)
     metrics["optimiser_config"] = {k: OmegaConf.to_container(v, resolve=True) for k, v in opt_nodes.items()}
+    metrics["versions"] = versions()
     write_json(out / "metrics.json", metrics)
     return metrics

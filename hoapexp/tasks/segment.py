@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.config_check import instantiate_checked
 from hoapexp.data.recording import Recording
-from hoapexp.io import save_npz, write_csv, write_json
+from hoapexp.io import save_npz, versions, write_csv, write_json
 from hoapexp.paths import CONF_DIR
 from hoapexp.reduce.report import joint_space_rmse
 from hoapexp.segment.base import Segment
@@ -145,6 +145,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
 
             plot_segmentation_tables(metrics["after_merge"], out)  # paper 1 Figs 7 and 9
             plot_segmentation_tables(metrics["before_merge"], out, prefix="before_merge_")  # Figs 6 and 8
+    metrics["versions"] = versions()
     write_json(out / "metrics.json", metrics)
     return metrics
 
