@@ -88,6 +88,7 @@ def report(m: dict) -> str:
         if k == "x3" and not walks.get("baseline", True):
             for name in (n for n in walks if n != "baseline"):
                 lines.append(f"  {_mark(walks[name])} x3: {name} keeps walking where the baseline fails")
+    lines.append(f"made with {_versions_line(m)}")
     d = m["dynamics_check"]
     lines.append(
         f"{_mark(d['angmom_max_rel_diff'] < 1e-6)} Pinocchio vs MuJoCo angular momentum: max rel "
@@ -146,7 +147,24 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
                   "so each ratio is against its own replay; regen.retime.seed fixes the replay while seed "
                   "varies:"]
         lines += [f"  walk {i + 1}: " + ", ".join(g) for i, g in enumerate(groups.values())]
+    made = {name: _versions_line(m) for name, m in named}
+    if len(set(made.values())) > 1:
+        groups = {}
+        for name, v in made.items():
+            groups.setdefault(v, []).append(name)
+        lines += ["", "note: these runs were made with different package versions (a MuJoCo upgrade alone "
+                  "moves every walk), so their figures do not compare:"]
+        lines += [f"  {v}: " + ", ".join(g) for v, g in groups.items()]
     return "\n".join(lines)
+
+
+def _versions_line(m: dict) -> str:
+    """The package versions a run folder's metrics.json records (runs made before it recorded them:
+    "versions not recorded")."""
+    v = m.get("versions")
+    if not v:
+        return "versions not recorded"
+    return ", ".join(f"{k} {x}" for k, x in v.items() if k != "hoapexp" and x)
 
 
 def replays(named: list[tuple[str, dict]]) -> dict[str, tuple]:

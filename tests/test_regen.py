@@ -731,5 +731,14 @@ def test_bench_walk_opt_runs_table(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "these runs replay 2 different walks" in out and "regen.retime.seed" in out
     assert f"walk 1: {tmp_path / 'a'}, {tmp_path / 'b'}" in out and f"walk 2: {tmp_path / 'c'}" in out
+    assert "different package versions" not in out  # none recorded on any: nothing to tell apart
+    # a run made under another MuJoCo: the table says so
+    other = metrics([0.1, 0.09, 0.07], 1.01, 0.03) | {"versions": {"mujoco": "9.9.9", "casadi": "3.8.2"}}
+    (tmp_path / "d").mkdir()
+    (tmp_path / "d" / "metrics.json").write_text(json.dumps(other))
+    assert bench.main(["--runs", str(tmp_path / "a"), str(tmp_path / "d")]) == 0
+    out = capsys.readouterr().out
+    assert "different package versions" in out and f"mujoco 9.9.9, casadi 3.8.2: {tmp_path / 'd'}" in out
+    assert f"versions not recorded: {tmp_path / 'a'}" in out
     with pytest.raises(SystemExit, match="metrics.json not found"):
         bench.main(["--runs", str(tmp_path / "nothing")])
