@@ -41,12 +41,6 @@ optimiser:
 regen:
   lag_cost: 3.0
   lag_steps: 10.0
-  # integral action on the lag cost: without it the phase optimiser kept 1.1-2.1 steps behind the replay's
-  # schedule on average, with it 0.12-0.23 (learning seeds 0-7 on the default walk, MuJoCo 4.1.0); the
-  # distance target then held on 7 of the 8 seeds against 6, the others as before (36 of 48 targets held
-  # against 34), and at 3x it walked on seeds 0 and 1, against seed 1 only (notes of issue 5's eleventh
-  # session)
-  lag_integral_steps: 200.0
   speedup_lag_cost: 0.0
   # F must see what a sustained change of rate does, which a horizon objective asks of it
   explore_hold_steps: 10
