@@ -213,9 +213,13 @@ class SoccerSession:
         }
 
     def cache_key(self) -> str:
-        """Hex digest of the configuration and the robot's model files."""
+        """Hex digest of the configuration, the robot's model files and the MuJoCo version (another
+        MuJoCo simulates another session)."""
+        import mujoco
+
         spec = get_robot(self.robot)
         h = hashlib.sha256(json.dumps(self.config(), sort_keys=True).encode())
+        h.update(mujoco.__version__.encode())
         for f in (spec.model_file, spec.scene_file):
             h.update(Path(f).read_bytes())
         return h.hexdigest()[:20]
