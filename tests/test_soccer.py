@@ -64,6 +64,16 @@ def test_same_config_twice_is_identical_and_cached(short):
         steps_per_behaviour=2, cache_dir=cache, progress=False, noise_std={"gyro": 0.01}, seed=1
     )
     assert other.cache_key() != s.cache_key()
+    # another MuJoCo simulates another session: its cache is not reused
+    import mujoco
+
+    key, version = s.cache_key(), mujoco.__version__
+    try:
+        mujoco.__version__ = version + ".other"
+        assert s.cache_key() != key
+    finally:
+        mujoco.__version__ = version
+    assert s.cache_key() == key
 
 
 def test_damaged_cache_is_regenerated(tmp_path):
