@@ -138,24 +138,26 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
              "each target, on how many of the runs it holds:"]
     for kind, ts in held.items():
         lines.append(f"  {kind}: " + ", ".join(f"{k} {sum(t[k] for t in ts)}/{len(ts)}" for k in ts[0]))
-    walks = replays(named)
-    if len(set(walks.values())) > 1:
-        groups = {}
-        for name, w in walks.items():
-            groups.setdefault(w, []).append(name)
-        lines += ["", f"note: these runs replay {len(groups)} different walks (their baselines differ), "
+    walks = _group(replays(named))
+    if len(walks) > 1:
+        lines += ["", f"note: these runs replay {len(walks)} different walks (their baselines differ), "
                   "so each ratio is against its own replay; regen.retime.seed fixes the replay while seed "
                   "varies:"]
-        lines += [f"  walk {i + 1}: " + ", ".join(g) for i, g in enumerate(groups.values())]
-    made = {name: _versions_line(m) for name, m in named}
-    if len(set(made.values())) > 1:
-        groups = {}
-        for name, v in made.items():
-            groups.setdefault(v, []).append(name)
+        lines += [f"  walk {i + 1}: " + ", ".join(g) for i, g in enumerate(walks.values())]
+    made = _group({name: _versions_line(m) for name, m in named})
+    if len(made) > 1:
         lines += ["", "note: these runs were made with different package versions (a MuJoCo upgrade alone "
                   "moves every walk), so their figures do not compare:"]
-        lines += [f"  {v}: " + ", ".join(g) for v, g in groups.items()]
+        lines += [f"  {v}: " + ", ".join(g) for v, g in made.items()]
     return "\n".join(lines)
+
+
+def _group(key_of: dict[str, object]) -> dict[object, list[str]]:
+    """The run names of ``key_of`` (name -> key) grouped by key, in first-seen order."""
+    groups: dict[object, list[str]] = {}
+    for name, key in key_of.items():
+        groups.setdefault(key, []).append(name)
+    return groups
 
 
 def _versions_line(m: dict) -> str:
