@@ -202,22 +202,36 @@ def test_latent_nlp_stalled_at_its_start_gets_a_new_solver_and_a_second_try(late
     model, curve, (dec, xm, xs, lo, hi), run, thetas = latent_setup
     opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=0.1).setup(model, curve, dec, xm, xs, lo, hi)
 
-    class Stalled:  # returns its start, as the stalled solver did
-        def __call__(self, x0, p, **kw):
+    class Stalled:  # returns its start, as the stalled solver did (the interface of its BufferedCall)
+        def call(self, x0, p):
             self.x0 = np.asarray(x0, float)
             f = float(opt.eval_(self.x0, p)[0]) * float(p[1])
-            return {"x": casadi.DM(self.x0), "f": casadi.DM(f)}
+            return [self.x0, np.array([f])]
 
         def stats(self):
             return {"success": False, "return_status": "Search_Direction_Becomes_Too_Small", "iter_count": 1}
 
     for n, (gh, zh, th_prev) in enumerate(_latent_steps(run, thetas, 8, seed=7)):
-        opt.nlp_ = Stalled()
+        opt._nlp_call = Stalled()
         z, theta, info = opt.step(gh, zh, th_prev)
-        assert opt.rebuilds_ == n + 1 and not isinstance(opt.nlp_, Stalled)
+        assert opt.rebuilds_ == n + 1 and not isinstance(opt._nlp_call, Stalled)
         assert "new solver, again from s=" in info["status"] and not info["fallback_used"]
         assert info["objective"] <= info["grid_objective"] + 1e-12
         assert info["objective"] <= opt.dense_search(gh, zh, th_prev)[2] * (1 + 1e-6) + 1e-12
+
+
+def test_latent_optimiser_prints_nothing(latent_setup, capfd):
+    """qpOASES prints its licence banner from C whenever a solver's memory is made: at construction and
+    again for the buffered call's own memory, and on a rebuild. None of it may reach the run's output."""
+    model, curve, (dec, xm, xs, lo, hi), run, thetas = latent_setup
+    opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=0.1, qpsol="qpoases").setup(
+        model, curve, dec, xm, xs, lo, hi)
+    for gh, zh, th_prev in _latent_steps(run, thetas, 3, seed=8):
+        assert opt.step(gh, zh, th_prev)[2]["success"]
+    opt._new_solver()  # what a stalled qpOASES step does
+    opt.step(gh, zh, th_prev)
+    out = capfd.readouterr()
+    assert "qpOASES" not in out.out + out.err
 
 
 def test_latent_bad_setup_raises(latent_setup):

@@ -248,7 +248,8 @@ class BufferedCall:
 
     def __init__(self, fn: casadi.Function):
         self.fn = fn
-        self._buf, self._eval = fn.buffer()
+        with _c_stdout_silenced():  # a buffer has its own memory: a qpOASES solver prints its banner again
+            self._buf, self._eval = fn.buffer()
         self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         self.res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
         for i, a in enumerate(self.args):

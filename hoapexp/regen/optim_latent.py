@@ -39,6 +39,7 @@ import numpy as np
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.regen.nlp_options import (
     QPSOLS,
+    BufferedCall,
     check_common,
     check_lambdas_fit,
     compiling,
@@ -197,8 +198,11 @@ class Latent3DOptimiser:
         gamma = gamma + self._lag_cost(p[0] + self.eps_theta * s, p)
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
+        # the NLP's answer z alone: eval_'s z without the rollout's Gamma (horizon > 1: F over 5 steps)
+        self._z_call = BufferedCall(casadi.Function("latent_z", [x, p], [z]))
         if self.horizon > 1:
             self.grad_ = casadi.Function("latent_grad", [x, p], [casadi.gradient(gamma, x)])
+            self._grad_call = BufferedCall(self.grad_)
         # on-curve grid (e = 0): Gamma and the worst joint-limit violation at z = curve(theta_k)
         self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
         self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
@@ -212,20 +216,34 @@ class Latent3DOptimiser:
         qz = mlp_casadi(self.decoder_params_, zq) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
         dist = casadi.norm_2(zq - curve_casadi(self.curve_params_, th))
         self.check_ = casadi.Function("latent_check", [zq, th], [dist, qz])
+        self._check_call = BufferedCall(self.check_)
         self.grid_fn_ = self._grid_function(self.grid_s_, "latent_grid", self.compile)
+        # the per-step calls go through Function.buffer (BufferedCall): a dict-style call converts each
+        # argument and result, about 1 ms a step of the latent optimiser's 6 (notes of issue 5)
+        self._grid_call = BufferedCall(self.grid_fn_)
         self._dense_fn = None
         self.nlp_ = None
         if self.solver != "grid":
             nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(e), q)}
             self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
                               self.qpsol)
-            self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
-            self.rebuilds_ = 0
             self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
             self.ubg_ = np.concatenate([[1.0], self.q_upper_])
+            self._new_solver()
+            self.rebuilds_ = 0
         self.solve_times_: list[float] = []
         self.fallback_steps_: list[int] = []
         return self
+
+    def _new_solver(self) -> None:
+        """(Re)build the NLP solver ``nlp_`` and its buffered call."""
+        self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
+        self._nlp_call = BufferedCall(self.nlp_)
+        self._nlp_call.args[2][:] = [-1.0] * 3 + [self.s_min]  # lbx, ubx, lbg, ubg: the same every step
+        self._nlp_call.args[3][:] = 1.0
+        self._nlp_call.args[4][:] = self.lbg_
+        self._nlp_call.args[5][:] = self.ubg_
+        # args[6], args[7]: lam_x0, lam_g0, zero as a dict-style call leaves them
 
     def _lag_cost(self, theta, p):
         """lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2 (:func:`~hoapexp.regen.rate_cost.lag_term`,
@@ -325,30 +343,23 @@ class Latent3DOptimiser:
 
     def constraints(self, z: np.ndarray, theta: float) -> tuple[float, float]:
         """(distance of z to curve(theta), worst joint-limit violation of decode(z), 0 if inside)."""
-        dist, q = self.check_(np.asarray(z, dtype=float).ravel(), float(theta))
-        q = np.asarray(q).ravel()
-        return float(dist), float(max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q)))
+        dist, q = self._check_call.call(np.asarray(z, dtype=float).ravel(), float(theta))
+        return float(dist[0]), float(max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q)))
 
     def _solve(self, p, s0: float, info: dict, e0=(0.0, 0.0, 0.0)):
         """One NLP from the on-curve point s0 -> (ok, x, Gamma, z), the answer checked against the
         constraints; ``info`` gets its status and iterations (added to those of an earlier try)."""
-        nlp = self.nlp_
+        nlp = self._nlp_call
         xo, f_o, z_o = np.full(4, np.nan), float("nan"), np.full(3, np.nan)
         try:
-            r = nlp(
-                x0=[*e0, s0],
-                p=p,
-                lbx=[-1.0] * 3 + [self.s_min],
-                ubx=[1.0] * 3 + [1.0],
-                lbg=self.lbg_,
-                ubg=self.ubg_,
-            )
+            # nlpsol's inputs x0, p (the bounds and the zero multipliers' start set by _new_solver)
+            x, f = nlp.call([*e0, s0], p)[:2]
             st = nlp.stats()
-            xo = np.asarray(r["x"]).ravel()
+            xo = x.copy()
             xo[3] = min(max(xo[3], self.s_min), 1.0)
-            f_o = float(r["f"]) / p[1]
+            f_o = float(f[0]) / p[1]
             th_o = float(p[0] + self.eps_theta * xo[3])
-            z_o = np.asarray(self.eval_(xo, p)[1]).ravel()
+            z_o = self._z_call.call(xo, p)[0].copy()
             dist, jv = self.constraints(z_o, th_o)
             feasible = dist <= self.tube_radius + self.feas_tol and jv <= self.feas_tol
             status = str(st.get("return_status", "unknown"))
@@ -371,7 +382,7 @@ class Latent3DOptimiser:
         with a lag cost (``n_extra`` 1)."""
         t0 = time.perf_counter()
         p = self._params(gyro_hist, z_hist, theta_prev, extra)
-        gam, viol = (np.asarray(a).ravel() for a in self.grid_fn_(p))
+        gam, viol = (a.copy() for a in self._grid_call.call(p))
         k = self._pick(gam, viol)
         s_best = float(self.grid_s_[k])
         z_best = curve_numpy(self.curve_params_, p[0] + self.eps_theta * s_best)[0]
@@ -395,7 +406,7 @@ class Latent3DOptimiser:
                 # through the rollout Gamma is nearly linear in the offset e (curvature about 1e-4 against
                 # 0.3 in s, objective scaled to O(1)): start e on the tube's boundary against its gradient,
                 # where the linearised problem has its best point (L-BFGS: 8 -> 5 iterations a step)
-                ge = np.asarray(self.grad_(np.array([0.0, 0.0, 0.0, s_best]), p)).ravel()[:3]
+                ge = self._grad_call.call([0.0, 0.0, 0.0, s_best], p)[0][:3].copy()
                 if np.linalg.norm(ge) > 0:
                     e0 = tuple(-ge / np.linalg.norm(ge))
             ok, xo, f_o, z_o = self._solve(p, s_best, info, e0)
@@ -408,7 +419,7 @@ class Latent3DOptimiser:
                 # is not solved"): each later step stalled where it started. So: a new solver (about
                 # 0.1 s; a few times a walk), and this step once more from the vertex of the grid's
                 # parabola around its best point
-                self.nlp_ = nlp_solver("latent_nlp", *self._nlp_args)
+                self._new_solver()
                 self.rebuilds_ += 1
                 fit = parabola(self.grid_s_, gam, k)
                 last = len(self.grid_s_) - 1
