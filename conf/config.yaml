@@ -95,6 +95,9 @@ regen:
   # phase optimiser only: Gamma + rate_cost * (step / nominal step - 1)^2, a pull towards the action's own
   # phase rate (0: the papers' objective); see hoapexp/regen/rate_cost.py
   rate_cost: 0.0
+  # phase optimiser only: Gamma + rate_change_cost * ((step_t - step_{t-1}) / nominal step)^2, a cost on
+  # changing the phase step from one control step to the next (0: none); see hoapexp/regen/rate_cost.py
+  rate_change_cost: 0.0
   # phase optimiser only: Gamma + lag_cost * (lag / (lag_steps x nominal step))^2, lag = the plain replay's
   # phase minus theta_t: the optimiser may slow where the predicted gyro is high if it catches up where it
   # is low, so the walk keeps its distance (0: the papers' objective); see hoapexp/regen/rate_cost.py

@@ -495,7 +495,8 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
     model = TimeDelayRBF(order=3, n_centres=20, seed=0, form="rbf_arx", ensemble=ensemble).fit(runs)
     shift, step = 0.02, 0.05
     opt = RatePhaseOptimiser(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=4, rollout_rate=rate,
-                             lambda_rate=0.5, step_nominal=step, delta=shift, lambda_lag=2.0, lag_scale=0.1)
+                             lambda_rate=0.5, step_nominal=step, delta=shift, lambda_lag=2.0, lag_scale=0.1,
+                             lambda_change=1.5)
     opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
     plain = PhaseOptimiser(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=4, rollout_rate=rate)
     plain.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
@@ -510,10 +511,12 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
         grid = np.asarray(opt.grid_fn_(p)).ravel()
         cand = thh[0] + 0.2 * s_grid
         np.testing.assert_allclose(grid, opt.objective(gh, thh, cand, extra), rtol=1e-10)
-        # the rate and lag costs, once: the plain rollout's Gamma plus them
+        # the rate, lag and rate-change costs, once: the plain rollout's Gamma plus them
         r = (shift + 0.2 * s_grid) / step - 1.0
         lag = 2.0 * ((extra[0] - cand) / 0.1) ** 2
-        np.testing.assert_allclose(grid, plain.objective(gh, thh, cand) + 0.5 * r**2 + lag, rtol=1e-10)
+        change = 1.5 * ((cand - th[t - 1] - (th[t - 1] - th[t - 2])) / step) ** 2  # true steps
+        np.testing.assert_allclose(grid, plain.objective(gh, thh, cand) + 0.5 * r**2 + lag + change,
+                                   rtol=1e-10)
         p[1] = 1.7  # the objective's scale, as a solve sets it
         for s in (0.1, 0.45, 0.9):
             f, df = (float(v) for v in jac(s, p)[:2])
@@ -524,6 +527,17 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
         theta, info = opt.step(gh, thh, extra)
         assert info["success"]
         assert info["objective"] <= opt.dense_search(gh, thh, extra)[1] * (1 + 1e-6) + 1e-14
+
+
+def test_rate_change_cost_needs_two_past_phases():
+    from hoapexp.regen.rate_cost import RatePhaseOptimiser
+
+    with pytest.raises(ConfigError, match="rate_change_cost"):
+        RatePhaseOptimiser(eps_theta=0.2, lambda_change=-1.0)
+    runs = phase_runs(n_runs=2, T=200, seed=2)
+    model = TimeDelayRBF(order=2, n_centres=20, seed=0).fit(runs)
+    with pytest.raises(ConfigError, match="order < 3"):
+        RatePhaseOptimiser(eps_theta=0.2, lambda_change=1.0).setup(model)
 
 
 def test_buffered_call_equals_the_ordinary_call():

@@ -318,6 +318,10 @@ BAD_REGEN = [
     ("regen.retime.seed=-1", "regen.retime.seed"),
     ("regen.retime.seed=1.5", "regen.retime.seed"),
     ("regen.rate_cost=-1", "regen.rate_cost"),
+    ("regen.rate_change_cost=-1", "regen.rate_change_cost"),
+    ("regen.rate_change_cost=abc", "regen.rate_change_cost"),
+    # walk_opt's F is of order 2: the cost needs theta_{t-2}
+    ("regen.rate_change_cost=1", "regen.rate_change_cost"),
     ("regen.lag_cost=-1", "regen.lag_cost"),
     ("regen.lag_steps=0", "regen.lag_steps"),
     ("regen.lag_integral_steps=-5", "regen.lag_integral_steps"),

@@ -39,7 +39,8 @@ class LoopSettings:
     lag_cost, lag_steps: lambda_lag of the same optimiser and its lag scale in nominal steps (a pull towards
     the plain replay's schedule; 0: none); lag_integral_steps: integral action on that pull
     (:class:`~hoapexp.regen.policies.PhasePolicy`; 0: none); latent_lag_cost: the same pull for latent3d
-    (on its theta_t, the same lag_steps; 0: none)."""
+    (on its theta_t, the same lag_steps; 0: none); rate_change_cost: lambda_change of the phase optimiser's
+    RatePhaseOptimiser, a cost on changing its phase step from one step to the next (0: none)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -57,6 +58,7 @@ class LoopSettings:
     lag_steps: float = 10.0
     lag_integral_steps: float = 0.0
     latent_lag_cost: float = 0.0
+    rate_change_cost: float = 0.0
 
     def __post_init__(self):
         if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
@@ -75,6 +77,8 @@ class LoopSettings:
             raise ConfigError("regen.latent_lag_cost", self.latent_lag_cost, "a number >= 0 (0: no pull)")
         if not (is_number(self.lag_steps) and self.lag_steps > 0):
             raise ConfigError("regen.lag_steps", self.lag_steps, "a positive number of nominal phase steps")
+        if not (is_number(self.rate_change_cost) and self.rate_change_cost >= 0):
+            raise ConfigError("regen.rate_change_cost", self.rate_change_cost, "a number >= 0 (0: none)")
         if not (is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
             raise ConfigError("regen.lag_integral_steps", self.lag_integral_steps,
                               "a number of control steps >= 0 (0: no integral action)")
@@ -152,21 +156,23 @@ def exploration(
 
 def make_policy(kind: str, optimiser, model, replay: ActionReplay, check_every: int, delta: float = 0.0,
                 rate_cost: float = 0.0, step_nominal: float | None = None, lag_cost: float = 0.0,
-                lag_steps: float = 10.0, lag_integral_steps: float = 0.0):
+                lag_steps: float = 10.0, lag_integral_steps: float = 0.0, rate_change_cost: float = 0.0):
     """Set ``optimiser`` up on the fitted F ``model`` and wrap it as a policy whose phase interval is
     (theta_{t-1} + delta, theta_{t-1} + delta + eps_theta]. ``rate_cost`` > 0 (phase only): the objective
     also pays for leaving the nominal phase step ``step_nominal``; ``lag_cost`` > 0: for falling behind
     (or running ahead of) the plain replay's phase, ``lag_steps`` nominal steps costing ``lag_cost`` (see
     :mod:`hoapexp.regen.rate_cost`), with integral action over ``lag_integral_steps`` (0: none; the
     reference runs at most lag_steps nominal steps ahead). For latent3d the lag cost is on the phase of its
-    curve point (no integral action, no rate cost)."""
+    curve point (no integral action, no rate cost). ``rate_change_cost`` > 0 (phase only): a cost on changing
+    the phase step from one step to the next."""
     if kind == "phase":
-        if rate_cost > 0 or lag_cost > 0:
+        if rate_cost > 0 or lag_cost > 0 or rate_change_cost > 0:
             from hoapexp.regen.rate_cost import RatePhaseOptimiser
 
             optimiser = RatePhaseOptimiser.like(optimiser, lambda_rate=rate_cost, step_nominal=step_nominal,
                                                 delta=delta, lambda_lag=lag_cost,
-                                                lag_scale=lag_steps * step_nominal)
+                                                lag_scale=lag_steps * step_nominal,
+                                                lambda_change=rate_change_cost)
         optimiser.setup(ShiftedPhaseModel(model, delta), rollout_step=step_nominal, history_shift=delta)
         return PhasePolicy(optimiser, check_every, delta, reference_step=step_nominal or 0.0,
                            lag_integral_steps=lag_integral_steps,
@@ -211,7 +217,7 @@ def learning_loop(
         model.fit(training_pairs(data, INPUT_OF[kind], sensors))
         policy = make_policy(kind, make_optimiser(), model, replay, s.check_every, delta, s.rate_cost,
                              replay.phase_rate * s.control_dt * speed, s.lag_cost_of(kind), s.lag_steps,
-                             s.lag_integral_steps)
+                             s.lag_integral_steps, s.rate_change_cost)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s)
         held = training_pairs([run], INPUT_OF[kind], sensors)
         held_rms = model.one_step_error(held).tolist() if held else [float("nan")] * 3

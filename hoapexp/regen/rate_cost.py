@@ -7,7 +7,12 @@ slows or falls a few steps later. :class:`RatePhaseOptimiser` adds
     lambda_rate * ((theta_t - theta_{t-1}) / step_nominal - 1)^2
 
 to Gamma, in the same CasADi expression (so the coarse grid, the NLP and the dense-grid check all see it):
-a soft pull towards the nominal rate instead of a hard floor on the interval, and
+a soft pull towards the nominal rate instead of a hard floor on the interval,
+
+    lambda_change * ((theta_t - theta_{t-1}) - (theta_{t-1} - theta_{t-2}))^2 / step_nominal^2
+
+a cost on changing the rate from one step to the next (the objective is nearly linear in the step within
+the interval, so without it the optimiser picks the interval's ends, close to bang-bang), and
 
     lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2
 
@@ -38,17 +43,19 @@ def lag_term(lambda_lag: float, theta_ref, theta, lag_scale: float):
 
 
 class RatePhaseOptimiser(PhaseOptimiser):
-    """PhaseOptimiser whose objective adds ``lambda_rate * ((delta + eps_theta s) / step_nominal - 1)^2``
-    and ``lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2``.
+    """PhaseOptimiser whose objective adds ``lambda_rate * ((delta + eps_theta s) / step_nominal - 1)^2``,
+    ``lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2`` and
+    ``lambda_change * ((step_t - step_{t-1}) / step_nominal)^2`` (step_t = theta_t - theta_{t-1}: needs an F
+    of order >= 3).
 
     Parameters (beyond PhaseOptimiser's): ``lambda_rate`` >= 0; ``step_nominal`` > 0 the action's own phase
     step per control step (rad); ``delta`` >= 0 the policy's floor (rad); ``lambda_lag`` >= 0;
-    ``lag_scale`` > 0 the lag (rad) that costs ``lambda_lag``. With ``lambda_lag`` > 0, ``step`` takes
-    ``extra=[theta_ref_t]`` (``n_extra`` = 1).
+    ``lag_scale`` > 0 the lag (rad) that costs ``lambda_lag``; ``lambda_change`` >= 0. With ``lambda_lag``
+    > 0, ``step`` takes ``extra=[theta_ref_t]`` (``n_extra`` = 1).
     """
 
     def __init__(self, lambda_rate: float = 0.0, step_nominal: float = 0.05, delta: float = 0.0,
-                 lambda_lag: float = 0.0, lag_scale: float = 0.5, **kwargs):
+                 lambda_lag: float = 0.0, lag_scale: float = 0.5, lambda_change: float = 0.0, **kwargs):
         super().__init__(**kwargs)
         if not (isinstance(lambda_rate, int | float) and lambda_rate >= 0):
             raise ConfigError("regen.rate_cost", lambda_rate, "a number >= 0")
@@ -58,7 +65,10 @@ class RatePhaseOptimiser(PhaseOptimiser):
             raise ConfigError("regen.lag_cost", lambda_lag, "a number >= 0")
         if not (isinstance(lag_scale, int | float) and lag_scale > 0):
             raise ConfigError("regen.lag_steps", lag_scale, "a positive lag")
+        if not (is_number(lambda_change) and lambda_change >= 0):
+            raise ConfigError("regen.rate_change_cost", lambda_change, "a number >= 0")
         self.lambda_rate = float(lambda_rate)
+        self.lambda_change = float(lambda_change)
         self.step_nominal = float(step_nominal)
         self.delta = float(delta)
         self.lambda_lag = float(lambda_lag)
@@ -79,6 +89,13 @@ class RatePhaseOptimiser(PhaseOptimiser):
         if self.lambda_rate > 0.0:
             r = (self.delta + self.eps_theta * s) / self.step_nominal - 1.0
             gamma = gamma + self.lambda_rate * r**2
+        if self.lambda_change > 0.0:
+            if self.n_past_ < 2:
+                raise ConfigError("regen.rate_change_cost", self.lambda_change,
+                                  "0 with an F of order < 3 (the cost needs theta_{t-1} and theta_{t-2})")
+            i = 2 + self.ns_ * self.order_  # theta_{t-1} + delta, then theta_{t-2} + delta, in p
+            c = (self.delta + self.eps_theta * s - (p[i] - p[i + 1])) / self.step_nominal
+            gamma = gamma + self.lambda_change * c**2
         if self.lambda_lag > 0.0:
             ref = p[self.extra_at_]  # theta_ref_t, the step's extra
             gamma = gamma + lag_term(self.lambda_lag, ref, p[0] + self.eps_theta * s, self.lag_scale)

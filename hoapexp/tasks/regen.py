@@ -277,6 +277,7 @@ def loop_settings(cfg: DictConfig, s: dict):
         lag_steps=s["lag_steps"],
         lag_integral_steps=s.get("lag_integral_steps", 0.0),
         latent_lag_cost=s["latent_lag_cost"],
+        rate_change_cost=s.get("rate_change_cost", 0.0),
     )
 
 
@@ -314,6 +315,10 @@ def check_regen(cfg: DictConfig) -> tuple[dict, dict, object]:
             checked(opt_nodes[f"{kind}@speedup"], kind, True)
     for inp in ("theta", "z"):
         model = instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
+    change = s.get("rate_change_cost", 0.0)
+    if "phase" in s["optimisers"] and is_number(change) and change > 0 and int(model.order) < 3:
+        raise ConfigError("regen.rate_change_cost", change, "0, or an F of order >= 3 (sensorimotor.order "
+                          f"is {model.order}): the cost reads the last two phase steps")
     # each optimiser's weights against the state F predicts (setup checks it too, but after the heavy work)
     ns, sensors = int(getattr(model, "state_dim", 3)), tuple(getattr(model, "sensors", ("gyro",)))
     for name, node in opt_nodes.items():
