@@ -2,6 +2,7 @@
 
     python benchmarks/bench_walk_opt.py --run DIR         # DIR from python -m hoapexp +experiment=walk_opt
     python benchmarks/bench_walk_opt.py                   # runs walk_opt first (a few minutes)
+    python benchmarks/bench_walk_opt.py --bands DIR       # each axis's gyro RMS by frequency band
 
 Targets: optimised / baseline gyro RMS <= 0.71 on the vertical axis and < 1 on the other two, distance >=
 baseline's, no fall,
@@ -169,6 +170,63 @@ def _versions_line(m: dict) -> str:
     return ", ".join(f"{k} {x}" for k, x in v.items() if k != "hoapexp" and x)
 
 
+BAND_EDGES_HZ = (0.0, 1.2, 3.0, 8.0, 20.0)
+
+
+def band_rms(x: np.ndarray, dt: float, edges=BAND_EDGES_HZ) -> np.ndarray:
+    """The RMS of ``x`` (N,) (its mean included) split by frequency: (len(edges),) values, band i from
+    edges[i] to edges[i+1] Hz, the last up to the Nyquist frequency. Their squares sum to mean(x**2)
+    (Parseval, one-sided spectrum)."""
+    n = len(x)
+    power = np.abs(np.fft.rfft(np.asarray(x, float))) ** 2 / n**2
+    power[1 : (n + 1) // 2] *= 2.0  # both sides, except the mean and (n even) the Nyquist bin
+    f = np.fft.rfftfreq(n, dt)
+    band = np.searchsorted(np.asarray(edges, float), f, side="right") - 1
+    return np.sqrt(np.bincount(band, weights=power, minlength=len(edges)))
+
+
+def _walk(path: Path) -> tuple[np.ndarray, np.ndarray, float]:
+    """(gyro (N, 3), phase (N,), dt) of a run's recording over its walking window (up to a fall), the
+    samples walk_metrics' gyro RMS is taken over."""
+    from types import SimpleNamespace
+
+    from hoapexp.regen.walk_metrics import walking_window
+
+    z = np.load(path, allow_pickle=False)
+    extras = {"walking": z["walking"], "fell": bool(z["fell"]), "fall_time": float(z["fall_time"])}
+    idx = walking_window(SimpleNamespace(extras=extras, recording=SimpleNamespace(t=z["t"])))
+    return z["gyro"][idx], z["theta"][idx], float(z["dt"])
+
+
+def bands_table(run: Path, m: dict) -> str:
+    """Each gyro axis's RMS by frequency band, the plain replay against each optimiser's final 1x
+    iteration (runs/<kind>_iter<N>.npz), and the optimised phase step's fluctuation (its RMS about the
+    action's own step, as a fraction of it) in the same bands: which frequencies an optimiser lowers or
+    raises, and at which it moves its phase."""
+    from tabulate import tabulate
+
+    g0, _, dt = _walk(run / "runs" / "baseline.npz")
+    rate = m["action"]["phase_rate_rad_s"]
+    edges = list(BAND_EDGES_HZ) + [0.5 / dt]
+    names = [f"{lo:g}-{hi:g} Hz" for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+    lines = [f"gyro RMS (rad/s) by frequency band; the gait cycle is {rate / (2 * np.pi):.2f} Hz, "
+             f"the control step {dt * 1e3:g} ms"]
+    for kind, v in m["optimisers"].items():
+        it = v["final"]["iteration"]
+        g1, th, _ = _walk(run / "runs" / f"{kind}_iter{it}.npz")
+        rows = []
+        for a, axis in enumerate("xyz"):
+            b0, b1 = band_rms(g0[:, a], dt), band_rms(g1[:, a], dt)
+            rows.append([f"{axis} replay", *b0, float(np.sqrt(np.mean(g0[:, a] ** 2)))])
+            rows.append([f"{axis} {kind}", *b1, float(np.sqrt(np.mean(g1[:, a] ** 2)))])
+            rows.append([f"{axis} ratio", *(b1 / b0), rows[-1][-1] / rows[-2][-1]])
+        step = np.diff(np.unwrap(th)) / (rate * dt) - 1.0  # the phase step against the action's own
+        rows.append(["phase step", *band_rms(step - step.mean(), dt), float(step.std())])
+        lines += ["", f"{kind}, iteration {it}:",
+                  tabulate(rows, headers=["", *names, "all"], floatfmt=".4f")]
+    return "\n".join(lines)
+
+
 def replays(named: list[tuple[str, dict]]) -> dict[str, tuple]:
     """Each run's baseline walk, as its rounded figures (gyro RMS, distance, L): runs whose replays
     differ (a seed refits the re-timed curve unless regen.retime.seed is set) get different keys."""
@@ -184,8 +242,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--run", type=Path, default=None, help="a walk_opt run folder (with metrics.json)")
     ap.add_argument("--runs", type=Path, nargs="+", default=None,
                     help="several run folders (seeds, say): one table of their 1x targets and mean ratios")
+    ap.add_argument("--bands", type=Path, default=None,
+                    help="a run folder: each axis's gyro RMS by frequency band, replay against optimised")
     ap.add_argument("overrides", nargs="*", help="config overrides for a fresh run")
     a = ap.parse_args(argv)
+    if a.bands:
+        f = a.bands / "metrics.json"
+        if not f.is_file():
+            sys.exit(f"error: {f} not found: --bands needs the folder of a finished walk_opt run")
+        print(bands_table(a.bands, json.loads(f.read_text())))
+        return 0
     if a.runs:
         named = []
         for d in a.runs:

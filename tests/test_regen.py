@@ -700,6 +700,48 @@ def _bench(name: str):
     return mod
 
 
+def test_bench_walk_opt_bands(tmp_path, capsys):
+    """--bands: each axis's gyro RMS split by frequency, the squares of the bands summing to the RMS the
+    metrics report; a sine lands in its own band, with RMS amplitude / sqrt(2)."""
+    bench = _bench("bench_walk_opt")
+    dt, n = 0.01, 2000
+    t = np.arange(n) * dt
+    rate = 2 * np.pi / 1.2
+    x = np.linspace(0, 1, n)
+    rng = np.random.default_rng(0)
+    noise = 0.01 * rng.normal(size=n)
+    g_base = np.stack([0.2 * np.sin(2 * np.pi * 2.0 * t), 0.1 * np.sin(2 * np.pi * 5.0 * t) + noise,
+                       0.05 + 0.1 * np.sin(2 * np.pi * 10.0 * t)], 1)
+    g_opt = g_base * [0.5, 1.0, 1.0] + np.stack([x * 0, 0.1 * np.sin(2 * np.pi * 30.0 * t), x * 0], 1)
+    step = rate * dt * (1 + 0.1 * np.sin(2 * np.pi * 10.0 * t))  # the optimiser's phase step, 10 Hz
+    runs = tmp_path / "r" / "runs"
+    runs.mkdir(parents=True)
+    walking = np.ones(n + 50, bool)
+    walking[:50] = False  # the blend from home: not part of the walk
+    for name, g, th in (("baseline", g_base, rate * t), ("phase_iter2", g_opt, np.cumsum(step))):
+        pad = lambda a: np.concatenate([np.full((50, *a.shape[1:]), 9.0), a])  # noqa: E731
+        np.savez(runs / f"{name}.npz", t=np.arange(n + 50) * dt, walking=walking, fell=False,
+                 fall_time=np.nan, gyro=pad(g), theta=pad(th), dt=dt)
+    m = {"action": {"phase_rate_rad_s": rate}, "optimisers": {"phase": {"final": {"iteration": 2}}}}
+    (tmp_path / "r" / "metrics.json").write_text(json.dumps(m))
+    assert bench.main(["--bands", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    rows = {r.split()[0] + " " + r.split()[1]: [float(v) for v in r.split()[2:]]
+            for r in out.splitlines() if r[:2] in ("x ", "y ", "z ") or r.startswith("phase step")}
+    # bands 0-1.2, 1.2-3, 3-8, 8-20, 20-50 Hz, then all
+    np.testing.assert_allclose(rows["x replay"][:5], [0, 0.2 / np.sqrt(2), 0, 0, 0], atol=1e-4)
+    assert rows["x ratio"][1] == pytest.approx(0.5, abs=1e-3)
+    np.testing.assert_allclose(np.asarray(rows["z replay"])[[0, 3]], [0.05, 0.1 / np.sqrt(2)], atol=1e-4)
+    assert rows["y phase"][4] == pytest.approx(0.1 / np.sqrt(2), rel=0.05)  # the added 30 Hz
+    for key, g in (("y replay", g_base[:, 1]), ("y phase", g_opt[:, 1])):
+        b = np.asarray(rows[key][:5])
+        assert np.sqrt(np.sum(b**2)) == pytest.approx(np.sqrt(np.mean(g**2)), rel=1e-3)
+        assert rows[key][5] == pytest.approx(np.sqrt(np.mean(g**2)), abs=1e-4)  # the metrics' RMS
+    assert rows["phase step"][3] == pytest.approx(0.1 / np.sqrt(2), rel=0.02)  # its 10 Hz fluctuation
+    with pytest.raises(SystemExit, match="metrics.json not found"):
+        bench.main(["--bands", str(tmp_path / "nothing")])
+
+
 def test_bench_walk_opt_runs_table(tmp_path, capsys):
     """--runs: one row per folder with the targets it misses, and the mean ratios over the folders."""
     bench = _bench("bench_walk_opt")
