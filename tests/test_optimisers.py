@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import shutil
 
 import casadi
@@ -281,6 +282,27 @@ def test_compiled_phase_optimiser_gives_the_same_answer(phase_setup, tmp_path, m
         assert info_j["success"]
         assert info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-6, abs=1e-12)
         assert th_j == pytest.approx(th_p, abs=1e-4)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
+def test_the_compile_folder_goes_when_the_process_ends(tmp_path):
+    """Each compiling process gets its own folder for CasADi's files, and removes it when it exits."""
+    import subprocess
+    import sys
+
+    code = ("import casadi\n"
+            "from hoapexp.regen.nlp_options import compiling, jit_options, _jit_dir\n"
+            "x = casadi.SX.sym('x')\n"
+            "with compiling(True):\n"
+            "    f = casadi.Function('f', [x], [x ** 2], jit_options(True))\n"
+            "assert float(f(3.0)) == 9.0\n"
+            "import os; assert os.path.isdir(_jit_dir())\n"
+            "print(_jit_dir())\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    folder = r.stdout.strip().splitlines()[-1]
+    assert "hoapexp_jit_" in folder and not os.path.exists(folder)
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")

@@ -64,10 +64,16 @@ _JIT_DIR: list[str] = []
 
 
 def _jit_dir() -> str:
+    """This process's folder for compiled code, removed when the process exits (each process made one in
+    the temporary folder and left it behind, empty, since CasADi deletes its own files)."""
     if not _JIT_DIR:
+        import atexit
+        import shutil
         import tempfile
 
-        _JIT_DIR.append(tempfile.mkdtemp(prefix="hoapexp_jit_") + os.sep)
+        d = tempfile.mkdtemp(prefix="hoapexp_jit_")
+        atexit.register(shutil.rmtree, d, True)
+        _JIT_DIR.append(d + os.sep)
     return _JIT_DIR[0]
 
 
