@@ -11,8 +11,8 @@ a soft pull towards the nominal rate instead of a hard floor on the interval,
 
     lambda_change * ((theta_t - theta_{t-1}) - (theta_{t-1} - theta_{t-2}))^2 / step_nominal^2
 
-a cost on changing the rate from one step to the next (the objective is nearly linear in the step within
-the interval, so without it the optimiser picks the interval's ends, close to bang-bang), and
+a cost on changing the rate from one step to the next (on the default walk it cut the phase step's
+fluctuation above 8 Hz but not the rise of the pitch rate; notes of issue 5's twelfth session), and
 
     lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2
 
