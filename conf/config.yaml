@@ -57,6 +57,9 @@ regen:
   iterations: 3
   # iteration 0: replays with random phase steps in (floor, floor + eps_theta]
   exploration_runs: 2
+  # and, for the latent optimiser's F only, replays that also move the latent point at random inside its
+  # tube around the curve (0: F(z) sees only on-curve postures before its first iteration)
+  latent_explore_runs: 0
   # each random step held for this many control steps (1: a new one every step)
   explore_hold_steps: 1
   # lower end of the phase interval, as a fraction of the action's own phase step (0: the papers' interval)

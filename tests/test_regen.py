@@ -128,6 +128,48 @@ def test_random_rate_steps_in_interval():
     assert p.command(None, 0)[0] == th[0]  # seeded
 
 
+def test_random_latent_moves_inside_the_tube_and_keeps_the_limits():
+    """RandomLatent: the phase steps as RandomRate's, each point within ``radius`` of the curve at its
+    phase, the offsets spread over the ball (not all on the curve or at its edge), moving at most one
+    draw's span a step, seeded; a point whose joints would leave their limits comes closer to the curve."""
+    from hoapexp.regen.execute import RandomLatent
+
+    def curve(th):
+        th = np.asarray(th, float)
+        return np.stack([np.cos(th), np.sin(th), 0.1 * th], axis=1)
+
+    r, hold = 0.05, 5
+    p = RandomLatent(0.1, seed=4, radius=r, curve=curve, feasible=lambda z: True, low=0.02, hold=hold)
+    p.reset(1.0)
+    out = [p.command(None, k) for k in range(3000)]
+    th = np.array([o[0] for o in out])
+    z = np.array([o[1] for o in out])
+    d = np.diff(np.r_[1.0, th])
+    assert d.min() > 0.02 and d.max() <= 0.12 + 1e-15
+    off = np.linalg.norm(z - curve(th), axis=1)
+    assert off.max() <= r * (1 + 1e-12)
+    assert np.median(off) > 0.3 * r and np.mean(off < 0.5 * r) > 0.1
+    # within one hold the offset moves linearly: equal differences of the offset over its steps
+    e = (z - curve(th)) / r
+    de = np.diff(e[hold - 1:2 * hold], axis=0)
+    np.testing.assert_allclose(de, np.broadcast_to(de[0], de.shape), atol=1e-12)
+    p.reset(1.0)
+    again = p.command(None, 0)
+    assert again[0] == th[0] and np.array_equal(again[1], z[0])  # seeded
+    # joints "out of limits" beyond 0.01 of the curve (a callable that knows the phase p is at): every
+    # point comes within it, halved towards the curve
+    phase = {}
+    q = RandomLatent(0.1, seed=4, radius=r, curve=curve, low=0.02, hold=hold,
+                     feasible=lambda zz: np.linalg.norm(zz - curve([phase["th"]])[0]) <= 0.01)
+    q.reset(1.0)
+    zq = []
+    for k in range(500):
+        phase["th"] = th[k]  # q draws the same phases as p
+        zq.append(q.command(None, k)[1])
+    offq = np.linalg.norm(np.array(zq) - curve(th[:500]), axis=1)
+    assert offq.max() <= 0.0101
+
+
 def test_shifted_phase_model_equals_F_with_true_history():
     from hoapexp.regen.policies import ShiftedPhaseModel
     from hoapexp.regen.rbf import TimeDelayRBF
@@ -344,6 +386,8 @@ BAD_REGEN = [
     ("regen.latent.tube_radius=-1", "regen.latent.tube_radius"),
     ("+regen.latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.latent.lambdas"),
     ("regen.explore_eps_theta=7", "regen.explore_eps_theta"),
+    ("regen.latent_explore_runs=-1", "regen.latent_explore_runs"),
+    ("regen.latent_explore_runs=1.5", "regen.latent_explore_runs"),
 ]
 
 
@@ -424,6 +468,34 @@ def test_explore_eps_theta_sets_iteration_0s_interval(seg_run, tmp_path):
     delta = 0.8 * metrics["action"]["phase_rate_rad_s"] * 0.01
     assert steps.min() > delta and steps.max() <= delta + 0.021 + 1e-12
     assert steps.max() > delta + 0.017  # wider than the latent optimiser's own interval
+
+
+def test_latent_exploration_runs_go_to_the_latent_F_alone(seg_run, tmp_path):
+    """regen.latent_explore_runs: that many runs move the latent point off the curve, inside the latent
+    optimiser's tube (regen.latent.tube_radius) and the joint limits; they are saved and reported with the
+    exploration, and only the latent optimiser's F is fitted on them (its training runs count them)."""
+    from hoapexp.app import run
+    from hoapexp.regen.execute import Run
+    from hoapexp.tasks.regen import action_replay, regen_settings
+
+    cfg = _cfg(seg_run[0], "regen.latent_explore_runs=2", "regen.latent.tube_radius=0.02",
+               "regen.speedups=[]", "regen.check_every=0")
+    out = tmp_path / "w"
+    metrics = run(cfg, out)
+    names = [e["name"] for e in metrics["exploration"]]
+    assert names == ["explore0", "explore_latent0", "explore_latent1"]
+    n = {k: metrics["optimisers"][k]["iterations"][0]["n_train_runs"] for k in ("phase", "latent3d")}
+    assert n == {"phase": 2, "latent3d": 4}  # the baseline and explore0, and the two off the curve
+    rz = Run.load(out / "runs" / "explore_latent1.npz")
+    w = rz.extras["walking"]
+    th, z = rz.extras["theta"][w], rz.extras["z"][w]
+    replay = action_replay(cfg, regen_settings(cfg), seg_run[0])[3]  # as the run built it
+    off = np.linalg.norm(z - replay.z_of_theta(th), axis=1)
+    assert off.max() <= 0.02 * (1 + 1e-9) and np.median(off) > 0.004
+    lo, hi = replay.channel_limits()
+    q = replay.pipeline.decode(z)
+    assert (q >= lo).all() and (q <= hi).all()
+    assert not np.array_equal(rz.extras["theta"], Run.load(out / "runs" / "explore0.npz").extras["theta"])
 
 
 def test_phase_model_type():

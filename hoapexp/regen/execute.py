@@ -129,6 +129,42 @@ class RandomRate(Policy):
         return self.theta, None, {}
 
 
+class RandomLatent(RandomRate):
+    """Exploration for the latent optimiser's F: the phase as :class:`RandomRate`, and the latent point off
+    the action's curve, ``z = curve(theta) + radius * e``. A new offset ``e`` is drawn uniformly in the unit
+    ball every ``hold`` control steps, and ``e`` moves linearly from the last one to it over those steps, so
+    F sees postures inside the optimiser's tube, not only on its curve. ``curve`` maps (N,) phases to (N, 3)
+    points; ``feasible(z)`` says whether a point's decoded joints are inside their limits (an offset that
+    leaves them is halved until they hold, at most 6 times, else dropped)."""
+
+    def __init__(self, eps_theta: float, seed: int, radius: float, curve, feasible, low: float = 0.0,
+                 hold: int = 1):
+        super().__init__(eps_theta, seed, low=low, hold=hold)
+        self.radius, self.curve, self.feasible = float(radius), curve, feasible
+
+    def reset(self, theta0: float) -> None:
+        super().reset(theta0)
+        self.e_from = self.e_to = np.zeros(3)
+
+    def _ball(self) -> np.ndarray:
+        v = self.rng.normal(size=3)
+        return v / max(np.linalg.norm(v), 1e-12) * self.rng.random() ** (1.0 / 3.0)
+
+    def command(self, gyro_hist, k):
+        if k % self.hold == 0:
+            self.e_from, self.e_to = self.e_to, self._ball()
+        theta, _, info = super().command(gyro_hist, k)
+        w = (k % self.hold + 1) / self.hold
+        e = (1.0 - w) * self.e_from + w * self.e_to
+        c = self.curve(np.array([theta]))[0]
+        for _ in range(6):
+            z = c + self.radius * e
+            if self.feasible(z):
+                return theta, z, info
+            e = 0.5 * e
+        return theta, c, info
+
+
 def substep_targets(
     prev_cmd: np.ndarray, cmd: np.ndarray, applied: np.ndarray, n_sub: int, vmax: float
 ) -> np.ndarray:

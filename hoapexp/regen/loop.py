@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError, is_number
-from hoapexp.regen.execute import ConstantRate, RandomRate, Run, run_policy
+from hoapexp.regen.execute import ConstantRate, RandomLatent, RandomRate, Run, run_policy
 from hoapexp.regen.policies import LatentPolicy, PhasePolicy, ShiftedPhaseModel, check_summary
 from hoapexp.regen.replay import ActionReplay
 from hoapexp.regen.sensors import recording_state
@@ -40,7 +40,10 @@ class LoopSettings:
     the plain replay's schedule; 0: none); lag_integral_steps: integral action on that pull
     (:class:`~hoapexp.regen.policies.PhasePolicy`; 0: none); latent_lag_cost: the same pull for latent3d
     (on its theta_t, the same lag_steps; 0: none); rate_change_cost: lambda_change of the phase optimiser's
-    RatePhaseOptimiser, a cost on changing its phase step from one step to the next (0: none)."""
+    RatePhaseOptimiser, a cost on changing its phase step from one step to the next (0: none);
+    latent_explore_runs: exploration runs for the latent optimiser's F alone, each also moving the latent
+    point inside the optimiser's tube around the curve (:class:`~hoapexp.regen.execute.RandomLatent`;
+    0: none, F(z) sees only postures on the curve before its first iteration)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -59,6 +62,7 @@ class LoopSettings:
     lag_integral_steps: float = 0.0
     latent_lag_cost: float = 0.0
     rate_change_cost: float = 0.0
+    latent_explore_runs: int = 0
 
     def __post_init__(self):
         if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
@@ -79,6 +83,10 @@ class LoopSettings:
             raise ConfigError("regen.lag_steps", self.lag_steps, "a positive number of nominal phase steps")
         if not (is_number(self.rate_change_cost) and self.rate_change_cost >= 0):
             raise ConfigError("regen.rate_change_cost", self.rate_change_cost, "a number >= 0 (0: none)")
+        if not (isinstance(self.latent_explore_runs, int) and not isinstance(self.latent_explore_runs, bool)
+                and self.latent_explore_runs >= 0):
+            raise ConfigError("regen.latent_explore_runs", self.latent_explore_runs,
+                              "an integer >= 0 (0: no exploration off the curve)")
         if not (is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
             raise ConfigError("regen.lag_integral_steps", self.lag_integral_steps,
                               "a number of control steps >= 0 (0: no integral action)")
@@ -151,6 +159,33 @@ def exploration(
             s.explore_duration_s,
         )
         for i in range(s.exploration_runs)
+    ]
+
+
+def latent_exploration(
+    sim, replay: ActionReplay, s: LoopSettings, eps_theta: float, radius: float, delta: float = 0.0,
+    prefix: str = "explore_latent",
+) -> list[Run]:
+    """``s.latent_explore_runs`` replays with random phase steps in (delta, delta + eps_theta] and random
+    offsets from the curve of at most ``radius`` (the latent optimiser's tube), seeds seed+500+i, each
+    latent point's decoded joints inside their limits."""
+    lo, hi = replay.channel_limits()
+
+    def feasible(z: np.ndarray) -> bool:
+        q = replay.pipeline.decode(np.asarray(z, float)[None])[0]
+        return bool(np.all(q >= lo) and np.all(q <= hi))
+
+    return [
+        execute(
+            sim,
+            replay,
+            RandomLatent(eps_theta + delta, s.seed + 500 + i, radius, replay.z_of_theta, feasible, low=delta,
+                         hold=s.explore_hold_steps),
+            f"{prefix}{i}",
+            s,
+            s.explore_duration_s,
+        )
+        for i in range(s.latent_explore_runs)
     ]
 
 

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from hoapexp.regen.execute import Run
-from hoapexp.regen.loop import LoopSettings, baseline_run, exploration, learning_loop
+from hoapexp.regen.loop import LoopSettings, baseline_run, exploration, latent_exploration, learning_loop
 from hoapexp.regen.walk_metrics import ratios, walk_metrics
 
 log = logging.getLogger("hoapexp")
@@ -85,10 +85,18 @@ def regenerate(
     for r in explore:
         save(r)
         metrics["exploration"].append({"name": r.name, **walk_metrics(sim, r)})
+    # the latent optimiser's F alone also sees postures off the curve, inside its tube
+    explore_z: list[Run] = []
+    if "latent3d" in s["optimisers"] and settings.latent_explore_runs > 0:
+        radius = float(make_opt("latent3d")().tube_radius)
+        explore_z = latent_exploration(sim, replay, settings, eps_explore, radius, delta=delta)
+        for r in explore_z:
+            save(r)
+            metrics["exploration"].append({"name": r.name, **walk_metrics(sim, r)})
     final_data: dict[str, list[Run]] = {}
     best: dict[str, Run] = {}
     for kind in s["optimisers"]:
-        data = [base, *explore]
+        data = [base, *explore, *(explore_z if kind == "latent3d" else [])]
         res = learning_loop(
             sim, replay, kind, make_model, make_opt(kind), data, settings, delta=delta, on_run=save
         )

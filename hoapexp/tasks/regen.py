@@ -278,6 +278,7 @@ def loop_settings(cfg: DictConfig, s: dict):
         lag_integral_steps=s.get("lag_integral_steps", 0.0),
         latent_lag_cost=s["latent_lag_cost"],
         rate_change_cost=s.get("rate_change_cost", 0.0),
+        latent_explore_runs=s.get("latent_explore_runs", 0),
     )
 
 
