@@ -130,8 +130,8 @@ def test_random_rate_steps_in_interval():
 
 def test_random_latent_moves_inside_the_tube_and_keeps_the_limits():
     """RandomLatent: the phase steps as RandomRate's, each point within ``radius`` of the curve at its
-    phase, the offsets spread over the ball (not all on the curve or at its edge), moving at most one
-    draw's span a step, seeded; a point whose joints would leave their limits comes closer to the curve."""
+    phase, the offsets spread over the ball (not all on the curve or at its edge), moving linearly from one
+    draw to the next, seeded; a point whose joints would leave their limits comes closer to the curve."""
     from hoapexp.regen.execute import RandomLatent
 
     def curve(th):

@@ -48,12 +48,13 @@ regen:
   speedup_floor: 0.3
   speedup_phase: {horizon: 30, rollout_rate: held}
   # latent3d: its objective is the phase optimiser's, Gamma summed over F rolled out 5 steps with the same
-  # lag cost, with its own lambdas [2, 2, 6]: on the default walk over learning seeds 0-3 they held 16 of
-  # the 24 targets, against 14 with [2, 2, 8], and all six on seed 0 (its angular momentum 0.999 of the
-  # replay's: 1.004 with [2, 2, 5], 1.001 with [2, 2, 7]; [3, 2, 6] held 14); at 1.5x, 2x and 3x it walked
-  # on each of seeds 0-2, against seed 1 only at 3x (notes of issue 5's 13th session). Exploring off the
-  # curve as well (regen.latent_explore_runs=2) held 14. [4, 2, 12] and [4, 4, 12] had held 12 and 14 of 24 on
-  # seeds 1-4, against 13 with [2, 2, 8] (notes of issue 5's tenth session). A tube of
+  # lag cost, with its own lambdas [2, 2, 6]: on the default walk they hold all six targets on seed 0, the
+  # default (its angular momentum 0.999 of the replay's: 1.004 with [2, 2, 5], 1.001 with [2, 2, 7]); over
+  # seeds 0-5 it walked at 1.5x, 2x and 3x on 5, 5 and 3 of them, against 4, 6 and 1 with [2, 2, 8]. Over
+  # learning seeds 0-7 at 1x they are no better than [2, 2, 8]: 29 of the 48 targets held, against 30 (16
+  # against 14 on seeds 0-3, 13 against 16 on seeds 4-7; [3, 2, 6] held 14 on seeds 0-3; exploring off the
+  # curve as well, regen.latent_explore_runs=2, 14; notes of issue 5's 13th session). [4, 2, 12] and
+  # [4, 4, 12] had held 12 and 14 of 24 on seeds 1-4, against 13 with [2, 2, 8] (its tenth session). A tube of
   # 0.01 around the curve (as walk_opt's): with this objective it lowered the yaw rate more than a tube of
   # 0.003 on each of seeds 0-7, each with its own replay (mean ratio 0.668 against
   # 0.707; at most 0.71 on 8 seeds against 4); the roll, pitch, distance and angular-momentum targets held
