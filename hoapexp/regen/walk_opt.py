@@ -78,7 +78,8 @@ def regenerate(
     mb = walk_metrics(sim, base)
     metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {}}
     rows = [_summary_row("baseline", mb)]
-    eps_of = {k: float(make_opt(k)().eps_theta) for k in s["optimisers"]}
+    opt_of = {k: make_opt(k)() for k in s["optimisers"]}  # as configured, not yet set up
+    eps_of = {k: float(o.eps_theta) for k, o in opt_of.items()}
     eps_explore = s.get("explore_eps_theta") or (max(eps_of.values()) if eps_of else 0.1)
     metrics["explore_eps_theta"] = float(eps_explore)
     explore = exploration(sim, replay, settings, eps_explore, delta=delta)
@@ -88,7 +89,7 @@ def regenerate(
     # the latent optimiser's F alone also sees postures off the curve, inside its tube
     explore_z: list[Run] = []
     if "latent3d" in s["optimisers"] and settings.latent_explore_runs > 0:
-        radius = float(make_opt("latent3d")().tube_radius)
+        radius = float(opt_of["latent3d"].tube_radius)
         explore_z = latent_exploration(sim, replay, settings, eps_explore, radius, delta=delta)
         for r in explore_z:
             save(r)
