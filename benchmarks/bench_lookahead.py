@@ -125,7 +125,9 @@ def _run(a) -> int:
           f"the nominal step; lambdas {a.lambdas}; lag cost {a.lag_cost:g} per {a.lag_steps:g} steps")
     head = ["speed", "controller", "gyro x", "gyro y", "gyro z", "ratio x", "ratio y", "ratio z", "dist m",
             "dist ratio", "fell", "L ratio", "mean step", "compute s"]
-    print(tabulate(rows, headers=head, floatfmt=".3f"))
+    # the targets' ratios to 4 decimals: a yaw ratio of 0.710 or a distance ratio of 1.000 is either side
+    fmt = [".4f" if h in ("ratio x", "ratio y", "ratio z", "dist ratio", "L ratio") else ".3f" for h in head]
+    print(tabulate(rows, headers=head, floatfmt=fmt))
     if a.model_check:
         for H in a.horizons:
             print(model_check(a.run, sim, replay, s, H, a))
