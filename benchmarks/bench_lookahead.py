@@ -12,7 +12,9 @@ result: the objective and the interval (which this measures) and F's fidelity (w
 
 - the plain replay (the baseline) at each speed;
 - horizon 1: the papers' one-step objective, Gamma of the next reading only, with an exact prediction;
-- horizon H: the sum of Gamma over the next H control steps (the later steps at the nominal rate);
+- horizon H: the sum of Gamma over the next H control steps (the later steps at the nominal rate); with
+  ``--lambda-steps NX NY NZ`` each weight counts on the first so many of them only (e.g. 10 10 5: the yaw
+  rate over the first 5), as ``optimiser.lambda_steps``;
 - with ``--tube r``: the same with the latent point also moved off the curve (the latent3d optimiser's
   freedom), a coarse search over 7 offsets per phase candidate.
 
@@ -66,6 +68,9 @@ def main(argv=None) -> int:
     ap.add_argument("--lo", type=float, default=0.8, help="smallest candidate step / nominal step")
     ap.add_argument("--hi", type=float, default=1.2, help="largest candidate step / nominal step")
     ap.add_argument("--lambdas", type=float, nargs=3, default=[1.0, 1.0, 1.0])
+    ap.add_argument("--lambda-steps", type=int, nargs=3, default=None, metavar=("NX", "NY", "NZ"),
+                    help="per weight, the first so many steps of the horizon it counts on (optimiser."
+                         "lambda_steps; default: all), e.g. 10 10 5 with --horizons 10")
     ap.add_argument("--speedups", type=float, nargs="*", default=[3.0])
     ap.add_argument("--tube", type=float, default=0.0,
                     help="also move the latent point off the curve, up to this radius (0: phase only)")
@@ -76,6 +81,9 @@ def main(argv=None) -> int:
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
                     help="model check: change the folder's sensorimotor config, e.g. sensors=[gyro] order=3")
     a = ap.parse_args(argv)
+    if a.lambda_steps and any(n < 1 or n > h for n in a.lambda_steps for h in a.horizons):
+        ap.error(f"--lambda-steps {a.lambda_steps}: each must be in [1, H] for every horizon of --horizons "
+                 f"{a.horizons}")
     from omegaconf import OmegaConf
 
     from hoapexp.app import limited_threads
@@ -115,14 +123,17 @@ def _run(a) -> int:
         row("baseline", base, 0.0)
         for H in a.horizons:
             pol = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt,
-                                     tube_radius=a.tube, lag_cost=a.lag_cost, lag_steps=a.lag_steps)
+                                     tube_radius=a.tube, lag_cost=a.lag_cost, lag_steps=a.lag_steps,
+                                     lambda_steps=a.lambda_steps)
             t0 = time.perf_counter()
             m = walk_metrics(sim, run_policy(sim, replay, pol, a.duration, f"lookahead_h{H}", **kw))
             name = f"lookahead H={H}" + (f" tube {a.tube:g}" if a.tube > 0 else "")
             row(name, m, time.perf_counter() - t0, pol.chosen_)
             print(f"done: x{speed:g} H={H} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
     print(f"run {a.run}; {a.duration:g} s walked per row; candidates {a.candidates} in [{a.lo}, {a.hi}] x "
-          f"the nominal step; lambdas {a.lambdas}; lag cost {a.lag_cost:g} per {a.lag_steps:g} steps")
+          f"the nominal step; lambdas {a.lambdas}"
+          + (f" over the first {a.lambda_steps} steps" if a.lambda_steps else "")
+          + f"; lag cost {a.lag_cost:g} per {a.lag_steps:g} steps")
     head = ["speed", "controller", "gyro x", "gyro y", "gyro z", "ratio x", "ratio y", "ratio z", "dist m",
             "dist ratio", "fell", "L ratio", "mean step", "compute s"]
     # the targets' ratios to 4 decimals: a yaw ratio of 0.710 or a distance ratio of 1.000 is either side
@@ -193,8 +204,10 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     F.fit(training_pairs(data, "theta", sensors))
     dt = float(s["control_dt"])
     step = replay.phase_rate * dt
-    look = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt)
-    opt = PhaseOptimiser(eps_theta=1.0, lambdas=tuple(a.lambdas), horizon=H, solver="grid")
+    look = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt,
+                              lambda_steps=a.lambda_steps)
+    opt = PhaseOptimiser(eps_theta=1.0, lambdas=tuple(a.lambdas), horizon=H, solver="grid",
+                         lambda_steps=a.lambda_steps)
     opt.setup(F, rollout_step=step)
     out = []
     skip = min(50, int(a.duration / dt) // 2)  # the first half second is the start from the blend

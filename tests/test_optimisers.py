@@ -351,6 +351,44 @@ def test_blas_products_equal_the_reference_kernel(monkeypatch):
     assert nlp_options.jit_options(False) == {}
 
 
+def test_phase_horizon_weights_count_on_their_own_steps():
+    """lambda_steps (6, 3, 1) with horizon 6: roll over all six predicted readings, pitch over the first
+    three, yaw over the first only; the compiled-free grid and the scalar rollout agree; bad values are
+    named."""
+    runs = phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
+    model = TimeDelayRBF(order=2, seed=0).fit(runs)
+    H, step, lam, n = 6, 0.05, np.array([1.0, 2.0, 0.5]), (6, 3, 1)
+    opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H, lambda_steps=list(n)).setup(
+        model, rollout_step=step)
+    scalar = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H, lambda_steps=n,
+                            dense_rollout=False, solver="grid").setup(model, rollout_step=step)
+    plain = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H).setup(model, rollout_step=step)
+    g, th = runs[0]
+    for t in (20, 150, 260):
+        gh, thh = np.concatenate([g[t], g[t - 1]]), np.array([th[t - 1]])
+        cand = thh[0] + 0.2 * np.array([0.1, 0.5, 1.0])
+        want, full = [], []
+        for c in cand:
+            G, prev, cur, total, total_all = gh.copy(), th[t - 1], c, 0.0, 0.0
+            for h in range(H):
+                w = model.predict(G, np.array([cur, prev]))
+                weights = np.array([lam[i] if h < n[i] else 0.0 for i in range(3)])
+                total += float(weights @ (w * w))
+                total_all += float(lam @ (w * w))
+                G, prev, cur = np.concatenate([w, G[:3]]), cur, cur + step
+            want.append(total)
+            full.append(total_all)
+        np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(scalar.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(plain.objective(gh, thh, cand), full, rtol=1e-10, atol=1e-14)
+        assert not np.allclose(want, full)
+        _, info = opt.step(gh, thh)
+        assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
+    for bad in ([6, 3], [6, 3, 7], [6, 3, 0], [6, 3, 1.5], [6, 3, True], "6"):
+        with pytest.raises(ConfigError, match="lambda_steps"):
+            PhaseOptimiser(lambdas=tuple(lam), horizon=H, lambda_steps=bad)
+
+
 @pytest.mark.parametrize("order,shift,rich", [(2, 0.0, False), (3, 0.04, False), (2, 0.02, True)])
 def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
     """horizon H: the objective is sum_h Gamma of F rolled out H steps (theta_t, then the rollout step;

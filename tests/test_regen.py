@@ -388,6 +388,9 @@ BAD_REGEN = [
     ("regen.explore_eps_theta=7", "regen.explore_eps_theta"),
     ("regen.latent_explore_runs=-1", "regen.latent_explore_runs"),
     ("regen.latent_explore_runs=1.5", "regen.latent_explore_runs"),
+    # walk_opt's horizon is 1; one value per weight
+    ("optimiser.lambda_steps=[1,1,2]", "optimiser.lambda_steps"),
+    ("optimiser.lambda_steps=[1,1]", "optimiser.lambda_steps"),
 ]
 
 
@@ -694,6 +697,17 @@ def test_simulator_lookahead_predicts_what_the_run_records(replay):
     assert held.chosen_ == [1.0] * 10
     with pytest.raises(ConfigError):
         SimulatorLookahead(sim, rp, step, horizon=0)
+    # lambda_steps (2, 2, 1): the yaw weight counts on the first simulated reading only
+    sim.reset()
+    one = SimulatorLookahead(sim, rp, step, horizon=2, lambdas=(0.0, 0.0, 1.0), lambda_steps=(2, 2, 1))
+    both = SimulatorLookahead(sim, rp, step, horizon=2, lambdas=(0.0, 0.0, 1.0))
+    one.reset(rp.theta0)
+    both.reset(rp.theta0)
+    tg = rp.targets_from_theta(rp.theta0 + step * np.arange(1, 3))
+    (c1, w1), (c2, _) = one._score(tg), both._score(tg)
+    assert c1 == pytest.approx(w1[2] ** 2, rel=1e-12) and c2 > c1
+    with pytest.raises(ConfigError, match="lambda_steps"):
+        SimulatorLookahead(sim, rp, step, horizon=2, lambda_steps=(2, 2, 3))
 
 
 def test_simulator_lookahead_in_the_tube(replay):

@@ -23,3 +23,6 @@ dense_rollout: true
 # horizon > 1: the rollout's later steps advance by the nominal step, or "held": by theta_t's own step (each
 # candidate scored as its rate kept over the horizon; see regen.speedup_phase)
 rollout_rate: nominal
+# horizon > 1: per weight of lambdas, the first so many rollout steps it counts on (null: all horizon steps),
+# e.g. [10, 10, 5]: roll and pitch over 10 steps, the yaw rate over the first 5
+lambda_steps: null

@@ -32,6 +32,7 @@ import numpy as np
 
 from hoapexp.errors import ConfigError
 from hoapexp.regen.execute import Policy, substep_targets
+from hoapexp.regen.optim_phase import check_lambda_steps
 
 
 class SimulatorLookahead(Policy):
@@ -40,7 +41,9 @@ class SimulatorLookahead(Policy):
     Parameters: ``sim`` the :class:`~hoapexp.sim.simulator.Simulator` the run executes on; ``replay`` the
     :class:`~hoapexp.regen.replay.ActionReplay`; ``step`` the nominal phase step per control step (rad);
     ``lo``, ``hi`` the candidate steps as fractions of it; ``n_candidates``; ``horizon`` control steps;
-    ``lambdas``; ``control_dt`` and ``max_joint_speed`` as in :func:`~hoapexp.regen.execute.run_policy`.
+    ``lambdas``; ``lambda_steps`` per weight the first so many steps it counts on (None: all ``horizon``,
+    as ``optimiser.lambda_steps``); ``control_dt`` and ``max_joint_speed`` as in
+    :func:`~hoapexp.regen.execute.run_policy`.
     """
 
     def __init__(
@@ -59,6 +62,7 @@ class SimulatorLookahead(Policy):
         offset_decay: float = 0.5,
         lag_cost: float = 0.0,
         lag_steps: float = 10.0,
+        lambda_steps=None,
     ):
         if not step > 0:
             raise ConfigError("lookahead.step", step, "a positive phase step")
@@ -86,6 +90,10 @@ class SimulatorLookahead(Policy):
         self._offsets = np.array(base)
         self.sim, self.replay = sim, replay
         self.step, self.horizon, self.lambdas = float(step), horizon, lam
+        n = check_lambda_steps(lambda_steps, 3, horizon) or (horizon,) * 3
+        # each step's weights: a weight set to 0 after its lambda_steps
+        self._lam_rows = np.array([[v if h < k else 0.0 for v, k in zip(lam, n, strict=True)]
+                                   for h in range(horizon)])
         self.candidates = np.linspace(lo, hi, n_candidates) * self.step
         self.n_sub = int(round(control_dt / sim.sim_dt))
         self.vmax = max_joint_speed * sim.sim_dt
@@ -107,7 +115,7 @@ class SimulatorLookahead(Policy):
         mujoco.mj_copyData(d, m, sim.data)
         act, gs = sim._act, sim._gyro
         applied, prev, cost, first = d.ctrl[act].copy(), self.prev, 0.0, None
-        for cmd in targets:
+        for lam, cmd in zip(self._lam_rows, targets, strict=True):
             sub = substep_targets(prev, cmd, applied, self.n_sub, self.vmax)
             for target in sub:
                 d.ctrl[act] = target
@@ -116,7 +124,7 @@ class SimulatorLookahead(Policy):
             prev, applied = cmd, sub[-1]
             w = d.sensordata[gs]
             first = w.copy() if first is None else first
-            cost += float(self.lambdas @ (w * w))
+            cost += float(lam @ (w * w))
         return cost, first
 
     def _candidate_offsets(self) -> np.ndarray:

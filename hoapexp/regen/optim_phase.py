@@ -43,6 +43,24 @@ from hoapexp.regen.nlp_options import (
 log = logging.getLogger(__name__)
 
 
+def check_lambda_steps(lambda_steps, n_weights: int, horizon: int) -> tuple[int, ...] | None:
+    """``optimiser.lambda_steps`` as a tuple (None stays None); a ConfigError unless it is one integer in
+    [1, horizon] per weight of ``optimiser.lambdas``."""
+    if lambda_steps is None:
+        return None
+    want = (f"null, or one integer in [1, optimiser.horizon = {horizon}] per weight of optimiser.lambdas "
+            f"({n_weights}): the rollout steps each weight counts on")
+    if isinstance(lambda_steps, str) or not hasattr(lambda_steps, "__len__") \
+            or len(lambda_steps) != n_weights:
+        raise ConfigError("optimiser.lambda_steps", lambda_steps, want)
+    out = []
+    for v in lambda_steps:
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or not 1 <= v <= horizon:
+            raise ConfigError("optimiser.lambda_steps", list(lambda_steps), want)
+        out.append(int(v))
+    return tuple(out)
+
+
 def discrete_minima(values: np.ndarray, n: int) -> np.ndarray:
     """Indices of the ``n`` lowest discrete local minima of a 1-D array (ends count), best first."""
     v = np.where(np.isfinite(values), values, np.inf)
@@ -71,7 +89,9 @@ class PhaseOptimiser:
     ``rollout_rate`` (horizon > 1): how the rollout's later steps advance, "nominal" (by ``rollout_step``,
     the gait's own step, whatever theta_t was) or "held" (by theta_t's own step theta_t - theta_{t-1}: each
     candidate is scored as that rate kept for the whole horizon, so a long horizon sees where a rate leads,
-    e.g. a gait too fast to walk).
+    e.g. a gait too fast to walk); ``lambda_steps`` (horizon > 1): for each weight of ``lambdas``, the
+    first so many rollout steps it counts on (None: all ``horizon``), e.g. ``[10, 10, 5]``: roll and pitch
+    over 10 steps, the yaw rate over the first 5 only.
     """
 
     def __init__(
@@ -91,6 +111,7 @@ class PhaseOptimiser:
         horizon: int = 1,
         dense_rollout: bool = True,
         rollout_rate: str = "nominal",
+        lambda_steps: tuple[int, ...] | None = None,
     ):
         check_common(eps_theta, lambdas, solver, n_grid, compile)
         if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= 200):
@@ -122,6 +143,7 @@ class PhaseOptimiser:
         if rollout_rate not in ("nominal", "held"):
             raise ConfigError("optimiser.rollout_rate", rollout_rate, "'nominal' or 'held'")
         self.rollout_rate = rollout_rate
+        self.lambda_steps = check_lambda_steps(lambda_steps, len(self.lambdas), horizon)
 
     # ------------------------------------------------------------------ construction
     def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0) -> PhaseOptimiser:
@@ -226,7 +248,8 @@ class PhaseOptimiser:
         theta = p[0] + eps * s
         gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
         past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
-        lam = casadi.DM(self.lambdas).T
+        lam_of = self._step_weights()  # rollout step h (0-based) -> its (1, nw) row of weights
+        lam = lam_of[0]
         nw = len(self.lambdas)  # the gyro's 3 values, or more of the predicted state
         zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
         # tangents along s: theta_t moves by eps, the histories given in p not at all
@@ -250,7 +273,8 @@ class PhaseOptimiser:
             held = self.rollout_rate == "held"
             step = eps * s + shift if held else self.rollout_step_
             d_step = d_th if held else 0.0
-            for _ in range(self.horizon - 1):
+            for h in range(1, self.horizon):
+                lam = lam_of[h]
                 past_list = ([th + shift] + past_list)[: o - 1]
                 d_past = ([d_th] + d_past)[: o - 1]
                 g = casadi.vertcat(w, g[: ns * (o - 1), :])
@@ -262,6 +286,13 @@ class PhaseOptimiser:
                 if J is not None:
                     d_total = d_total + casadi.mtimes(lam, 2 * w[:nw, :] * dw[:nw, :])
         return total, d_total
+
+    def _step_weights(self) -> list[casadi.DM]:
+        """Each rollout step's (1, nw) row of weights: ``lambdas``, a weight set to 0 after its
+        ``lambda_steps``."""
+        steps = self.lambda_steps or (self.horizon,) * len(self.lambdas)
+        return [casadi.DM([v if h < n else 0.0 for v, n in zip(self.lambdas, steps, strict=True)]).T
+                for h in range(self.horizon)]
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
