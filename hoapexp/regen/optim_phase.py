@@ -48,7 +48,7 @@ def check_lambda_steps(lambda_steps, n_weights: int, horizon: int) -> tuple[int,
     [1, horizon] per weight of ``optimiser.lambdas``."""
     if lambda_steps is None:
         return None
-    want = (f"null, or one integer in [1, optimiser.horizon = {horizon}] per weight of optimiser.lambdas "
+    want = (f"null, or one integer in [1, the horizon, here {horizon}] per weight of the lambdas "
             f"({n_weights}): the rollout steps each weight counts on")
     if isinstance(lambda_steps, str) or not hasattr(lambda_steps, "__len__") \
             or len(lambda_steps) != n_weights:
