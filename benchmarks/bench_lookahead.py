@@ -21,8 +21,9 @@ result: the objective and the interval (which this measures) and F's fidelity (w
 Each row is measured in this run, on the same replay, and printed as ratios to the baseline at the same
 speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 steps, one core.
 
-``--model-check`` then asks how much of that F knows: F is fitted as walk_opt fits it (``--model KEY=VALUE
-...`` changes its config, e.g. ``--model sensors=[gyro]`` for a gyro-only F on a walk_opt_state folder), on
+``--model-check`` then asks how much of that F knows (``--check-only``: that alone, without the rows): F
+is fitted as walk_opt fits it (``--model KEY=VALUE ...`` changes its config, e.g. ``--model
+sensors=[gyro]`` for a gyro-only F on a walk_opt_state folder), on
 the run folder's 1x recordings (``runs/baseline.npz``, ``explore*.npz``, ``phase_iter*.npz``), and at every
 10th step of a plain replay the same candidates are scored twice, by the exact lookahead and by the phase
 optimiser's own objective with F rolled out over the same horizon. Printed: the mean rank correlation of the
@@ -78,6 +79,8 @@ def main(argv=None) -> int:
                     help="the phase optimiser's regen.lag_cost on the lookahead rows (default 0)")
     ap.add_argument("--lag-steps", type=float, default=10.0, help="its regen.lag_steps (default 10)")
     ap.add_argument("--model-check", action="store_true", help="compare F's ranking of the candidates")
+    ap.add_argument("--check-only", action="store_true",
+                    help="the model check alone (at each of --horizons), without the lookahead rows")
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
                     help="model check: change the folder's sensorimotor config, e.g. sensors=[gyro] order=3")
     a = ap.parse_args(argv)
@@ -105,9 +108,13 @@ def _run(a) -> int:
     from hoapexp.regen.walk_metrics import walk_metrics
 
     sim, replay, s, _ = load_replay(a.run)
+    if a.check_only:
+        for H in a.horizons:
+            print(model_check(a.run, sim, replay, s, H, a))
+        return 0
     dt = float(s["control_dt"])
     rows = []
-    for speed in [1.0, *a.speedups]:
+    for speed in dict.fromkeys([1.0, *a.speedups]):  # 1x first, once
         step = replay.phase_rate * dt * speed
         kw = dict(control_dt=dt, blend_s=float(s["blend_s"]))
         base = walk_metrics(sim, run_policy(sim, replay, ConstantRate(step), a.duration, "baseline", **kw))

@@ -300,6 +300,12 @@ def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):
     assert "lookahead H=2" in text and "baseline" in text
     assert "model check, H=2" in text and "F rollout on a held-out recording" in text
     assert "F (rbf_arx, 10 centres, order 3, sensors ['gyro', 'tilt'])" in text
+    # the model check alone, with a per-weight horizon: no lookahead rows
+    assert bench.main([*argv, "--check-only", "--lambda-steps", "2", "2", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "model check, H=2" in text and "lookahead H=2" not in text and "dist ratio" not in text
+    with pytest.raises(SystemExit):  # a weight's steps beyond a horizon: argparse's error, exit 2
+        bench.main([*argv, "--lambda-steps", "3", "2", "1"])
     for bad in ("bogus=1", "_target_=x"):
         with pytest.raises(SystemExit, match=f"--model '{bad}'"):
             bench.main([*argv, "--model-check", "--model", bad])
