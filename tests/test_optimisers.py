@@ -353,8 +353,8 @@ def test_blas_products_equal_the_reference_kernel(monkeypatch):
 
 def test_phase_horizon_weights_count_on_their_own_steps():
     """lambda_steps (6, 3, 1) with horizon 6: roll over all six predicted readings, pitch over the first
-    three, yaw over the first only; the compiled-free grid and the scalar rollout agree; bad values are
-    named."""
+    three, yaw over the first only, in the dense rollout (the grid's and the NLP's) and the scalar SX one
+    alike; the NLP's answer is the interval's best; bad values are named."""
     runs = phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
     model = TimeDelayRBF(order=2, seed=0).fit(runs)
     H, step, lam, n = 6, 0.05, np.array([1.0, 2.0, 0.5]), (6, 3, 1)
