@@ -32,7 +32,7 @@ import numpy as np
 
 from hoapexp.errors import ConfigError
 from hoapexp.regen.execute import Policy, substep_targets
-from hoapexp.regen.optim_phase import check_lambda_steps
+from hoapexp.regen.optim_phase import check_lambda_steps, step_weights
 
 
 class SimulatorLookahead(Policy):
@@ -90,10 +90,8 @@ class SimulatorLookahead(Policy):
         self._offsets = np.array(base)
         self.sim, self.replay = sim, replay
         self.step, self.horizon, self.lambdas = float(step), horizon, lam
-        n = check_lambda_steps(lambda_steps, 3, horizon) or (horizon,) * 3
         # each step's weights: a weight set to 0 after its lambda_steps
-        self._lam_rows = np.array([[v if h < k else 0.0 for v, k in zip(lam, n, strict=True)]
-                                   for h in range(horizon)])
+        self._lam_rows = step_weights(lam, check_lambda_steps(lambda_steps, 3, horizon), horizon)
         self.candidates = np.linspace(lo, hi, n_candidates) * self.step
         self.n_sub = int(round(control_dt / sim.sim_dt))
         self.vmax = max_joint_speed * sim.sim_dt

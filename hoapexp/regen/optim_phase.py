@@ -61,6 +61,14 @@ def check_lambda_steps(lambda_steps, n_weights: int, horizon: int) -> tuple[int,
     return tuple(out)
 
 
+def step_weights(lambdas, lambda_steps: tuple[int, ...] | None, horizon: int) -> np.ndarray:
+    """(horizon, len(lambdas)): rollout step h's weights, ``lambdas`` with weight i set to 0 from step
+    ``lambda_steps[i]`` on (None: every weight on every step)."""
+    lam = np.asarray(lambdas, float)
+    steps = np.full(len(lam), horizon) if lambda_steps is None else np.asarray(lambda_steps)
+    return np.where(np.arange(horizon)[:, None] < steps[None, :], lam[None, :], 0.0)
+
+
 def discrete_minima(values: np.ndarray, n: int) -> np.ndarray:
     """Indices of the ``n`` lowest discrete local minima of a 1-D array (ends count), best first."""
     v = np.where(np.isfinite(values), values, np.inf)
@@ -288,11 +296,8 @@ class PhaseOptimiser:
         return total, d_total
 
     def _step_weights(self) -> list[casadi.DM]:
-        """Each rollout step's (1, nw) row of weights: ``lambdas``, a weight set to 0 after its
-        ``lambda_steps``."""
-        steps = self.lambda_steps or (self.horizon,) * len(self.lambdas)
-        return [casadi.DM([v if h < n else 0.0 for v, n in zip(self.lambdas, steps, strict=True)]).T
-                for h in range(self.horizon)]
+        """Each rollout step's (1, nw) row of weights (:func:`step_weights`)."""
+        return [casadi.DM(row).T for row in step_weights(self.lambdas, self.lambda_steps, self.horizon)]
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
