@@ -82,18 +82,19 @@ def regenerate(
     eps_of = {k: float(o.eps_theta) for k, o in opt_of.items()}
     eps_explore = s.get("explore_eps_theta") or (max(eps_of.values()) if eps_of else 0.1)
     metrics["explore_eps_theta"] = float(eps_explore)
-    explore = exploration(sim, replay, settings, eps_explore, delta=delta)
-    for r in explore:
-        save(r)
-        metrics["exploration"].append({"name": r.name, **walk_metrics(sim, r)})
+
+    def keep(runs: list[Run]) -> list[Run]:
+        for r in runs:
+            save(r)
+            metrics["exploration"].append({"name": r.name, **walk_metrics(sim, r)})
+        return runs
+
+    explore = keep(exploration(sim, replay, settings, eps_explore, delta=delta))
     # the latent optimiser's F alone also sees postures off the curve, inside its tube
     explore_z: list[Run] = []
     if "latent3d" in s["optimisers"] and settings.latent_explore_runs > 0:
         radius = float(opt_of["latent3d"].tube_radius)
-        explore_z = latent_exploration(sim, replay, settings, eps_explore, radius, delta=delta)
-        for r in explore_z:
-            save(r)
-            metrics["exploration"].append({"name": r.name, **walk_metrics(sim, r)})
+        explore_z = keep(latent_exploration(sim, replay, settings, eps_explore, radius, delta=delta))
     final_data: dict[str, list[Run]] = {}
     best: dict[str, Run] = {}
     for kind in s["optimisers"]:
