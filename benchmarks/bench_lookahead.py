@@ -201,7 +201,9 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
             sys.exit(f"error: --model {kv!r}: expected KEY=VALUE with KEY one of {keys}")
         cfg.sensorimotor[key] = OmegaConf.create(f"v: {value}").v  # YAML: 3, 1e-6, [gyro, tilt]
     files = sorted(run_dir.glob("runs/*.npz"))
-    names = [f for f in files if "_x" not in f.stem and not f.stem.startswith("latent3d")]
+    # what the phase optimiser's F is fitted on at 1x: not the latent optimiser's own explorations
+    # (explore_l*, explore_latent*) nor its runs
+    names = [f for f in files if "_x" not in f.stem and not f.stem.startswith(("latent3d", "explore_l"))]
     if not names:
         return f"model check: no 1x recordings under {run_dir / 'runs'}"
     data = [Run.load(f) for f in names]

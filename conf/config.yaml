@@ -62,6 +62,9 @@ regen:
   latent_explore_runs: 0
   # each random step held for this many control steps (1: a new one every step)
   explore_hold_steps: 1
+  # the same for the latent optimiser's F (null: explore_hold_steps); another value gives that F exploration
+  # runs of its own (explore_l0, ...; and at each faster gait), the phase optimiser's F keeping explore0, ...
+  latent_explore_hold_steps: null
   # lower end of the phase interval, as a fraction of the action's own phase step (0: the papers' interval)
   phase_floor: 0.8
   optimisers: [phase, latent3d]

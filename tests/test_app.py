@@ -53,8 +53,8 @@ def test_a_mapping_given_a_key_it_lacks_says_how_to_add_one():
     msg = str(e.value)
     assert "regen.speedup_phase" in msg and "a mapping" in msg and "no such key" not in msg
     assert "+regen.speedup_phase.NAME=VALUE" in msg and "++regen.speedup_phase={...}" in msg
-    with pytest.raises(ConfigError, match="with the keys horizon, rollout_rate"):
-        precheck_command_line(["+experiment=walk_opt_state", "regen.speedup_phase={lambdas:[1,1,1]}"])
+    with pytest.raises(ConfigError, match="with the keys horizon, lambda_steps, lambdas, rollout_rate"):
+        precheck_command_line(["+experiment=walk_opt_state", "regen.speedup_phase={tol:0.001}"])
     # the two ways it names work
     for ov in ("+regen.speedup_phase.horizon=30", "++regen.speedup_phase={horizon:30}"):
         assert compose(["+experiment=walk_opt", ov]).regen.speedup_phase.horizon == 30

@@ -394,6 +394,9 @@ BAD_REGEN = [
     ("regen.explore_eps_theta=7", "regen.explore_eps_theta"),
     ("regen.latent_explore_runs=-1", "regen.latent_explore_runs"),
     ("regen.latent_explore_runs=1.5", "regen.latent_explore_runs"),
+    ("regen.latent_explore_hold_steps=0", "regen.latent_explore_hold_steps"),
+    ("regen.latent_explore_hold_steps=2.5", "regen.latent_explore_hold_steps"),
+    ("regen.latent_explore_hold_steps=true", "regen.latent_explore_hold_steps"),
     # walk_opt's horizon is 1; one value per weight
     ("optimiser.lambda_steps=[1,1,2]", "optimiser.lambda_steps"),
     ("optimiser.lambda_steps=[1,1]", "optimiser.lambda_steps"),
@@ -505,6 +508,42 @@ def test_latent_exploration_runs_go_to_the_latent_F_alone(seg_run, tmp_path):
     q = replay.pipeline.decode(z)
     assert (q >= lo).all() and (q <= hi).all()
     assert not np.array_equal(rz.extras["theta"], Run.load(out / "runs" / "explore0.npz").extras["theta"])
+
+
+def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_run, tmp_path):
+    """regen.latent_explore_hold_steps other than regen.explore_hold_steps: the latent optimiser's F is
+    fitted on exploration runs of its own (explore_l0, ..., the same seeds, each random step held that many
+    control steps), the phase optimiser's on explore0, ...; at a faster gait each optimiser explores with
+    its own hold and its own interval, saved under its own name."""
+    from hoapexp.app import run
+    from hoapexp.regen.execute import Run
+
+    cfg = _cfg(seg_run[0], "regen.explore_hold_steps=1", "regen.latent_explore_hold_steps=5",
+               "regen.check_every=0")
+    out = tmp_path / "w"
+    metrics = run(cfg, out)
+    assert [e["name"] for e in metrics["exploration"]] == ["explore0", "explore_l0"]
+    n = {k: metrics["optimisers"][k]["iterations"][0]["n_train_runs"] for k in ("phase", "latent3d")}
+    assert n == {"phase": 2, "latent3d": 2}  # the baseline and one exploration each
+
+    def steps(name):
+        r = Run.load(out / "runs" / f"{name}.npz")
+        return np.diff(r.extras["theta"][r.extras["walking"]])
+
+    def changes(st):  # how often the random step changes
+        return int(np.sum(np.abs(np.diff(st)) > 1e-12))
+
+    for one, held in (("explore0", "explore_l0"), ("explore_x3_phase_0", "explore_x3_latent3d_0")):
+        a, b = steps(one), steps(held)
+        assert changes(a) > 0.8 * len(a)  # a new step (nearly) every control step
+        assert 0 < changes(b) <= len(b) / 5 + 2  # held 5 steps
+    # the faster gait's two explorations differ in their interval too: walk_opt's eps 0.021 and 0.017
+    k3 = metrics["speedups"]["x3"]
+    assert k3["phase"]["eps_theta"] != pytest.approx(k3["latent3d"]["eps_theta"])
+    # one setting for both: one set, as before
+    metrics = run(_cfg(seg_run[0], "regen.latent_explore_hold_steps=1", "regen.speedups=[]",
+                       "regen.check_every=0"), tmp_path / "v")
+    assert [e["name"] for e in metrics["exploration"]] == ["explore0"]
 
 
 def test_phase_model_type():

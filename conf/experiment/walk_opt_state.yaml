@@ -6,8 +6,9 @@
 #   phase, each an affine function of the sensory history and the phase steps, so that it follows a change
 #   of rate; it predicts a sensory state (the gyro, the torso's roll and pitch, the accelerometer), not the
 #   gyro alone, so that it can be rolled out;
-# - the phase optimiser sums Gamma over F rolled out 5 control steps, with the yaw rate weighted most
-#   (compiled with gcc);
+# - the phase optimiser sums Gamma over F rolled out 10 control steps (the yaw rate over the first 5), with
+#   the yaw rate weighted most (compiled with gcc), on an F that explored with a new random phase step every
+#   control step;
 # - a lag cost (regen.lag_cost) pulls the phase towards the plain replay's schedule, so the optimiser slows
 #   where the predicted gyro is high only if it catches up where it is low, and the walk keeps its distance;
 # - the faster gaits may slow down (regen.speedup_floor, no lag cost there), and there the optimiser scores
@@ -25,13 +26,20 @@ sensorimotor:
   width_scale: 1.0
   ridge: 0.01
 optimiser:
-  horizon: 5
-  # roll weighted twice pitch: on the default walk (regen.retime.seed=0) over learning seeds 0-7 the roll
-  # rate fell below the replay's on 6 seeds, against 1 with [2, 2, 8], and the yaw rate stayed at most 0.71
-  # of the replay's on 7 (8); the pitch rate rose more (1.09-1.13 of the replay's, 1.01-1.09 with
-  # [2, 2, 8]); 32 of the 48 targets held, against 25. At 3x it walked on 1 of seeds 0-2, against 2 (notes
-  # of issue 5's tenth session)
-  lambdas: [4.0, 2.0, 12.0]
+  # 10 steps (100 ms) see what a phase step does to the pitch rate, which a 5-step horizon raised by 9-13%
+  # on every learning seed (the pitch rate rises between 3 and 8 Hz); the yaw weight on the first 5 steps
+  # only. With regen.explore_hold_steps 1 and lag cost 6, on the default walk (regen.retime.seed=0), 47 of
+  # the 48 1x targets held over learning seeds 0-7, every one on seeds 0-6 (5 steps with [4, 2, 12], lag
+  # cost 3 and exploration held 10 steps: 32 of 48, the pitch rate 1.09-1.13 of the replay's): the rates
+  # 0.849 / 0.984 / 0.691 of the replay's on average, its angular momentum 0.987, 0.10% farther (seed 7
+  # 0.01% short). At 3x it walked on seeds 1 and 2 of 0-2 (the 5-step preset on seed 0). With exploration
+  # held 10 steps a 10-step horizon ([4, 10, 20], lag cost 5) missed the yaw target on seeds 0 and 1
+  # (0.74-0.75), and F's pick among 9 candidates was further from the simulator's (regret 0.10 against
+  # 0.04, bench_lookahead.py --model-check); with exploration held 1 step those weights raised the roll
+  # rate and the angular momentum (notes of issue 5's 15th session)
+  horizon: 10
+  lambdas: [6.0, 10.0, 24.0]
+  lambda_steps: [10, 10, 5]
   # gcc-compiled grid and NLP: the same answers, about 2.3x faster a step with this F (needs gcc)
   compile: true
   # a 9-point grid and tol 1e-6 (in s, about the last step: 2e-8 rad of theta): the NLP still matched the
@@ -39,14 +47,20 @@ optimiser:
   n_grid: 8
   tol: 1.0e-06
 regen:
-  lag_cost: 3.0
+  lag_cost: 6.0
   lag_steps: 10.0
   speedup_lag_cost: 0.0
-  # F must see what a sustained change of rate does, which a horizon objective asks of it
-  explore_hold_steps: 10
+  # the phase optimiser's F explores with a new random phase step every control step: its 10-step objective
+  # scores one step's change, followed by the nominal rate; the latent optimiser's F and the faster gaits'
+  # keep steps held 10 control steps (they must see what a sustained change of rate does; with hold 1 the
+  # latent optimiser's roll rate rose 28% and it fell at 2x, the phase optimiser fell at 3x)
+  explore_hold_steps: 1
+  latent_explore_hold_steps: 10
   exploration_runs: 4
   speedup_floor: 0.3
-  speedup_phase: {horizon: 30, rollout_rate: held}
+  # the faster gaits keep their own objective: each candidate rate held over 30 steps, the 5-step preset's
+  # weights on every step
+  speedup_phase: {horizon: 30, rollout_rate: held, lambdas: [4.0, 2.0, 12.0], lambda_steps: null}
   # latent3d: its objective is the phase optimiser's, Gamma summed over F rolled out 5 steps with the same
   # lag cost, with its own lambdas [2, 2, 6]: on the default walk they hold all six targets on seed 0, the
   # default (its angular momentum 0.999 of the replay's: 1.004 with [2, 2, 5], 1.001 with [2, 2, 7]); over

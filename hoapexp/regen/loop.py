@@ -43,7 +43,9 @@ class LoopSettings:
     RatePhaseOptimiser, a cost on changing its phase step from one step to the next (0: none);
     latent_explore_runs: exploration runs for the latent optimiser's F alone, each also moving the latent
     point inside the optimiser's tube around the curve (:class:`~hoapexp.regen.execute.RandomLatent`;
-    0: none, F(z) sees only postures on the curve before its first iteration)."""
+    0: none, F(z) sees only postures on the curve before its first iteration); latent_explore_hold_steps:
+    explore_hold_steps for the latent optimiser's F (None: the same; another value gives it exploration
+    runs of its own, see :meth:`hold_of`; the faster gaits' exploration run too)."""
 
     duration_s: float = 20.0
     iterations: int = 3
@@ -63,10 +65,15 @@ class LoopSettings:
     latent_lag_cost: float = 0.0
     rate_change_cost: float = 0.0
     latent_explore_runs: int = 0
+    latent_explore_hold_steps: int | None = None
 
     def __post_init__(self):
         if not (isinstance(self.explore_hold_steps, int) and self.explore_hold_steps >= 1):
             raise ConfigError("regen.explore_hold_steps", self.explore_hold_steps, "an integer >= 1")
+        h = self.latent_explore_hold_steps
+        if h is not None and not (isinstance(h, int) and not isinstance(h, bool) and h >= 1):
+            raise ConfigError("regen.latent_explore_hold_steps", h,
+                              "an integer >= 1, or null (regen.explore_hold_steps)")
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
             raise ConfigError("regen.iterations", self.iterations, "an integer >= 1")
         if not (isinstance(self.exploration_runs, int) and self.exploration_runs >= 0):
@@ -90,6 +97,13 @@ class LoopSettings:
         if not (is_number(self.lag_integral_steps) and self.lag_integral_steps >= 0):
             raise ConfigError("regen.lag_integral_steps", self.lag_integral_steps,
                               "a number of control steps >= 0 (0: no integral action)")
+
+    def hold_of(self, kind: str) -> int:
+        """The exploration's hold for optimiser ``kind``'s F: explore_hold_steps, or for latent3d
+        latent_explore_hold_steps where set."""
+        if kind == "latent3d" and self.latent_explore_hold_steps is not None:
+            return self.latent_explore_hold_steps
+        return self.explore_hold_steps
 
     def lag_cost_of(self, kind: str) -> float:
         """The lag cost of optimiser ``kind``: lag_cost for phase, latent_lag_cost for latent3d."""

@@ -6,6 +6,7 @@ caller writes ``metrics.json``); the figures go into ``out`` when ``settings['fi
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Callable
@@ -89,7 +90,16 @@ def regenerate(
             metrics["exploration"].append({"name": r.name, **walk_metrics(sim, r)})
         return runs
 
-    explore = keep(exploration(sim, replay, settings, eps_explore, delta=delta))
+    # iteration 0's random replays, one set per hold the optimisers' F ask for (regen.explore_hold_steps:
+    # explore0, ...; regen.latent_explore_hold_steps, where it differs: explore_l0, ...), the same seeds
+    hold_of = {k: settings.hold_of(k) for k in s["optimisers"]}
+    explore_of_hold: dict[int, list[Run]] = {}
+    for h in dict.fromkeys([settings.explore_hold_steps, *hold_of.values()]):
+        if h == settings.explore_hold_steps and hold_of and h not in hold_of.values():
+            continue  # only the latent optimiser runs, with its own hold
+        own = dataclasses.replace(settings, explore_hold_steps=h)
+        prefix = "explore" if h == settings.explore_hold_steps else "explore_l"
+        explore_of_hold[h] = keep(exploration(sim, replay, own, eps_explore, prefix=prefix, delta=delta))
     # the latent optimiser's F alone also sees postures off the curve, inside its tube
     explore_z: list[Run] = []
     if "latent3d" in s["optimisers"] and settings.latent_explore_runs > 0:
@@ -98,7 +108,7 @@ def regenerate(
     final_data: dict[str, list[Run]] = {}
     best: dict[str, Run] = {}
     for kind in s["optimisers"]:
-        data = [base, *explore, *(explore_z if kind == "latent3d" else [])]
+        data = [base, *explore_of_hold[hold_of[kind]], *(explore_z if kind == "latent3d" else [])]
         res = learning_loop(
             sim, replay, kind, make_model, make_opt(kind), data, settings, delta=delta, on_run=save
         )
@@ -155,9 +165,11 @@ def regenerate(
             eps_k = min(width, 2 * math.pi - 1e-6)
             scale = eps_k / eps_of[kind]
             data = list(final_data[kind])
-            one = LoopSettings(**{**fast.__dict__, "exploration_runs": 1})
+            one = LoopSettings(**{**fast.__dict__, "exploration_runs": 1,
+                                  "explore_hold_steps": hold_of[kind]})
+            # one per optimiser: their intervals (and holds) may differ
             ex = exploration(
-                sim, replay, one, eps_k, prefix=f"explore_x{k:g}_", seed_offset=1000, delta=delta_k
+                sim, replay, one, eps_k, prefix=f"explore_x{k:g}_{kind}_", seed_offset=1000, delta=delta_k
             )
             save(ex[0])
             data += ex

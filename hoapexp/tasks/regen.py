@@ -279,6 +279,7 @@ def loop_settings(cfg: DictConfig, s: dict):
         latent_lag_cost=s["latent_lag_cost"],
         rate_change_cost=s.get("rate_change_cost", 0.0),
         latent_explore_runs=s.get("latent_explore_runs", 0),
+        latent_explore_hold_steps=s.get("latent_explore_hold_steps"),
     )
 
 
