@@ -61,8 +61,9 @@ regen:
   # the faster gaits keep their own objective: each candidate rate held over 30 steps, the 5-step preset's
   # weights on every step
   speedup_phase: {horizon: 30, rollout_rate: held, lambdas: [4.0, 2.0, 12.0], lambda_steps: null}
-  # latent3d: its objective is the phase optimiser's, Gamma summed over F rolled out 5 steps with the same
-  # lag cost, with its own lambdas [2, 2, 6]: on the default walk they hold all six targets on seed 0, the
+  # latent3d: its objective is the 5-step form of the phase optimiser's (until issue 5's 15th session the
+  # phase optimiser's own), Gamma summed over F rolled out 5 steps with a lag cost (regen.latent_lag_cost),
+  # with its own lambdas [2, 2, 6]: on the default walk they hold all six targets on seed 0, the
   # default (its angular momentum 0.999 of the replay's: 1.004 with [2, 2, 5], 1.001 with [2, 2, 7]); over
   # seeds 0-5 it walked at 1.5x, 2x and 3x on 5, 5 and 3 of them, against 4, 6 and 1 with [2, 2, 8]. Over
   # learning seeds 0-7 at 1x they are no better than [2, 2, 8]: 29 of the 48 targets held, against 30 (16
