@@ -23,7 +23,7 @@ speed. Runtime: about 4 s of computing per second walked for 5 candidates x 10 s
 
 ``--model-check`` then asks how much of that F knows (``--check-only``: that alone, without the rows): F
 is fitted as walk_opt fits it (``--model KEY=VALUE ...`` changes its config, e.g. ``--model
-sensors=[gyro]`` for a gyro-only F on a walk_opt_state folder), on
+sensors=[gyro]`` for a gyro-only F on a walk_opt folder), on
 the run folder's 1x recordings (``runs/baseline.npz``, ``explore*.npz``, ``phase_iter*.npz``), and at every
 10th step of a plain replay the same candidates are scored twice, by the exact lookahead and by the phase
 optimiser's own objective with F rolled out over the same horizon. Printed: the mean rank correlation of the

@@ -15,7 +15,7 @@ The horizon table times the receding-horizon phase objective (``optimiser.horizo
 system with a hidden tilt (F with sensors [gyro, tilt]), built from F's scalar SX expression (the
 reference) and from its dense MX form (``dense_rollout``, the default), on the same steps, with a 200-point
 dense grid; once for each F form of ``--forms``: the plain network (order 3, 150 centres) and the RBF-ARX
-form of ``+experiment=walk_opt_state`` (order 4, 32 units; the preset also senses the accelerometer and
+form of ``+experiment=walk_opt`` (order 4, 32 units; the preset also senses the accelerometer and
 uses ``--horizon 5``).
 """
 
@@ -153,8 +153,9 @@ HORIZON_SETTINGS = [
 
 
 HORIZON_MODELS = {
-    "rbf": dict(order=3, n_centres=150),  # the plain network, as walk_opt_state had it before rbf_arx
-    "rbf_arx": dict(order=4, n_centres=32, width_scale=1.0, ridge=0.01, form="rbf_arx"),  # walk_opt_state
+    # the plain network, as walk_opt_state (now walk_opt) had it before rbf_arx
+    "rbf": dict(order=3, n_centres=150),
+    "rbf_arx": dict(order=4, n_centres=32, width_scale=1.0, ridge=0.01, form="rbf_arx"),  # walk_opt
 }
 
 

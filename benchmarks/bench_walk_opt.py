@@ -1,7 +1,7 @@
 """Targets of the walk optimisation (issue 5), printed from a walk_opt run folder (or a fresh run).
 
     python benchmarks/bench_walk_opt.py --run DIR         # DIR from python -m hoapexp +experiment=walk_opt
-    python benchmarks/bench_walk_opt.py                   # runs walk_opt first (a few minutes)
+    python benchmarks/bench_walk_opt.py                   # runs walk_opt first (about 9 minutes)
     python benchmarks/bench_walk_opt.py --bands DIR       # each axis's gyro RMS by frequency band
 
 Targets: optimised / baseline gyro RMS <= 0.71 on the vertical axis and < 1 on the other two, distance >=

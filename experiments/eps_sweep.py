@@ -1,6 +1,7 @@
-"""Study of an eps_theta sweep of walk_opt: eps_theta against gyro RMS, speed and falls, 1-D against 3-D.
+"""Study of an eps_theta sweep of walk_opt_paper (or walk_opt): eps_theta against gyro RMS, speed and falls,
+1-D against 3-D.
 
-    python -m hoapexp +experiment=walk_opt --multirun optimiser.eps_theta=0.008,0.017,0.03,0.05
+    python -m hoapexp +experiment=walk_opt_paper --multirun optimiser.eps_theta=0.008,0.017,0.03,0.05
     python experiments/eps_sweep.py outputs/multirun/<date>      # -> eps_sweep.csv, eps_sweep.png there
 
 Each run's figures are its optimisers' last iteration beside its baseline (the baseline does not depend

@@ -45,19 +45,33 @@ def test_misspelled_key_names_it_and_what_is_allowed():
     assert "segmenter.alhpa" in str(e.value) and "alpha" in str(e.value)
 
 
+def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():
+    """walk_opt builds on walk_opt_paper (the papers' one-step objective on a gyro-only F) and changes the
+    phase optimiser to its 10-step objective; walk_opt_state, its name until issue 5's 15th session, gives
+    the same config."""
+    names = ("walk_opt_paper", "walk_opt", "walk_opt_state")
+    paper, opt, state = (compose([f"+experiment={e}"]) for e in names)
+    assert (paper.optimiser.horizon, list(paper.sensorimotor.sensors)) == (1, ["gyro"])
+    assert (opt.optimiser.horizon, list(opt.optimiser.lambda_steps)) == (10, [10, 10, 5])
+    assert opt.regen.explore_hold_steps == 1 and opt.regen.latent_explore_hold_steps == 10
+    assert opt.data == paper.data and opt.segmenter == paper.segmenter
+    for key in ("optimiser", "sensorimotor", "regen", "data", "reducer", "segmenter"):
+        assert state[key] == opt[key], key
+
+
 def test_a_mapping_given_a_key_it_lacks_says_how_to_add_one():
     """regen.speedup_phase is a mapping of optimiser settings: a dict with a key it lacks is refused by
     Hydra's struct mode; the error says how to add the key (not "no such key" of the mapping itself)."""
     with pytest.raises(ConfigError) as e:
-        precheck_command_line(["+experiment=walk_opt", "regen.speedup_phase={horizon:30}"])
+        precheck_command_line(["+experiment=walk_opt_paper", "regen.speedup_phase={horizon:30}"])
     msg = str(e.value)
     assert "regen.speedup_phase" in msg and "a mapping" in msg and "no such key" not in msg
     assert "+regen.speedup_phase.NAME=VALUE" in msg and "++regen.speedup_phase={...}" in msg
     with pytest.raises(ConfigError, match="with the keys horizon, lambda_steps, lambdas, rollout_rate"):
-        precheck_command_line(["+experiment=walk_opt_state", "regen.speedup_phase={tol:0.001}"])
+        precheck_command_line(["+experiment=walk_opt", "regen.speedup_phase={tol:0.001}"])
     # the two ways it names work
     for ov in ("+regen.speedup_phase.horizon=30", "++regen.speedup_phase={horizon:30}"):
-        assert compose(["+experiment=walk_opt", ov]).regen.speedup_phase.horizon == 30
+        assert compose(["+experiment=walk_opt_paper", ov]).regen.speedup_phase.horizon == 30
 
 
 def test_negative_rate_stops_before_work():
@@ -85,9 +99,9 @@ def test_bad_value_in_a_sweep_is_caught_before_launch():
 def test_bad_regen_settings_stop_before_the_run_folder(override, key, tmp_path):
     """regen's own checks run in the precheck too, so a bad value leaves no run folder behind."""
     with pytest.raises(ConfigError, match=key):
-        precheck_command_line(["+experiment=walk_opt", override])
+        precheck_command_line(["+experiment=walk_opt_paper", override])
     out = tmp_path / "run"
-    r = _cli("+experiment=walk_opt", override, f"hydra.run.dir={out}")
+    r = _cli("+experiment=walk_opt_paper", override, f"hydra.run.dir={out}")
     assert r.returncode == 2 and key in r.stderr and not out.exists(), r.stderr
 
 

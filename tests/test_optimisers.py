@@ -705,7 +705,7 @@ def test_latent_lag_cost_adds_the_pull_to_the_schedule(horizon):
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
 def test_compiled_latent_horizon_optimiser_gives_the_same_answer(tmp_path, monkeypatch):
-    """optimiser.compile for latent3d with a horizon (walk_opt_state): the grid and the NLP compiled with gcc,
+    """optimiser.compile for latent3d with a horizon (walk_opt): the grid and the NLP compiled with gcc,
     an RBF-ARX F (dense products through CasADi's BLAS, linked into the compiled code), a lag cost. Same grid
     values, same answers, no C files left in the working directory."""
     monkeypatch.chdir(tmp_path)

@@ -187,7 +187,7 @@ def _cfg(folder, *extra):
 
     return compose(
         [
-            "+experiment=walk_opt",
+            "+experiment=walk_opt_paper",
             f"regen.segmentation_run={folder}",
             "data.behaviours=[walk]",
             f"data.steps_per_behaviour={STEPS}",
@@ -368,7 +368,7 @@ BAD_REGEN = [
     ("regen.rate_cost=-1", "regen.rate_cost"),
     ("regen.rate_change_cost=-1", "regen.rate_change_cost"),
     ("regen.rate_change_cost=abc", "regen.rate_change_cost"),
-    # walk_opt's F is of order 2: the cost needs theta_{t-2}
+    # walk_opt_paper's F is of order 2: the cost needs theta_{t-2}
     ("regen.rate_change_cost=1", "regen.rate_change_cost"),
     ("regen.lag_cost=-1", "regen.lag_cost"),
     ("regen.lag_steps=0", "regen.lag_steps"),
@@ -397,7 +397,7 @@ BAD_REGEN = [
     ("regen.latent_explore_hold_steps=0", "regen.latent_explore_hold_steps"),
     ("regen.latent_explore_hold_steps=2.5", "regen.latent_explore_hold_steps"),
     ("regen.latent_explore_hold_steps=true", "regen.latent_explore_hold_steps"),
-    # walk_opt's horizon is 1; one value per weight
+    # walk_opt_paper's horizon is 1; one value per weight
     ("optimiser.lambda_steps=[1,1,2]", "optimiser.lambda_steps"),
     ("optimiser.lambda_steps=[1,1]", "optimiser.lambda_steps"),
 ]
@@ -537,7 +537,7 @@ def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_ru
         a, b = steps(one), steps(held)
         assert changes(a) > 0.8 * len(a)  # a new step (nearly) every control step
         assert 0 < changes(b) <= len(b) / 5 + 2  # held 5 steps
-    # the faster gait's two explorations differ in their interval too: walk_opt's eps 0.021 and 0.017
+    # the faster gait's two explorations differ in their interval too: walk_opt_paper's eps 0.021 and 0.017
     k3 = metrics["speedups"]["x3"]
     assert k3["phase"]["eps_theta"] != pytest.approx(k3["latent3d"]["eps_theta"])
     # one setting for both: one set, as before

@@ -62,7 +62,7 @@ class Latent3DOptimiser:
     and ``feas_tol``: how far past a constraint the NLP's answer may be before it is rejected;
     ``rollout_rate`` (horizon > 1) as the phase optimiser's: the rollout's later steps advance by the
     action's own step ("nominal") or by theta_t's own step ("held", so a long horizon sees where a rate
-    leads; the faster gaits of ``walk_opt_state``, regen.speedup_latent). Defaults:
+    leads; the faster gaits of ``walk_opt``, regen.speedup_latent). Defaults:
     sqpmethod with an exact Hessian (eigenvalue-clipped) and qpOASES; with qrqp sqpmethod stalled at
     infeasible points on ~8 % of the steps, L-BFGS needs about twice the iterations and IPOPT about three
     times the time (benchmarks/bench_optim.py).
