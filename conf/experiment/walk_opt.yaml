@@ -15,7 +15,7 @@
 # - a lag cost (regen.lag_cost) pulls the phase towards the plain replay's schedule, so the optimiser slows
 #   where the predicted gyro is high only if it catches up where it is low, and the walk keeps its distance;
 # - the faster gaits may slow down (regen.speedup_floor, no lag cost there), and there the optimiser scores
-#   each candidate as its rate held over 30 steps (regen.speedup_phase; the latent optimiser over 20,
+#   each candidate as its rate held over 40 steps (regen.speedup_phase; the latent optimiser over 20,
 #   regen.speedup_latent), so that it sees where a rate leads.
 defaults:
   - walk_opt_paper
@@ -61,9 +61,13 @@ regen:
   latent_explore_hold_steps: 10
   exploration_runs: 4
   speedup_floor: 0.3
-  # the faster gaits keep their own objective: each candidate rate held over 30 steps, the 5-step preset's
-  # weights on every step
-  speedup_phase: {horizon: 30, rollout_rate: held, lambdas: [4.0, 2.0, 12.0], lambda_steps: null}
+  # the faster gaits have their own objective: each candidate rate held over 40 steps, with the 5-step
+  # preset's weights on every step. With this F (exploring anew each control step) it walked at 3x on
+  # each of learning seeds 0-2 and at 1.5x on each, and fell at 2x (where the replay walks) on seeds 0 and
+  # 2; 30 steps walked at 3x on seeds 1 and 2, at 1.5x on 0-2, at 2x on 0 and 1; 20 steps fell at 2x on
+  # seeds 0 and 1 and at 1.5x on seed 1 (notes of issue 5's 15th session; the 5-step preset with 30 steps
+  # had walked at 3x on seed 0 of 0-2)
+  speedup_phase: {horizon: 40, rollout_rate: held, lambdas: [4.0, 2.0, 12.0], lambda_steps: null}
   # latent3d: its objective is the 5-step form of the phase optimiser's (until issue 5's 15th session the
   # phase optimiser's own), Gamma summed over F rolled out 5 steps with a lag cost (regen.latent_lag_cost),
   # with its own lambdas [2, 2, 6]: on the default walk they hold all six targets on seed 0, the
@@ -89,7 +93,7 @@ regen:
     compile: true
   latent_lag_cost: 3.0
   # at the faster gaits the latent optimiser, too, scores each candidate as its rate held over the horizon,
-  # 20 steps (not the phase optimiser's 30): with 20 it walked at 1.5x, 2x and 3x on seed 1 and fell at 3x
+  # 20 steps (the phase optimiser had 30 then): with 20 it walked at 1.5x, 2x and 3x on seed 1 and fell at 3x
   # on seed 2; with 30 it fell at 3x on seeds 0, 1 and 2 (and at 1.5x on seed 1); with its 1x settings it
   # fell at all three speeds (seed 0). Notes of issue 5's eighth session
   speedup_latent: {horizon: 20, rollout_rate: held}
