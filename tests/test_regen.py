@@ -546,6 +546,39 @@ def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_ru
     assert [e["name"] for e in metrics["exploration"]] == ["explore0"]
 
 
+def test_eps_sweep_study_of_two_walk_opt_runs(seg_run, tmp_path):
+    """experiments/eps_sweep.py on a sweep folder of two finished walk_opt_paper jobs (eps_theta 0.015 and
+    0.021, each folder with Hydra's .hydra/config.yaml): one table, a row per job and controller, and one
+    figure."""
+    import csv
+    import subprocess
+    import sys
+
+    from omegaconf import OmegaConf
+
+    from hoapexp.app import run
+    from hoapexp.paths import PROJECT_ROOT
+
+    finals = {}
+    for i, eps in enumerate((0.015, 0.021)):
+        cfg = _cfg(seg_run[0], f"optimiser.eps_theta={eps}", "regen.speedups=[]", "regen.check_every=0")
+        job = tmp_path / f"{i}_optimiser.eps_theta={eps}"
+        (job / ".hydra").mkdir(parents=True)
+        (job / ".hydra" / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+        finals[eps] = run(cfg, job)["optimisers"]["phase"]["final"]["gyro_rms"]
+    r = subprocess.run([sys.executable, "experiments/eps_sweep.py", str(tmp_path)], capture_output=True,
+                       text=True, cwd=str(PROJECT_ROOT), timeout=120)
+    assert r.returncode == 0, r.stderr
+    with open(tmp_path / "eps_sweep.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(float(x["eps_theta"]), x["controller"]) for x in rows] == [
+        (e, k) for e in (0.015, 0.021) for k in ("baseline", "phase", "latent3d")]
+    for x in rows:
+        if x["controller"] == "phase":
+            assert float(x["gyro_z"]) == pytest.approx(finals[float(x["eps_theta"])][2])
+    assert (tmp_path / "eps_sweep.png").stat().st_size > 10_000
+
+
 def test_phase_model_type():
     # the replay's curve is an MLPPhaseModel: the latent optimiser takes its decoder layers as they are
     assert hasattr(MLPPhaseModel, "z") and hasattr(MLPPhaseModel, "theta")
