@@ -78,7 +78,8 @@ regen:
   # curve as well, regen.latent_explore_runs=2, 14; notes of issue 5's 13th session). [4, 2, 12] and
   # [4, 4, 12] had held 12 and 14 of 24 on seeds 1-4, against 13 with [2, 2, 8] (its tenth session). A tube of
   # 0.01 around the curve (as walk_opt_paper's): with this objective it lowered the yaw rate more than a
-  # tube of 0.003 on each of seeds 0-7, each with its own replay (mean ratio 0.668 against 0.707; at most 0.71 on 8 seeds against 4); the roll, pitch, distance and angular-momentum targets held
+  # tube of 0.003 on each of seeds 0-7, each with its own replay (mean ratio 0.668 against 0.707; at most
+  # 0.71 on 8 seeds against 4); the roll, pitch, distance and angular-momentum targets held
   # on as many seeds as before (notes of issue 5's ninth session; 0.003 had been chosen for the one-step
   # objective, which swayed and fell with 0.01). L-BFGS with tol 1e-4: the exact Hessian through the
   # rollout took about 13 ms a step; compiled with gcc, as the phase optimiser: the same answers, 4.9 -> 3.7
