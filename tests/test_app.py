@@ -54,6 +54,7 @@ def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():
     assert (paper.optimiser.horizon, list(paper.sensorimotor.sensors)) == (1, ["gyro"])
     assert (opt.optimiser.horizon, list(opt.optimiser.lambda_steps)) == (10, [10, 10, 5])
     assert opt.regen.explore_hold_steps == 1 and opt.regen.latent_explore_hold_steps == 10
+    assert opt.regen.frames and not paper.regen.frames  # paper 1 Fig 11 from the command
     assert opt.data == paper.data and opt.segmenter == paper.segmenter
     for key in ("optimiser", "sensorimotor", "regen", "data", "reducer", "segmenter"):
         assert state[key] == opt[key], key

@@ -50,6 +50,9 @@ optimiser:
   n_grid: 8
   tol: 1.0e-06
 regen:
+  # frames of the three walks side by side (paper 1 Fig 11; about 8 s offscreen, and a warning, not a
+  # failure, where there is no GL)
+  frames: true
   lag_cost: 6.0
   lag_steps: 10.0
   speedup_lag_cost: 0.0
