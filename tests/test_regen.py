@@ -544,6 +544,11 @@ def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_ru
     metrics = run(_cfg(seg_run[0], "regen.latent_explore_hold_steps=1", "regen.speedups=[]",
                        "regen.check_every=0"), tmp_path / "v")
     assert [e["name"] for e in metrics["exploration"]] == ["explore0"]
+    # the latent optimiser alone with its own hold: only its own set
+    metrics = run(_cfg(seg_run[0], "regen.optimisers=[latent3d]", "regen.explore_hold_steps=1",
+                       "regen.latent_explore_hold_steps=5", "regen.speedups=[]", "regen.check_every=0"),
+                  tmp_path / "u")
+    assert [e["name"] for e in metrics["exploration"]] == ["explore_l0"]
 
 
 def test_eps_sweep_study_of_two_walk_opt_runs(seg_run, tmp_path):
