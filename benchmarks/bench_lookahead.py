@@ -84,10 +84,16 @@ def main(argv=None) -> int:
     ap.add_argument("--model", nargs="*", default=[], metavar="KEY=VALUE",
                     help="model check: change the folder's sensorimotor config, e.g. sensors=[gyro] order=3")
     a = ap.parse_args(argv)
-    if a.lambda_steps and any(n < 1 or n > h for n in a.lambda_steps for h in a.horizons):
-        ap.error(f"--lambda-steps {a.lambda_steps}: each must be in [1, H] for every horizon of --horizons "
-                 f"{a.horizons}")
     from omegaconf import OmegaConf
+
+    from hoapexp.errors import ConfigError
+    from hoapexp.regen.optim_phase import check_lambda_steps
+
+    for h in a.horizons:  # before any work, with the optimiser's own check
+        try:
+            check_lambda_steps(a.lambda_steps, 3, h)
+        except ConfigError as exc:
+            ap.error(f"--lambda-steps with --horizons {h}: {exc}")
 
     from hoapexp.app import limited_threads
 

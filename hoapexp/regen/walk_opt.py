@@ -94,9 +94,8 @@ def regenerate(
     # explore0, ...; regen.latent_explore_hold_steps, where it differs: explore_l0, ...), the same seeds
     hold_of = {k: settings.hold_of(k) for k in s["optimisers"]}
     explore_of_hold: dict[int, list[Run]] = {}
-    for h in dict.fromkeys([settings.explore_hold_steps, *hold_of.values()]):
-        if h == settings.explore_hold_steps and hold_of and h not in hold_of.values():
-            continue  # only the latent optimiser runs, with its own hold
+    needed = set(hold_of.values()) or {settings.explore_hold_steps}  # no optimiser: the default set
+    for h in [h for h in dict.fromkeys([settings.explore_hold_steps, *hold_of.values()]) if h in needed]:
         own = dataclasses.replace(settings, explore_hold_steps=h)
         prefix = "explore" if h == settings.explore_hold_steps else "explore_l"
         explore_of_hold[h] = keep(exploration(sim, replay, own, eps_explore, prefix=prefix, delta=delta))
@@ -165,8 +164,7 @@ def regenerate(
             eps_k = min(width, 2 * math.pi - 1e-6)
             scale = eps_k / eps_of[kind]
             data = list(final_data[kind])
-            one = LoopSettings(**{**fast.__dict__, "exploration_runs": 1,
-                                  "explore_hold_steps": hold_of[kind]})
+            one = dataclasses.replace(fast, exploration_runs=1, explore_hold_steps=hold_of[kind])
             # one per optimiser: their intervals (and holds) may differ
             ex = exploration(
                 sim, replay, one, eps_k, prefix=f"explore_x{k:g}_{kind}_", seed_offset=1000, delta=delta_k
