@@ -103,8 +103,12 @@ def test_warm_start_continues(fitted):
 def test_bad_input():
     with pytest.raises(DataError, match="not fitted"):
         CNLPCA().theta(np.zeros((3, 3)))
+    with pytest.raises(DataError, match=r"shape \(N, d\)"):
+        CNLPCA().fit(np.zeros(30))
+    with pytest.raises(DataError, match=r"2-D points for a net of 3-D"):
+        CNLPCA().fit(_ellipse(40)[0]).fit(np.zeros((30, 2)), warm_start=True)
     with pytest.raises(DataError, match=r"shape \(N, 3\)"):
-        CNLPCA().fit(np.zeros((30, 2)))
+        CNLPCA().fit(_ellipse(40)[0]).theta(np.zeros((30, 2)))
     Z, _ = _ellipse(40)
     Z[5, 1] = np.nan
     with pytest.raises(DataError, match="NaN"):

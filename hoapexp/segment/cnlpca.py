@@ -23,37 +23,43 @@ from hoapexp.segment.lbfgs import lbfgs
 _EPS_R = 1e-12  # guards r = |(p0, q0)| against 0 (a point exactly at the encoder's centre)
 
 
-@functools.lru_cache(maxsize=16)
-def _layout(h: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
-    """(start, end, shape) of each weight in the flat vector of a 3-h-2-h-3 net."""
+@functools.lru_cache(maxsize=64)
+def _layout(h: int, d: int = 3, k: int = 2) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
+    """(start, end, shape) of each weight in the flat vector of a d-h-k-h-d net (k = 2: the circle)."""
     out, i = [], 0
-    for shp in [(h, 3), (h,), (2, h), (2,), (h, 2), (h,), (3, h), (3,)]:
+    for shp in [(h, d), (h,), (k, h), (k,), (h, k), (h,), (d, h), (d,)]:
         k = int(np.prod(shp))
         out.append((i, i + k, shp))
         i += k
     return tuple(out)
 
 
-def _check_z(z: np.ndarray, what: str = "latent points", d: int = 3) -> np.ndarray:
+def _check_z(z: np.ndarray, what: str = "latent points", d: int | None = 3) -> np.ndarray:
+    """(N, d) finite float array (any d >= 1 when d is None)."""
     z = np.asarray(z, dtype=np.float64)
-    if z.ndim != 2 or z.shape[1] != d:
-        raise DataError(what, f"expected shape (N, {d}), got {z.shape}")
+    if z.ndim != 2 or (z.shape[1] != d if d is not None else z.shape[1] < 1):
+        raise DataError(what, f"expected shape (N, {d or 'd'}), got {z.shape}")
     if not np.isfinite(z).all():
         raise DataError(what, "contains NaN or infinite values", "clean the data first")
     return z
 
 
-def _loss_grad(flat, xt, layout, wd: float, tanh, sqrt, cat):
-    """Loss = mean squared error over all N*3 entries + wd * |weights|^2, and its gradient by hand.
+def _loss_grad(flat, xt, layout, wd: float, tanh, sqrt, cat, closed: bool = True):
+    """Loss = mean squared error over all N*d entries + wd * |weights|^2, and its gradient by hand.
 
     Written once for torch tensors and numpy arrays alike (``tanh``, ``sqrt``, ``cat`` of the library).
-    Column layout: xt (3, N), activations (units, N), so the reductions run along contiguous rows.
+    Column layout: xt (d, N), activations (units, N), so the reductions run along contiguous rows.
+    ``closed``: the two bottleneck units are put on the unit circle (CNLPCA); otherwise the one bottleneck
+    unit is linear (an open curve, Kramer's NLPCA with a 1-D bottleneck).
     """
     W1, b1, W2, b2, W3, b3, W4, b4 = [flat[a:b].reshape(shp) for a, b, shp in layout]
     h1 = tanh(W1 @ xt + b1[:, None])
     pq0 = W2 @ h1 + b2[:, None]
-    r = sqrt(pq0[0] * pq0[0] + pq0[1] * pq0[1] + _EPS_R)
-    pq = pq0 / r
+    if closed:
+        r = sqrt(pq0[0] * pq0[0] + pq0[1] * pq0[1] + _EPS_R)
+        pq = pq0 / r
+    else:
+        pq = pq0
     h3 = tanh(W3 @ pq + b3[:, None])
     err = W4 @ h3 + b4[:, None] - xt
     m = err.shape[0] * err.shape[1]
@@ -62,7 +68,7 @@ def _loss_grad(flat, xt, layout, wd: float, tanh, sqrt, cat):
     da3 = (W4.T @ dy) * (1.0 - h3 * h3)
     dpq = W3.T @ da3
     # derivative of the projection onto the unit circle: (I - pq pq^T) / r
-    dpq0 = (dpq - pq * (dpq[0] * pq[0] + dpq[1] * pq[1])) / r
+    dpq0 = (dpq - pq * (dpq[0] * pq[0] + dpq[1] * pq[1])) / r if closed else dpq
     da1 = (W2.T @ dpq0) * (1.0 - h1 * h1)
     gW1, gW2, gW3, gW4 = da1 @ xt.T, dpq0 @ h1.T, da3 @ pq.T, dy @ h3.T
     if wd > 0:
@@ -106,14 +112,23 @@ class CNLPCA:
         self.seed = seed
         self.backend = backend
 
+    #: the segment-model kind this net is (hoapexp.segment.models)
+    kind = "cycle"
+    #: bottleneck units (2: the pair put on the unit circle) and whether they are put on the circle
+    _k = 2
+    _closed = True
+
     # ------------------------------------------------------------------ parameters
+    def _layout(self, d: int | None = None):
+        return _layout(self.hidden, getattr(self, "dim_", 3) if d is None else d, self._k)
+
     def _unpack(self, flat: torch.Tensor) -> list[torch.Tensor]:
-        """Views of the flat parameter vector: W1 (h,3) b1 W2 (2,h) b2 W3 (h,2) b3 W4 (3,h) b4."""
-        return [flat[a:b].view(shp) for a, b, shp in _layout(self.hidden)]
+        """Views of the flat parameter vector: W1 (h,d) b1 W2 (k,h) b2 W3 (h,k) b3 W4 (d,h) b4."""
+        return [flat[a:b].view(shp) for a, b, shp in self._layout()]
 
     @property
     def n_params(self) -> int:
-        return _layout(self.hidden)[-1][1]
+        return self._layout()[-1][1]
 
     def _validate(self) -> None:
         if not (isinstance(self.hidden, int | np.integer) and self.hidden >= 1):
@@ -127,26 +142,26 @@ class CNLPCA:
             raise ConfigError("cnlpca.backend", self.backend, "torch or numpy")
 
     def _loss_grad(self, flat_np: np.ndarray, xt) -> tuple[float, np.ndarray]:
-        """Loss and gradient at the flat parameters; ``xt`` (3, N) is a torch tensor or a numpy array."""
+        """Loss and gradient at the flat parameters; ``xt`` (d, N) is a torch tensor or a numpy array."""
         if isinstance(xt, torch.Tensor):
-            loss, g = _loss_grad(torch.from_numpy(flat_np), xt, _layout(self.hidden), self.weight_decay,
-                                 torch.tanh, torch.sqrt, torch.cat)
+            loss, g = _loss_grad(torch.from_numpy(flat_np), xt, self._layout(xt.shape[0]), self.weight_decay,
+                                 torch.tanh, torch.sqrt, torch.cat, self._closed)
             return loss, g.numpy()
-        return _loss_grad(flat_np, xt, _layout(self.hidden), self.weight_decay, np.tanh, np.sqrt,
-                          np.concatenate)
+        return _loss_grad(flat_np, xt, self._layout(xt.shape[0]), self.weight_decay, np.tanh, np.sqrt,
+                          np.concatenate, self._closed)
 
     # ------------------------------------------------------------------ initialisation
     def _pca_init(self, xn: np.ndarray, rng: np.random.Generator, jitter: float) -> np.ndarray:
         """Start on the ellipse of the first two principal axes: theta ~ angle in the PC plane."""
-        h = self.hidden
+        h, d = self.hidden, xn.shape[1]
         g = 0.5  # gain: tanh units start in their near-linear range
-        cov = np.cov(xn.T) if len(xn) > 1 else np.eye(3)
+        cov = np.cov(xn.T).reshape(d, d) if len(xn) > 1 else np.eye(d)
         ev, U = np.linalg.eigh(cov)
         order = np.argsort(ev)[::-1]
         ev, U = np.maximum(ev[order], 1e-12), U[:, order]
         sd = np.sqrt(ev)
-        W1 = rng.normal(0.0, 0.1, (h, 3))
-        W1[: min(h, 3)] = (g * U.T / sd[:, None])[: min(h, 3)]
+        W1 = rng.normal(0.0, 0.1, (h, d))
+        W1[: min(h, d)] = (g * U.T / sd[:, None])[: min(h, d)]
         b1 = np.zeros(h)
         W2 = np.zeros((2, h))
         # p (sine) on the second axis, q (cosine) on the first: theta = atan2(p, q) is the PC-plane angle
@@ -158,11 +173,11 @@ class CNLPCA:
         if h > 1:
             W3[1] = [g, 0.0]
         b3 = np.zeros(h)
-        W4 = rng.normal(0.0, 0.1, (3, h))
+        W4 = rng.normal(0.0, 0.1, (d, h))
         W4[:, 0] = U[:, 0] * np.sqrt(2.0) * sd[0] / g
-        if h > 1:
+        if h > 1 and d > 1:
             W4[:, 1] = U[:, 1] * np.sqrt(2.0) * sd[1] / g
-        b4 = np.zeros(3)
+        b4 = np.zeros(d)
         flat = np.concatenate([a.ravel() for a in (W1, b1, W2, b2, W3, b3, W4, b4)])
         if jitter > 0:
             flat = flat + rng.normal(0.0, jitter, flat.shape) * np.maximum(np.abs(flat), 0.3)
@@ -174,17 +189,20 @@ class CNLPCA:
         return np.ascontiguousarray(x), f, nit
 
     def fit(self, Z: np.ndarray, warm_start: bool = False, max_iter: int | None = None) -> CNLPCA:
-        """Learn the curve through Z (N, 3).
+        """Learn the curve through Z (N, d) (d = 3 for the papers' latent; any d >= 2 works).
 
         With ``warm_start=True`` (and a fitted net) training continues from the current weights and the
         current normalisation, for ``warm_iter`` iterations (or ``max_iter``): one increment of Table 1.
         """
         self._validate()
-        Z = _check_z(Z, "CNLPCA.fit input")
+        Z = _check_z(Z, "CNLPCA.fit input", None)
         if len(Z) < 4:
             raise DataError("CNLPCA.fit input", f"only {len(Z)} points; a curve needs at least 4")
         warm = warm_start and hasattr(self, "params_")
+        if warm and Z.shape[1] != self.dim_:
+            raise DataError("CNLPCA.fit input", f"{Z.shape[1]}-D points for a net of {self.dim_}-D points")
         if not warm:
+            self.dim_ = Z.shape[1]
             self.mean_ = Z.mean(0)
             # one isotropic scale keeps the curve's geometry: radius ~ 1 in the normalised space
             self.scale_ = float(np.sqrt(Z.var(0).sum())) or 1.0
@@ -216,7 +234,7 @@ class CNLPCA:
 
     def set_params_from(self, other: CNLPCA) -> CNLPCA:
         """Copy another fitted net's weights and normalisation (to warm-start a merged net from it)."""
-        self.mean_, self.scale_ = other.mean_.copy(), other.scale_
+        self.mean_, self.scale_, self.dim_ = other.mean_.copy(), other.scale_, other.dim_
         self.params_ = other.params_.copy()
         return self
 
@@ -230,41 +248,43 @@ class CNLPCA:
 
     def _encode(self, z: np.ndarray) -> torch.Tensor:
         self._check_fitted()
-        z = _check_z(z)
+        z = _check_z(z, d=self.dim_)
         xt = torch.from_numpy(np.ascontiguousarray(((z - self.mean_) / self.scale_).T))
         W1, b1, W2, b2, *_ = self._net()
         pq0 = torch.addmm(b2[:, None], W2, torch.tanh(torch.addmm(b1[:, None], W1, xt)))
+        if not self._closed:
+            return pq0
         return pq0 / torch.sqrt(pq0[0] * pq0[0] + pq0[1] * pq0[1] + _EPS_R)
 
     def _decode(self, pq: torch.Tensor) -> np.ndarray:
-        """pq (2, N) on the unit circle -> (N, 3) latent points."""
+        """pq (k, N) (on the unit circle for k = 2) -> (N, d) latent points."""
         *_, W3, b3, W4, b4 = self._net()
         y = torch.addmm(b4[:, None], W4, torch.tanh(torch.addmm(b3[:, None], W3, pq)))
         return y.numpy().T * self.scale_ + self.mean_
 
     def theta(self, z: np.ndarray) -> np.ndarray:
-        """(N, 3) latent points -> (N,) phase atan2(p, q) in (-pi, pi]."""
+        """(N, d) latent points -> (N,) phase atan2(p, q) in (-pi, pi]."""
         pq = self._encode(z).numpy()
         return np.arctan2(pq[0], pq[1])
 
     def z(self, theta: np.ndarray) -> np.ndarray:
-        """(N,) phase -> (N, 3) points on the learned curve."""
+        """(N,) phase -> (N, d) points on the learned curve."""
         self._check_fitted()
         th = np.asarray(theta, dtype=np.float64).reshape(-1)
         return self._decode(torch.from_numpy(np.stack([np.sin(th), np.cos(th)], 0)))
 
     def reconstruct(self, z: np.ndarray) -> np.ndarray:
-        """(N, 3) -> (N, 3): the curve point the net makes of each latent point."""
+        """(N, d) -> (N, d): the curve point the net makes of each latent point."""
         return self._decode(self._encode(z))
 
     def mse(self, z: np.ndarray) -> float:
         """Mean squared reconstruction error over all N*3 entries, in the latent's units."""
-        z = _check_z(z)
+        z = _check_z(z, d=self.dim_)
         return float(np.mean((self.reconstruct(z) - z) ** 2))
 
     def point_errors(self, z: np.ndarray) -> np.ndarray:
         """(N,) squared distance of each point to its reconstruction (summed over the 3 coordinates)."""
-        z = _check_z(z)
+        z = _check_z(z, d=self.dim_)
         return ((self.reconstruct(z) - z) ** 2).sum(1)
 
     # ------------------------------------------------------------------ exact parameter export

@@ -1,0 +1,405 @@
+"""Segmentation into behaviours, each a curve in latent space: a cycle, a stroke or a still posture.
+
+Every scale comes from the recording (reported as ``estimates_``):
+
+1. **Cycle period** ``P`` (:func:`hoapexp.segment.period.estimate_period`: the median over 10 s windows of the
+   first clear autocorrelation peak, lags 0.2-4 s): the time scale of the motion. The latent is averaged in
+   blocks to a working rate of about ``samples_per_cycle`` points a cycle, so every later step sees each
+   recording at the same resolution relative to its own motion, whatever the sensor's rate.
+2. **Noise level** ``noise_var`` (per coordinate, from the second differences at the recording's own rate,
+   divided by the block length): errors below it are indistinguishable, so it is added to every error
+   before errors are compared.
+3. **Candidate cuts.** Within one behaviour the statistics of one cycle (the mean and the spread of the
+   latent over a window of one period) stay put; at a change of behaviour they move. Kernel change-point
+   detection (``ruptures.KernelCPD``, Gaussian kernel of median-heuristic width) finds where, with segments
+   of at least half a cycle and a penalty of ``P / 2`` working samples: a cut must account for at least
+   half a cycle of data that one segment would explain badly.
+4. **A model per segment**: the kind with the lowest BIC among cycle (the circular CNLPCA net of paper 1),
+   stroke (an open NLPCA curve) and still (one posture) (:mod:`hoapexp.segment.models`).
+5. **One scale-free test of "the same behaviour"** (paper 1's Table 2 distance, made relative): for two
+   stretches A and B with models m_A and m_B,
+
+       D(A, B) = 1/2 [ log10 (e(B | m_A) / e(B | m_B)) + log10 (e(A | m_B) / e(A | m_A)) ],
+
+   e = mean squared error + noise_var: how many times worse each model explains the other's points than
+   their own. A and B are one behaviour when D < log10(``merge_ratio``). The test (a) joins neighbouring
+   segments, closest first (a false candidate cut disappears), and (b) groups segments anywhere in the
+   recording into one abstract action (the redundancy minimisation of paper 1's Table 2).
+6. **Cuts placed by the models**: each cut moves, within half a period, to where the point errors of the two
+   neighbouring models cross (the split that the two models explain best).
+7. **Transitions.** A segment shorter than a behaviour (``min_cycles`` periods) that does not repeat itself
+   and that the end of the behaviour before it, a pause (a posture standing or drifting slowly) and the start
+   of the behaviour after it explain within ``transition_ratio`` of the error the neighbours make on their
+   own points, is the passage from one behaviour to the next (stopping, standing, setting off): it is
+   shared between its neighbours at its middle. The recording's first or last segment that short and
+   unrepeated joins its only neighbour.
+
+Outputs (scikit-learn style): ``segments_`` (time order, tiling [0, T)), ``actions_`` (one model per action;
+a :class:`~hoapexp.segment.cnlpca.CNLPCA` net for cycles), ``kinds_`` (per action), ``segment_kinds_``,
+``segments_before_merge_`` (the candidate segmentation, each its own action), ``nets_before_merge_``,
+``transitions_`` (their spans, recording frames), ``D_`` (between the actions), ``merge_log_``,
+``estimates_``, ``timings_``; :meth:`segment_distances` gives D between the final segments.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import ruptures as rpt
+from scipy.ndimage import uniform_filter1d
+from tqdm.auto import tqdm
+
+from hoapexp.errors import ConfigError, DataError, is_number
+from hoapexp.segment.base import Segment, merge_adjacent
+from hoapexp.segment.cnlpca import CNLPCA
+from hoapexp.segment.incremental import _noise_variance
+from hoapexp.segment.models import KINDS, OpenCurve, fit_segment_model
+from hoapexp.segment.period import _first_peak, estimate_period
+
+
+class _Part:
+    """A stretch [a, b) of the working-rate latent, its best model and that model's error on it."""
+
+    __slots__ = ("a", "b", "model", "err")
+
+    def __init__(self, a: int, b: int, model, err: float):
+        self.a, self.b, self.model, self.err = a, b, model, err
+
+
+def same_behaviour_distance(m_a, X_a: np.ndarray, e_a: float, m_b, X_b: np.ndarray, e_b: float,
+                            noise_var: float) -> float:
+    """D(A, B) of the module doc: stretches X_a, X_b (n, d), their models and those models' own errors."""
+    d_ab = np.log10((m_a.mse(X_b) + noise_var) / (e_b + noise_var))
+    d_ba = np.log10((m_b.mse(X_a) + noise_var) / (e_a + noise_var))
+    return float(0.5 * (d_ab + d_ba))
+
+
+class CurveSegmenter:
+    """Segment a latent sequence Z (T, d) into behaviours and abstract actions (see the module doc).
+
+    Args:
+        rate_hz: sample rate of Z.
+        samples_per_cycle: working-rate points per estimated cycle.
+        merge_ratio: two stretches are one behaviour when each one's model explains the other's points
+            within this factor of its own error (the geometric mean of the two ways).
+        transition_ratio: a short unrepeated segment is a transition when its neighbours (and a pause)
+            explain it within this factor of the error they make on their own points.
+        min_cycles: the shortest behaviour, in cycle periods.
+        kinds: the model kinds a segment may take (cycle must be one).
+        default_period_s: the cycle period of a recording that shows no repeated motion at all.
+        hidden, max_iter, restarts, weight_decay, backend: of each CNLPCA and open-curve net.
+        max_train: most points a net trains on (spread evenly over its segment).
+        seed, progress: seeds of the nets; a progress bar.
+    """
+
+    def __init__(self, rate_hz: float = 100.0, samples_per_cycle: int = 30, merge_ratio: float = 8.0,
+                 transition_ratio: float = 8.0, min_cycles: float = 2.0,
+                 kinds: list[str] | tuple[str, ...] = KINDS, default_period_s: float = 1.0, hidden: int = 3,
+                 max_iter: int = 200, restarts: int = 3, weight_decay: float = 1e-6, backend: str = "numpy",
+                 max_train: int = 400, seed: int = 0, progress: bool = True):
+        self.rate_hz = rate_hz
+        self.samples_per_cycle = samples_per_cycle
+        self.merge_ratio = merge_ratio
+        self.transition_ratio = transition_ratio
+        self.min_cycles = min_cycles
+        self.kinds = kinds
+        self.default_period_s = default_period_s
+        self.hidden = hidden
+        self.max_iter = max_iter
+        self.restarts = restarts
+        self.weight_decay = weight_decay
+        self.backend = backend
+        self.max_train = max_train
+        self.seed = seed
+        self.progress = progress
+
+    # ------------------------------------------------------------------ checks
+    def check_params(self) -> None:
+        """Raise :class:`ConfigError` for a bad hyper-parameter (the runner calls this before any work)."""
+        p = "segmenter."
+        if not (is_number(self.rate_hz) and self.rate_hz > 0):
+            raise ConfigError(p + "rate_hz", self.rate_hz, "a positive sample rate")
+        if not (isinstance(self.samples_per_cycle, int) and self.samples_per_cycle >= 8):
+            raise ConfigError(p + "samples_per_cycle", self.samples_per_cycle, "an integer >= 8")
+        for key in ("merge_ratio", "transition_ratio"):
+            v = getattr(self, key)
+            if not (is_number(v) and v > 1):
+                raise ConfigError(p + key, v, "a number > 1 (a ratio of errors)")
+        if not (is_number(self.min_cycles) and self.min_cycles > 0):
+            raise ConfigError(p + "min_cycles", self.min_cycles, "a number > 0 (cycle periods)")
+        kinds = list(self.kinds)
+        if not kinds or any(k not in KINDS for k in kinds) or len(set(kinds)) != len(kinds) or \
+                "cycle" not in kinds:
+            raise ConfigError(p + "kinds", self.kinds, f"distinct kinds from {list(KINDS)}, cycle among them")
+        if not (is_number(self.default_period_s) and self.default_period_s > 0):
+            raise ConfigError(p + "default_period_s", self.default_period_s, "a positive number of seconds")
+        if self.backend not in ("torch", "numpy"):
+            raise ConfigError(p + "backend", self.backend, "torch or numpy")
+        for key, lo in (("max_train", 20), ("hidden", 1), ("max_iter", 1), ("restarts", 1), ("seed", 0)):
+            v = getattr(self, key)
+            if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= lo):
+                raise ConfigError(p + key, v, f"an integer >= {lo}")
+        if not (is_number(self.weight_decay) and self.weight_decay >= 0):
+            raise ConfigError(p + "weight_decay", self.weight_decay, "a number >= 0")
+
+    def min_samples(self) -> int:
+        """Samples below which no segmentation is attempted: two default periods at ``rate_hz``."""
+        return int(np.ceil(2 * self.default_period_s * self.rate_hz))
+
+    # ------------------------------------------------------------------ models
+    def _net_args(self, k: int) -> dict:
+        return dict(hidden=self.hidden, weight_decay=self.weight_decay, max_iter=self.max_iter,
+                    restarts=self.restarts, backend=self.backend, seed=self.seed + 7919 * k)
+
+    def _fit(self, X: np.ndarray, a: int = 0) -> _Part:
+        """A part [a, a + len(X)) with the closed curve (CNLPCA net) of X (n, d): the model every comparison
+        of stretches uses, whatever kind the stretch is finally given."""
+        self._k += 1
+        train = X if len(X) <= self.max_train else \
+            X[np.linspace(0, len(X) - 1, self.max_train).round().astype(int)]
+        model = CNLPCA(**self._net_args(self._k)).fit(train)
+        return _Part(a, a + len(X), model, model.mse(X))
+
+    def _kind_model(self, X: np.ndarray):
+        """The model of the best kind for X (n, d), chosen on its interior (an eighth of a cycle at each end
+        may still belong to a transition): (model, {kind: BIC})."""
+        self._k += 1
+        k, e = self._k, self._edge
+        inner = X[e : len(X) - e] if len(X) > 4 * e else X
+        return fit_segment_model(inner, self.noise_var_, lambda: CNLPCA(**self._net_args(k)),
+                                 lambda: OpenCurve(**self._net_args(k + 100003)), kinds=tuple(self.kinds),
+                                 max_points=self.max_train)
+
+    def _d(self, Zw: np.ndarray, p: _Part, q: _Part) -> float:
+        return same_behaviour_distance(p.model, Zw[p.a:p.b], p.err, q.model, Zw[q.a:q.b], q.err,
+                                       self.noise_var_)
+
+    # ------------------------------------------------------------------ stages
+    def _working(self, Z: np.ndarray) -> np.ndarray:
+        """Block means of ``step_`` samples: the working-rate latent (T // step_ rows, the tail dropped)."""
+        s = self.step_
+        n = len(Z) // s
+        return Z[: n * s].reshape(n, s, Z.shape[1]).mean(1)
+
+    def _candidates(self, Zw: np.ndarray, P: float) -> list[int]:
+        """Kernel change points of the one-cycle statistics (mean and spread over a window of P)."""
+        w = max(int(round(P)), 2)
+        m = uniform_filter1d(Zw, w, axis=0, mode="nearest")
+        v = np.sqrt(np.maximum(uniform_filter1d(Zw * Zw, w, axis=0, mode="nearest") - m * m, 0.0))
+        F = np.concatenate([m, v], axis=1)
+        F = (F - F.mean(0)) / max(float(np.sqrt(F.var(0).sum())), 1e-12)
+        min_size = max(int(round(P / 2)), 2)
+        self.penalty_ = float(P / 2)
+        if len(F) < 2 * min_size:
+            return []
+        bk = rpt.KernelCPD(kernel="rbf", min_size=min_size, jump=1).fit(F).predict(pen=self.penalty_)
+        return [int(b) for b in bk[:-1]]
+
+    def _merge_neighbours(self, Zw: np.ndarray, parts: list[_Part], thr: float) -> list[_Part]:
+        """Join the closest neighbouring pair while its D is below thr (refitting the joined part)."""
+        d = [self._d(Zw, parts[i], parts[i + 1]) for i in range(len(parts) - 1)]
+        while d:
+            i = int(np.argmin(d))
+            if d[i] >= thr:
+                break
+            parts[i : i + 2] = [self._fit(Zw[parts[i].a:parts[i + 1].b], parts[i].a)]
+            lo, hi = max(i - 1, 0), min(i + 1, len(parts) - 1)
+            d[lo : i + 2] = [self._d(Zw, parts[j], parts[j + 1]) for j in range(lo, hi)]
+        return parts
+
+    @staticmethod
+    def _split(Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> int:
+        """The cut in [a, b] that best gives the points before it to p's model and after it to q's."""
+        ea = p.model.point_errors(Zw[a:b])
+        eb = q.model.point_errors(Zw[a:b])
+        cost = np.r_[0.0, np.cumsum(ea)] + np.r_[np.cumsum(eb[::-1])[::-1], 0.0]
+        return a + int(np.argmin(cost))
+
+    def _place_cuts(self, Zw: np.ndarray, parts: list[_Part], span: int) -> None:
+        """Move each cut, within ``span`` working samples, to where the two models' errors cross."""
+        for p, q in zip(parts[:-1], parts[1:], strict=True):
+            lo, hi = max(p.a + 1, p.b - span), min(q.b - 1, p.b + span)
+            if hi - lo >= 2:
+                p.b = q.a = self._split(Zw, p, q, lo, hi)
+
+    def _repeats(self, X: np.ndarray) -> bool:
+        """Whether X (n, d) repeats itself at least ``min_cycles`` times (a clear autocorrelation peak)."""
+        lag = _first_peak(X, 2, len(X) // 2) if len(X) >= 8 else None
+        return lag is not None and len(X) >= self.min_cycles * lag
+
+    @staticmethod
+    def _pause_reading(Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> float:
+        """Mean squared error per coordinate of the best reading of Zw[a:b] as the end of p's behaviour
+        ([a, c1), p's model), a pause ([c1, c2), a posture standing or drifting slowly: the least-squares
+        straight line over time; empty when c1 = c2) and the start of q's ([c2, b), q's model)."""
+        X = Zw[a:b]
+        n, d = X.shape
+        ea = np.r_[0.0, np.cumsum(p.model.point_errors(X))]
+        eb = np.r_[np.cumsum(q.model.point_errors(X)[::-1])[::-1], 0.0]
+        t = np.arange(n, dtype=float)
+
+        def cs(v: np.ndarray) -> np.ndarray:
+            return np.concatenate([np.zeros((1,) + v.shape[1:]), np.cumsum(v, 0)])
+
+        sx, sxx, st, stt, stx = cs(X), cs((X * X).sum(1)), cs(t), cs(t * t), cs(t[:, None] * X)
+        i, j = np.triu_indices(n + 1)  # c1 = i <= c2 = j
+        m = np.maximum(j - i, 1)
+        mx, mt = (sx[j] - sx[i]) / m[:, None], (st[j] - st[i]) / m
+        vtt = (stt[j] - stt[i]) - m * mt * mt
+        ctx = (stx[j] - stx[i]) - m[:, None] * mt[:, None] * mx
+        line = (sxx[j] - sxx[i]) - m * (mx * mx).sum(1) - (ctx * ctx).sum(1) / np.maximum(vtt, 1e-12)
+        return float(np.min(ea[i] + np.maximum(line, 0.0) + eb[j]) / (n * d))
+
+    def _transitions(self, Zw: np.ndarray, parts: list[_Part], min_len: int, thr: float
+                     ) -> tuple[list[_Part], list[tuple[int, int]]]:
+        """Share transitions between their neighbours (module doc, step 7), shortest first."""
+        spans: list[tuple[int, int]] = []
+        kept: set[tuple[int, int]] = set()
+        s2 = self.noise_var_
+        while len(parts) > 1:
+            cand = []
+            for i, t in enumerate(parts):
+                if (t.a, t.b) in kept or t.b - t.a >= min_len or self._repeats(Zw[t.a:t.b]):
+                    continue
+                if 0 < i < len(parts) - 1:
+                    p, q = parts[i - 1], parts[i + 1]
+                    e = self._pause_reading(Zw, p, q, t.a, t.b)
+                    if np.log10((e + s2) / (0.5 * (p.err + q.err) + s2)) >= thr:
+                        kept.add((t.a, t.b))
+                        continue
+                cand.append((t.b - t.a, i))
+            if not cand:
+                break
+            _, i = min(cand)
+            t = parts.pop(i)
+            spans.append((t.a, t.b))
+            if i == 0:
+                parts[0].a = t.a
+            elif i == len(parts):
+                parts[-1].b = t.b
+            else:
+                parts[i - 1].b = parts[i].a = (t.a + t.b) // 2
+        return parts, spans
+
+    def _actions(self, Zw: np.ndarray, parts: list[_Part], thr: float) -> tuple[list[list[int]], list[_Part]]:
+        """Group the parts into actions: merge the closest pair of groups while D < thr (Table 2)."""
+        groups = [[i] for i in range(len(parts))]
+        gX = [Zw[p.a:p.b] for p in parts]
+        gp = [self._fit(X) for X in gX]
+        self.merge_log_: list[dict] = []
+        while len(groups) > 1:
+            best = None
+            for i in range(len(groups)):
+                for j in range(i + 1, len(groups)):
+                    d = same_behaviour_distance(gp[i].model, gX[i], gp[i].err, gp[j].model, gX[j], gp[j].err,
+                                                self.noise_var_)
+                    if best is None or d < best[0]:
+                        best = (d, i, j)
+            d, i, j = best
+            if d >= thr:
+                break
+            self.merge_log_.append({"a": groups[i], "b": groups[j], "D": d})
+            X = np.concatenate([gX[i], gX[j]])
+            keep = [k for k in range(len(groups)) if k not in (i, j)]
+            groups = [groups[k] for k in keep] + [sorted(groups[i] + groups[j])]
+            gX = [gX[k] for k in keep] + [X]
+            gp = [gp[k] for k in keep] + [self._fit(X)]
+        order = sorted(range(len(groups)), key=lambda g: min(groups[g]))
+        self._gX = [gX[g] for g in order]
+        return [groups[g] for g in order], [gp[g] for g in order]
+
+    # ------------------------------------------------------------------ fit
+    def _check_input(self, Z: np.ndarray) -> np.ndarray:
+        Z = np.asarray(Z, dtype=np.float64)
+        if Z.ndim != 2 or Z.shape[1] < 1:
+            raise DataError("segmenter input", f"expected latent points of shape (T, d), got {Z.shape}")
+        bad = ~np.isfinite(Z)
+        if bad.any():
+            raise DataError("segmenter input", f"{int(bad.sum())} NaN or infinite values (first at sample "
+                            f"{int(np.argwhere(bad)[0, 0])})", "clean the data first")
+        need = self.min_samples()
+        if len(Z) < need:
+            raise DataError("segmenter input", f"only {len(Z)} samples ({len(Z) / self.rate_hz:.2f} s); at "
+                            f"least {need} ({need / self.rate_hz:.2f} s, two cycles) are needed",
+                            "give a longer recording (a few cycles of each behaviour)")
+        return Z
+
+    def fit(self, Z: np.ndarray) -> CurveSegmenter:
+        """Segment Z (T, d) sampled at ``rate_hz``; see the module doc for the results."""
+        self.check_params()
+        Z = self._check_input(Z)
+        t0 = time.perf_counter()
+        T, r = len(Z), float(self.rate_hz)
+        self._k = 0
+        try:
+            period = estimate_period(Z, window=int(round(10 * r)), min_lag=max(int(round(0.2 * r)), 2),
+                                     max_lag=int(round(4 * r)))
+            periodic = True
+        except DataError:
+            period, periodic = self.default_period_s * r, False
+        self.period_ = float(period)
+        self.step_ = max(1, int(round(period / self.samples_per_cycle)))
+        Zw = self._working(Z)
+        P = self.period_ / self.step_
+        self._edge = max(1, int(round(P / 8)))
+        # white noise of the recording's own samples, averaged over blocks of step_ samples
+        self.noise_var_ = max(_noise_variance(Z) / self.step_, 1e-12 * float(Zw.var(0).sum()))
+        thr = float(np.log10(self.merge_ratio))
+        min_len = max(int(round(self.min_cycles * P)), 2)
+        with tqdm(total=4, desc="curve segmentation", disable=not self.progress) as bar:
+            bounds = [0] + self._candidates(Zw, P) + [len(Zw)]
+            parts = [self._fit(Zw[a:b], a) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+            self.segments_before_merge_ = self._to_full([p.a for p in parts], list(range(len(parts))), T)
+            self.nets_before_merge_ = [p.model for p in parts]
+            bar.update()
+            parts = self._merge_neighbours(Zw, parts, thr)
+            self._place_cuts(Zw, parts, max(int(round(P / 2)), 1))
+            bar.update()
+            parts, transitions = self._transitions(Zw, parts, min_len, float(np.log10(self.transition_ratio)))
+            bar.update()
+            groups, gparts = self._actions(Zw, parts, thr)
+            bar.update()
+        action_of = {i: a for a, g in enumerate(groups) for i in g}
+        kinded = [self._kind_model(X) for X in self._gX]
+        self.actions_ = [m for m, _ in kinded]
+        self.kinds_ = [m.kind for m in self.actions_]
+        self.kind_bic_ = [scores for _, scores in kinded]
+        self.segments_ = merge_adjacent(self._to_full([p.a for p in parts], [action_of[i] for i in
+                                                                             range(len(parts))], T))
+        self.segment_kinds_ = [self.kinds_[s.action] for s in self.segments_]
+        self.transitions_ = [(a * self.step_, b * self.step_) for a, b in transitions]
+        n = len(gparts)
+        self.D_ = np.zeros((n, n))
+        for i in range(n):
+            for j in range(i + 1, n):
+                self.D_[i, j] = self.D_[j, i] = same_behaviour_distance(
+                    gparts[i].model, self._gX[i], gparts[i].err, gparts[j].model, self._gX[j], gparts[j].err,
+                    self.noise_var_)
+        self._Zw = Zw
+        self.estimates_ = {
+            "period_s": self.period_ / r, "periodic": periodic, "working_rate_hz": r / self.step_,
+            "noise_std": float(np.sqrt(self.noise_var_)), "candidate_penalty": self.penalty_,
+            "min_behaviour_s": min_len * self.step_ / r, "same_behaviour_D": thr,
+            "transition_D": float(np.log10(self.transition_ratio))}
+        self.timings_ = {"total_s": time.perf_counter() - t0}
+        return self
+
+    def segment_distances(self) -> np.ndarray:
+        """(S, S) D between the final segments (each fitted its own best-kind model now)."""
+        s = self.step_
+        parts = [self._fit(self._Zw[g.start // s : max(g.end // s, g.start // s + 2)], g.start // s)
+                 for g in self.segments_]
+        n = len(parts)
+        out = np.zeros((n, n))
+        for i in range(n):
+            for j in range(i + 1, n):
+                out[i, j] = out[j, i] = self._d(self._Zw, parts[i], parts[j])
+        return out
+
+    def _to_full(self, starts: list[int], actions: list[int], T: int) -> list[Segment]:
+        """Segments in recording frames tiling [0, T), from the parts' working-rate starts."""
+        s = self.step_
+        bounds = [0] + [a * s for a in starts[1:]] + [T]
+        return [Segment(int(a), int(b), int(act)) for a, b, act in zip(bounds[:-1], bounds[1:], actions,
+                                                                         strict=True)]
