@@ -6,6 +6,7 @@
 defaults:
   - robot: hoap2
   - data: soccer
+  - preprocess: robot
   - reducer: nlpca
   - segmenter: cnlpca
   - sensorimotor: rbf

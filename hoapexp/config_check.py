@@ -16,7 +16,7 @@ from hoapexp.errors import ConfigError, HoapexpError
 from hoapexp.paths import CONF_DIR
 
 #: component groups, instantiated by the runner
-GROUPS = ("robot", "data", "reducer", "segmenter", "sensorimotor", "optimiser")
+GROUPS = ("robot", "data", "preprocess", "reducer", "segmenter", "sensorimotor", "optimiser")
 TASKS = ("info", "data", "segment", "regen")
 #: flags of Hydra's command line that take no check
 _HYDRA_FLAGS = {"--multirun", "-m", "--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i",

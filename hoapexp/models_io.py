@@ -1,8 +1,9 @@
 """What a segmentation run leaves for regeneration, as plain arrays (``models.npz``, no pickles).
 
 ``models.npz`` holds the preprocessing (channels, mean, std), the reducer's decoder and encoder as MLP layer
-lists, each abstract action's phase model (its CNLPCA encoder and decoder layers, and its curve sampled
-densely), the segments, and which behaviour each action was matched to when labels were known.
+lists, each abstract action's phase model (the CNLPCA encoder and decoder layers of each cycle action; a
+stroke or still action has none), the segments, and which behaviour each action was matched to when labels
+were known.
 :func:`load_models` turns it back into numpy objects: :class:`MLPPhaseModel` (a PhaseModel) and
 :class:`Pipeline` (joint angles <-> latent points).
 """
@@ -66,21 +67,30 @@ class MLPPhaseModel:
 
 @dataclass
 class Pipeline:
-    """Joint angles of ``channels`` <-> z-scored features <-> latent points."""
+    """Joint angles of ``channels`` (in the recording's unit) <-> scaled features <-> latent points."""
 
     channels: list[str]
     mean: np.ndarray
     std: np.ndarray
     encoder: Layers
     decoder: Layers
+    unit_scale: float = 1.0
+    features: str = "angles"
+
+    def _check(self) -> None:
+        if self.features != "angles":
+            raise DataError("models.npz", f"features '{self.features}' do not map back to joint angles",
+                            "segment with preprocess.features=angles to replay actions")
 
     def encode(self, q: np.ndarray) -> np.ndarray:
         """(N, D) joint angles of ``channels`` -> (N, d) latent points."""
-        return mlp_forward(self.encoder, (np.atleast_2d(q) - self.mean) / self.std)
+        self._check()
+        return mlp_forward(self.encoder, (np.atleast_2d(q) * self.unit_scale - self.mean) / self.std)
 
     def decode(self, z: np.ndarray) -> np.ndarray:
         """(N, d) latent points -> (N, D) joint angles of ``channels``."""
-        return mlp_forward(self.decoder, np.atleast_2d(z)) * self.std + self.mean
+        self._check()
+        return (mlp_forward(self.decoder, np.atleast_2d(z)) * self.std + self.mean) / self.unit_scale
 
 
 @dataclass
@@ -112,6 +122,8 @@ def save_models(path: str | os.PathLike, pre, reducer, actions, segments: list[S
         "mean": np.asarray(pre.mean_, float),
         "std": np.asarray(pre.std_, float),
         "rate_hz": np.asarray(float(rate_hz)),
+        "unit_scale": np.asarray(float(getattr(pre, "unit_scale_", 1.0))),
+        "features": np.asarray(str(getattr(pre, "features", "angles"))),
         "source": np.asarray(source),
         "segments": np.asarray([(s.start, s.end, s.action) for s in segments], np.int64).reshape(-1, 3),
         "joint_names": np.asarray(joint_names, dtype=str),
@@ -122,7 +134,8 @@ def save_models(path: str | os.PathLike, pre, reducer, actions, segments: list[S
     n_actions = len(actions)
     out["n_actions"] = np.asarray(n_actions)
     for a, model in enumerate(actions):
-        if model is not None and hasattr(model, "decoder_params"):
+        cycle = model is not None and getattr(model, "kind", "cycle") == "cycle"
+        if cycle and hasattr(model, "decoder_params"):
             _pack(f"action{a}/encoder", model.encoder_params(), out)
             _pack(f"action{a}/decoder", model.decoder_params(), out)
     labels = action_labels or {}
@@ -137,7 +150,9 @@ def load_models(path: str | os.PathLike) -> Models:
         raise DataError(str(path), "no models.npz here", "give the folder of a segmentation run")
     with np.load(path, allow_pickle=False) as z:
         pipe = Pipeline([str(c) for c in z["channels"]], z["mean"], z["std"],
-                        _unpack("reducer/encoder", z), _unpack("reducer/decoder", z))
+                        _unpack("reducer/encoder", z), _unpack("reducer/decoder", z),
+                        float(z["unit_scale"]) if "unit_scale" in z.files else 1.0,
+                        str(z["features"]) if "features" in z.files else "angles")
         actions: list[MLPPhaseModel | None] = []
         for a in range(int(z["n_actions"])):
             if f"action{a}/encoder/n" in z.files:

@@ -15,7 +15,7 @@ from hoapexp.data.checks import (
 )
 from hoapexp.data.files import FileSource, read_labels_csv, write_csv_recording, write_labels_csv
 from hoapexp.data.recording import Recording
-from hoapexp.errors import DataError
+from hoapexp.errors import ConfigError, DataError
 from hoapexp.robot.registry import get_robot
 
 HOAP2 = get_robot("hoap2")
@@ -176,15 +176,63 @@ def test_nan_and_inf_name_channel_and_row(tmp_path):
     q[17, 2] = np.nan
     q[30, 1] = np.inf
     np.save(tmp_path / "n.npy", q)
-    with pytest.raises(DataError, match=r"n\.npy: 2 NaN or infinite.*'column 2' at row 17"):
+    with pytest.raises(DataError, match=r"n\.npy: infinite value in channel 'column 1' at row 30"):
         FileSource(str(tmp_path / "n.npy"), rate_hz=50).load()
+    q[30, 1] = 0.0
+    np.save(tmp_path / "n.npy", q)
+    with pytest.raises(DataError, match=r"n\.npy: 1 NaN or infinite.*'column 2' at row 17"):
+        FileSource(str(tmp_path / "n.npy"), rate_hz=50, missing="error").load()
     bad = Recording(t=rec.t, q=q, joint_names=rec.joint_names, dt=rec.dt)
     write_csv_recording(bad, tmp_path / "n.csv")
-    with pytest.raises(DataError, match=r"n\.csv: 2 NaN or infinite.*'j2' at row 17"):
-        FileSource(str(tmp_path / "n.csv")).load()
+    with pytest.raises(DataError, match=r"n\.csv: 1 NaN or infinite.*'j2' at row 17"):
+        FileSource(str(tmp_path / "n.csv"), missing="error").load()
     bad.save(tmp_path / "n.npz")
     with pytest.raises(DataError, match=r"n\.npz.*NaN or infinite.*'j2'.*sample 17"):
         FileSource(str(tmp_path / "n.npz")).load()
+
+
+def test_dropped_frames_are_interpolated_with_a_warning(tmp_path):
+    rec = _recording(labelled=False)
+    q = rec.q.copy()
+    q[40:46] = np.nan  # six dropped frames
+    q[0, 1] = np.nan  # a first sample missing in one channel
+    np.save(tmp_path / "d.npy", q)
+    with pytest.warns(UserWarning, match="7 sample"):
+        got = FileSource(str(tmp_path / "d.npy"), rate_hz=50).load()
+    assert np.isfinite(got.q).all()
+    np.testing.assert_allclose(got.q[43], q[39] + (q[46] - q[39]) * 4 / 7)
+    assert got.q[0, 1] == q[1, 1]
+    write_csv_recording(Recording(t=rec.t, q=q, joint_names=rec.joint_names, dt=rec.dt), tmp_path / "d.csv")
+    with pytest.warns(UserWarning, match="7 sample"):
+        assert np.isfinite(FileSource(str(tmp_path / "d.csv")).load().q).all()
+    q[: len(q) // 2 + 5, 3] = np.nan
+    np.save(tmp_path / "h.npy", q)
+    with pytest.raises(DataError, match=r"channel 'column 3' is 5\d% missing"):
+        FileSource(str(tmp_path / "h.npy"), rate_hz=50).load()
+
+
+def test_angle_unit_from_the_file(tmp_path):
+    rec = _recording(labelled=False)
+    np.save(tmp_path / "r.npy", rec.q)
+    np.save(tmp_path / "d.npy", np.degrees(rec.q) * 20)
+    assert FileSource(str(tmp_path / "r.npy"), rate_hz=50).load().angle_unit == "rad"
+    assert FileSource(str(tmp_path / "d.npy"), rate_hz=50).load().angle_unit == "deg"
+    assert FileSource(str(tmp_path / "r.npy"), rate_hz=50, angle_unit="deg").load().angle_unit == "deg"
+    with pytest.raises(ConfigError, match="angle_unit"):
+        FileSource(str(tmp_path / "r.npy"), rate_hz=50, angle_unit="grad").load()
+
+
+def test_windows_of_one_trial(tmp_path):
+    rec = _recording(labelled=False)
+    np.save(tmp_path / "86_02.npy", rec.q)
+    (tmp_path / "w.csv").write_text("trial,segment,label,window_start,cut,window_end\n86_01,0,walk,5,10,15\n"
+                                    "86_02,0,walk,20,25,30\n86_02,1,run,40,38,55\n86_02,2,walk,99,200,99\n")
+    got = FileSource(str(tmp_path / "86_02.npy"), rate_hz=50, windows=str(tmp_path / "w.csv")).load()
+    assert got.windows == [(20, 25, 30), (38, 38, 55)]  # the last row is the end, not a cut
+    assert got.slice(30, 100).windows == [(8, 8, 25)]
+    (tmp_path / "x.csv").write_text("start,end\n1,2\n")
+    with pytest.raises(DataError, match="window_start, cut, window_end"):
+        FileSource(str(tmp_path / "86_02.npy"), rate_hz=50, windows=str(tmp_path / "x.csv")).load()
 
 
 def test_csv_text_cell(tmp_path):

@@ -118,12 +118,12 @@ def test_sweep_study_of_an_empty_folder_is_one_clear_line(tmp_path):
 
 def test_bad_file_is_one_line_and_leaves_no_outputs(tmp_path):
     bad = tmp_path / "bad.csv"
-    bad.write_text("a,b\n1,2\nnan,3\n4,5\n")
+    bad.write_text("a,b\n1,2\ninf,3\n4,5\n")
     run_dir = tmp_path / "run"
     r = subprocess.run([sys.executable, "-m", "hoapexp", "+experiment=segment_file", f"data.path={bad}",
                         "data.rate_hz=100", f"hydra.run.dir={run_dir}"], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0, r.stderr
-    assert "bad.csv" in r.stderr and "NaN" in r.stderr and "'a'" in r.stderr
+    assert "bad.csv" in r.stderr and "infinite" in r.stderr and "'a'" in r.stderr
     assert sorted(p.name for p in run_dir.iterdir()) == [".hydra", "segment_file.log"]

@@ -7,3 +7,9 @@ channels: null
 robot: null
 asf: null
 on_constant: warn
+# NaN samples (dropped frames): interpolate (linear in time, with a warning) | error
+missing: interpolate
+# the angles' unit: auto (degrees when a value exceeds 2 pi) | rad | deg
+angle_unit: auto
+# the annotators' transition windows: a CSV of trial,segment,label,window_start,cut,window_end
+windows: null

@@ -1,9 +1,9 @@
 # @package _global_
-# The papers' setup: regenerate the walk that soccer_seg found and optimise it, the plain replay (baseline)
-# against the phase optimiser (paper 1 section 5, paper 2: a gyro-only F, the one-step objective) and the
-# 3-D latent optimiser, three learning iterations each, then the same at 1.5x, 2x and 3x the cycle speed.
-# The segmentation runs inline unless regen.segmentation_run names a finished soccer_seg folder. walk_opt
-# builds on it (the settings whose targets hold); this one was walk_opt until issue 5's 15th session.
+# The papers' setup: regenerate the walk that paper 1's segmentation (segmenter cnlpca) finds and optimise
+# it, the plain replay (baseline) against the phase optimiser (paper 1 section 5, paper 2: a gyro-only F, the
+# one-step objective) and the 3-D latent optimiser, three learning iterations each, then the same at 1.5x,
+# 2x and 3x the cycle speed. The segmentation runs inline unless regen.segmentation_run names a finished
+# segmentation folder. walk_opt builds on it (the settings whose targets hold).
 #   python -m hoapexp +experiment=walk_opt_paper hydra.run.dir=DIR
 #   python -m hoapexp +experiment=walk_opt_paper regen.segmentation_run=DIR/segmentation regen.speedups=[] \
 #       --multirun optimiser.eps_theta=0.01,0.021,0.03,0.04

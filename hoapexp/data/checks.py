@@ -82,3 +82,31 @@ def check_finite(source: str, X: np.ndarray, names: list[str] | None = None, fir
         cname = names[j] if names else f"column {j}"
         raise DataError(source, f"{int(bad.sum())} NaN or infinite value(s); the first in channel '{cname}' "
                         f"at row {r + first_row}", "clean or interpolate the file before loading it")
+
+
+def fill_missing(source: str, X: np.ndarray, names: list[str] | None = None, max_fraction: float = 0.5
+                 ) -> tuple[np.ndarray, int]:
+    """Fill NaN entries of (T, J) ``X`` (dropped frames) by linear interpolation in time, per channel, the
+    ends by the nearest value; return (filled copy, number of rows that had a NaN).
+
+    Raises :class:`DataError` for infinite values and for a channel more than ``max_fraction`` missing.
+    """
+    X = np.array(X, dtype=np.float64)
+    if np.isinf(X).any():
+        r, j = np.argwhere(np.isinf(X))[0]
+        cname = names[j] if names else f"column {j}"
+        raise DataError(source, f"infinite value in channel '{cname}' at row {r}", "clean the file first")
+    nan = np.isnan(X)
+    if not nan.any():
+        return X, 0
+    frac = nan.mean(0)
+    if frac.max() > max_fraction:
+        j = int(np.argmax(frac))
+        cname = names[j] if names else f"column {j}"
+        raise DataError(source, f"channel '{cname}' is {frac[j]:.0%} missing (NaN)",
+                        "leave it out (data.channels) or give a recording with the channel mostly present")
+    t = np.arange(len(X))
+    for j in np.flatnonzero(nan.any(0)):
+        ok = ~nan[:, j]
+        X[~ok, j] = np.interp(t[~ok], t[ok], X[ok, j])
+    return X, int(nan.any(1).sum())

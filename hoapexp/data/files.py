@@ -18,7 +18,16 @@ are numbered in order of first appearance, frames no row covers are -1.
 
 Channels that never change are kept and warned about by default (``on_constant="warn"``); the preprocessing
 drops them with a warning (:func:`hoapexp.data.checks.drop_constant_channels`). ``on_constant="error"``
-raises, ``"drop"`` drops them here. Every problem raises one :class:`DataError` naming the file.
+raises, ``"drop"`` drops them here.
+
+Dropped frames (NaN cells or rows of a ``.csv`` or ``.npy``) are filled by linear interpolation in time,
+with a warning that counts them (``missing="interpolate"``, the default; a channel more than half missing
+is an error); ``missing="error"`` refuses them. ``angle_unit`` says what the angles are in: ``rad``, ``deg``
+or ``auto`` (the default: degrees when any value exceeds 2 pi in magnitude, which angles in radians never do
+short of a wrap; ``.amc`` and ``.npz`` files say it themselves). ``windows`` is an optional CSV of the
+annotators' transition windows (``trial,segment,label,window_start,cut,window_end``, frames; the rows of the
+trial named like the file, ``86_02`` for ``86_02.csv``, or every row when there is no ``trial`` column).
+Every problem raises one :class:`DataError` naming the file.
 """
 
 from __future__ import annotations
@@ -36,8 +45,9 @@ from hoapexp.data.checks import (
     check_no_constant_channels,
     constant_channels,
     drop_constant_channels,
+    fill_missing,
 )
-from hoapexp.data.labels import parse_label_column, read_labels_csv, write_labels_csv
+from hoapexp.data.labels import parse_label_column, read_labels_csv, read_windows_csv, write_labels_csv
 from hoapexp.data.recording import Recording
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.io import write_csv
@@ -47,6 +57,8 @@ __all__ = ["FileSource", "SUPPORTED", "read_labels_csv", "write_csv_recording", 
 SUPPORTED = (".npz", ".csv", ".npy", ".amc")
 CMU_RATE_HZ = 120.0
 _ON_CONSTANT = ("warn", "error", "drop", "keep")
+_MISSING = ("interpolate", "error")
+_UNITS = ("auto", "rad", "deg")
 
 
 def robot_joints(robot: str) -> tuple[list[str], list[str]]:
@@ -68,11 +80,15 @@ class FileSource:
         robot: a robot name (``hoap2``): the channels must then be its 25 joints or its 20 motion joints.
         asf: the skeleton of an .amc when it is not beside it.
         on_constant: what to do with channels that never change: warn | error | drop | keep.
+        missing: what to do with NaN samples (dropped frames): interpolate | error.
+        angle_unit: the unit of the angles: auto | rad | deg (see the module doc).
+        windows: optional CSV of annotated transition windows (see the module doc).
     """
 
     def __init__(self, path: str, rate_hz: float | None = None, labels: str | None = None,
                  channels: list[str] | None = None, robot: str | None = None, asf: str | None = None,
-                 on_constant: str = "warn"):
+                 on_constant: str = "warn", missing: str = "interpolate", angle_unit: str = "auto",
+                 windows: str | None = None):
         self.path = path
         self.rate_hz = rate_hz
         self.labels = labels
@@ -80,11 +96,18 @@ class FileSource:
         self.robot = robot
         self.asf = asf
         self.on_constant = on_constant
+        self.missing = missing
+        self.angle_unit = angle_unit
+        self.windows = windows
 
     def check_params(self) -> None:
         """Raise :class:`ConfigError` for a bad argument (nothing is read)."""
         if self.on_constant not in _ON_CONSTANT:
             raise ConfigError("on_constant", self.on_constant, " | ".join(_ON_CONSTANT))
+        if self.missing not in _MISSING:
+            raise ConfigError("missing", self.missing, " | ".join(_MISSING))
+        if self.angle_unit not in _UNITS:
+            raise ConfigError("angle_unit", self.angle_unit, " | ".join(_UNITS))
         if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise ConfigError("rate_hz", self.rate_hz, "a positive number of samples per second")
 
@@ -112,8 +135,28 @@ class FileSource:
         if self.labels is not None:
             lab, names = read_labels_csv(self.labels, rec.n_samples)
             rec = replace(rec, labels=lab, label_names=names)
+        if self.windows is not None:
+            rec = replace(rec, windows=read_windows_csv(self.windows, path.stem, rec.n_samples))
+        if ext in (".csv", ".npy"):
+            rec = replace(rec, angle_unit=self._unit(rec))
         rec.validate()
         return self._constant(rec)
+
+    def _unit(self, rec: Recording) -> str:
+        if self.angle_unit != "auto":
+            return self.angle_unit
+        return "deg" if float(np.abs(rec.q).max(initial=0.0)) > 2 * np.pi else "rad"
+
+    def _fill(self, src: str, X: np.ndarray, names: list[str] | None = None) -> np.ndarray:
+        """NaN samples interpolated (with a warning) or refused, as ``missing`` says."""
+        if self.missing == "error":
+            check_finite(src, X, names)
+            return X
+        X, rows = fill_missing(src, X, names)
+        if rows:
+            warnings.warn(f"{src}: {rows} sample(s) with missing (NaN) values filled by linear "
+                          "interpolation", stacklevel=4)
+        return X
 
     # ------------------------------------------------------------------ formats
     def _npz(self, path: Path) -> Recording:
@@ -134,15 +177,15 @@ class FileSource:
         body = rows[1:]
         if not body:
             raise DataError(src, "a header but no data rows")
+        if _is_number(header[0]):
+            raise DataError(src, "the first line is numbers, not a header of channel names",
+                            "add a header line of channel names")
         if len(set(header)) != len(header):
             dup = sorted({h for h in header if header.count(h) > 1})
             raise DataError(src, f"repeated column names in the header: {', '.join(dup)}")
         for i, r in enumerate(body):
             if len(r) != len(header):
                 raise DataError(src, f"line {i + 2} has {len(r)} fields, the header has {len(header)}")
-        if _is_number(header[0]):
-            raise DataError(src, "the first line is numbers, not a header of channel names",
-                            "add a header line of channel names")
         cols = [c for c in header if c not in ("t", "label")]
         if not cols:
             raise DataError(src, "no data columns (only t/label)")
@@ -156,7 +199,7 @@ class FileSource:
                 except ValueError:
                     raise DataError(src, f"line {i + 2}, column '{cols[k]}': '{cell}' is not a number"
                                     ) from None
-        check_finite(src, X, cols)
+        X = self._fill(src, X, cols)
         t = None
         if "t" in header:
             j = header.index("t")
@@ -184,8 +227,7 @@ class FileSource:
             raise DataError(src, f"expected a numeric (samples, channels) array, got {X.dtype} {X.shape}")
         if X.shape[0] == 0:
             raise DataError(src, "the array has no samples")
-        X = X.astype(float)
-        check_finite(src, X)
+        X = self._fill(src, X.astype(float))
         dt = self._dt_from(src, None)
         J = X.shape[1]
         if self.channels is not None:
@@ -210,7 +252,8 @@ class FileSource:
     def _dt_from(self, src: str, t: np.ndarray | None) -> float:
         if t is None:
             if self.rate_hz is None:
-                raise DataError(src, "the sample rate is unknown", "pass rate_hz (or add a 't' column)")
+                hint = "set data.rate_hz" + (" (or add a 't' column)" if src.lower().endswith(".csv") else "")
+                raise DataError(src, "the sample rate is unknown", hint)
             return 1.0 / float(self.rate_hz)
         check_finite(src, t[:, None], ["t"])
         d = np.diff(t)

@@ -74,6 +74,41 @@ def read_labels_csv(path: str, n_samples: int) -> tuple[np.ndarray, list[str]]:
     return lab, names
 
 
+def read_windows_csv(path: str, trial: str, n_samples: int) -> list[tuple[int, int, int]]:
+    """The annotated transition windows of one trial: (window_start, cut, window_end) frames per labelled cut.
+
+    The CSV has the columns ``window_start, cut, window_end`` (and optionally ``trial``, ``segment``,
+    ``label``); with a ``trial`` column only the rows of ``trial`` count. A row whose cut is the recording's
+    last frame or beyond marks its end, not a cut, and is left out.
+    """
+    p = Path(str(path)).expanduser()
+    src = str(p)
+    if not p.is_file():
+        raise DataError(src, "windows file not found")
+    with open(p, newline="", errors="replace") as f:
+        rows = [r for r in csv.reader(f) if any(c.strip() for c in r)]
+    if not rows:
+        raise DataError(src, "the windows file is empty")
+    header = [h.strip().lower() for h in rows[0]]
+    need = ["window_start", "cut", "window_end"]
+    if not set(need) <= set(header):
+        raise DataError(src, f"header is {','.join(rows[0])}",
+                        "expected columns window_start, cut, window_end")
+    col = {k: header.index(k) for k in need}
+    out = []
+    for i, r in enumerate(rows[1:], start=2):
+        if "trial" in header and r[header.index("trial")].strip() != trial:
+            continue
+        try:
+            a, c, b = (int(r[col[k]]) for k in need)
+        except (ValueError, IndexError):
+            raise DataError(src, f"line {i}: window_start, cut and window_end must be integer frames"
+                            ) from None
+        if 0 < c < n_samples - 1:
+            out.append((min(a, c), c, max(b, c)))
+    return sorted(out, key=lambda w: w[1])
+
+
 def write_labels_csv(labels: np.ndarray, label_names: list[str], path: str) -> Path:
     """Write (T,) labels as ``start,end,label`` rows (runs of -1 are left out), atomically."""
     lab = np.asarray(labels)

@@ -32,6 +32,9 @@ class Recording:
         q_cmd, gyro, acc, base_pos, base_quat, foot_force: optional (T, k) channels (see module doc).
         labels: optional (T,) int behaviour index per sample, -1 where unlabelled.
         label_names: names of the behaviour indices.
+        windows: optional annotated transition windows, (window_start, cut, window_end) frames per labelled
+            cut: where a person marked that one behaviour gives way to the next.
+        angle_unit: the unit of the angles in ``q``: ``rad`` or ``deg``.
         source: where it came from (a file path or a data-source description), used in error messages.
     """
 
@@ -47,6 +50,8 @@ class Recording:
     foot_force: np.ndarray | None = None
     labels: np.ndarray | None = None
     label_names: list[str] | None = None
+    windows: list[tuple[int, int, int]] | None = None
+    angle_unit: str = "rad"
     source: str = field(default="recording", compare=False)
 
     # ------------------------------------------------------------------ basic properties
@@ -77,6 +82,9 @@ class Recording:
                 v = v[start:end].copy()
             kw[f.name] = v
         kw["t"] = kw["t"] - kw["t"][0] if len(kw["t"]) else kw["t"]
+        if self.windows is not None:
+            kw["windows"] = [(a - start, c - start, b - start) for a, c, b in self.windows
+                             if start <= c < end]
         return replace(self, **kw)
 
     # ------------------------------------------------------------------ checks
@@ -116,6 +124,8 @@ class Recording:
                     f"{int(bad.sum())} NaN or infinite values in '{cname}' (first at sample {row})",
                     "clean or interpolate the file before loading it",
                 )
+        if self.angle_unit not in ("rad", "deg"):
+            raise DataError(src, f"angle unit '{self.angle_unit}' is not one of rad, deg")
         if self.labels is not None:
             lab = np.asarray(self.labels)
             if lab.shape != (T,):
@@ -146,6 +156,10 @@ class Recording:
         if self.labels is not None:
             out["labels"] = np.asarray(self.labels, np.int64)
             out["label_names"] = np.asarray(self.label_names or [], dtype=str)
+        if self.windows:
+            out["windows"] = np.asarray(self.windows, np.int64).reshape(-1, 3)
+        if self.angle_unit != "rad":
+            out["angle_unit"] = np.asarray(self.angle_unit)
         return out
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -173,8 +187,10 @@ class Recording:
         kw = {k: np.asarray(arrays[k], float) for k in _OPTIONAL if k in keys}
         labels = np.asarray(arrays["labels"], np.int64) if "labels" in keys else None
         label_names = [str(s) for s in arrays["label_names"]] if "label_names" in keys else None
+        windows = [tuple(int(v) for v in w) for w in arrays["windows"]] if "windows" in keys else None
+        unit = str(arrays["angle_unit"]) if "angle_unit" in keys else "rad"
         return cls(t=t, q=q, joint_names=names, dt=dt, labels=labels, label_names=label_names,
-                   source=source, **kw)
+                   windows=windows, angle_unit=unit, source=source, **kw)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Recording:

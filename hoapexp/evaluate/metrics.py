@@ -8,6 +8,10 @@ Definitions (T frames, labels (T,) with -1 for unlabelled frames, segments tilin
   floor(tolerance_s * rate_hz) + 1 frames), each reported cut counts once. Precision = correct / reported,
   recall = true cuts found / true cuts. With no true cuts, recall is 1 and precision is 1 when nothing is
   reported, else 0; with no reported cut (but true ones) both are 0.
+- With annotated transition windows (``windows``: (start, cut, end) per labelled cut), ``precision_window``
+  and ``recall_window`` count a reported cut as correct also when it falls inside the window of a true
+  cut (one-to-one: each true cut takes the nearest unused reported cut inside its window or tolerance).
+- ARI: scikit-learn's adjusted Rand index of the actions against the labels (labelled frames).
 - Contingency ``counts[a, l]``: frames of action a carrying label l (labelled frames only).
 - Majority vote: each action gets the label most of its frames carry.
 - Hungarian matching: the one-to-one assignment of actions to labels maximising the matched frames
@@ -21,6 +25,10 @@ Definitions (T frames, labels (T,) with -1 for unlabelled frames, segments tilin
 - Point allocation (Figs 8-9): ``allocation[l, a]`` = counts[a, l] / frames labelled l; rows sum to 1.
 - Distance table (Figs 6-7): ``distance[a, l]`` = mean over the latent points z of pattern l of
   ||z - model_a.reconstruct(z)||, for the automatic actions' phase models.
+- Margins (:func:`behaviour_margins`): given a distance between the found segments (e.g. the curve
+  segmenter's same-behaviour D), the largest between two segments of one behaviour (each segment's majority
+  label), the smallest between segments of different behaviours, and their difference (positive: one
+  threshold separates them).
 """
 
 from __future__ import annotations
@@ -79,6 +87,47 @@ def cut_scores(segments: Sequence[Segment], labels: np.ndarray, rate_hz: float, 
     return {"precision": float(p), "recall": float(r), "f1": float(f1), "margin_frames": margin,
             "true_cuts": truth[:-1], "cuts": mine[:-1], "n_true_cuts": len(truth) - 1,
             "n_cuts": len(mine) - 1, "n_samples": T}
+
+
+def window_scores(cuts: Sequence[int], true_cuts: Sequence[int], windows: Sequence[tuple[int, int, int]],
+                  margin: int) -> dict:
+    """Cut precision / recall where a cut inside a true cut's annotated window counts (module doc)."""
+    spans = []
+    for c in true_cuts:
+        w = [x for x in windows if x[1] == c]
+        lo, hi = (min(w[0][0], c - margin), max(w[0][2], c + margin)) if w else (c - margin, c + margin)
+        spans.append((lo, hi))
+    used: set[int] = set()
+    hit = 0
+    for c, (lo, hi) in sorted(zip(true_cuts, spans, strict=True), key=lambda x: x[1][1] - x[1][0]):
+        inside = [(abs(m - c), j) for j, m in enumerate(cuts) if j not in used and lo <= m <= hi]
+        if inside:
+            used.add(min(inside)[1])
+            hit += 1
+    n, nt = len(cuts), len(true_cuts)
+    p = hit / n if n else (1.0 if nt == 0 else 0.0)
+    r = hit / nt if nt else 1.0
+    return {"precision_window": float(p), "recall_window": float(r),
+            "f1_window": float(2 * p * r / (p + r)) if p + r > 0 else 0.0}
+
+
+def behaviour_margins(D: np.ndarray, segments: Sequence[Segment], labels: np.ndarray) -> dict:
+    """Largest same-behaviour and smallest different-behaviour distance among the segments (module doc)."""
+    lab = np.asarray(labels)
+    major = []
+    for s in segments:
+        part = lab[s.start:s.end]
+        part = part[part >= 0]
+        major.append(int(np.bincount(part).argmax()) if len(part) else -1)
+    same, diff = [], []
+    for i in range(len(segments)):
+        for j in range(i + 1, len(segments)):
+            if major[i] < 0 or major[j] < 0:
+                continue
+            (same if major[i] == major[j] else diff).append(float(D[i, j]))
+    out = {"max_same": max(same) if same else None, "min_different": min(diff) if diff else None}
+    out["margin"] = out["min_different"] - out["max_same"] if same and diff else None
+    return out
 
 
 def contingency(segments: Sequence[Segment], labels: np.ndarray, n_labels: int
@@ -167,19 +216,22 @@ def label_model_table(fit_model: Callable[[np.ndarray], PhaseModel], segments: S
 def evaluate_segmentation(segments: Sequence[Segment], labels: np.ndarray, label_names: Sequence[str],
                           rate_hz: float, tolerance_s: float = 0.5, Z: np.ndarray | None = None,
                           models: Sequence[PhaseModel] | None = None,
-                          fit_model: Callable[[np.ndarray], PhaseModel] | None = None) -> dict:
+                          fit_model: Callable[[np.ndarray], PhaseModel] | None = None,
+                          windows: Sequence[tuple[int, int, int]] | None = None) -> dict:
     """Everything above as one JSON-serialisable dict (plain floats, ints, lists).
 
-    Keys: precision, recall, f1, margin_frames, true_cuts, cuts, n_true_cuts, n_cuts, n_samples,
-    n_segments, n_actions, action_ids (the rows of the tables), label_names, counts (A x L), majority and
-    hungarian (label per action row, -1: none), frame_accuracy, frame_accuracy_majority, types_captured,
-    n_types, captured (names), allocation (L x A); with Z and models (one per action id, indexed by id):
-    distance (A x L); with Z and fit_model: label_model_distance (A x L).
+    Keys: precision, recall, f1, precision_window, recall_window, f1_window (without ``windows``: the
+    one-to-one match within the tolerance alone), ari, margin_frames, true_cuts, cuts, n_true_cuts, n_cuts,
+    n_samples, n_segments, n_actions, action_ids (the rows of the tables), label_names, counts (A x L),
+    majority and hungarian (label per action row, -1: none), frame_accuracy, frame_accuracy_majority,
+    types_captured, n_types, captured (names), allocation (L x A); with Z and models (one per action id,
+    indexed by id): distance (A x L); with Z and fit_model: label_model_distance (A x L).
     """
     lab = _check(segments, labels, label_names)
     names = [str(n) for n in label_names]
     L = len(names)
     out = cut_scores(segments, lab, rate_hz, tolerance_s)
+    out.update(window_scores(out["cuts"], out["true_cuts"], windows or [], out["margin_frames"]))
     counts, ids = contingency(segments, lab, L)
     m = matching(counts)
     present = [l for l in range(L) if np.any(lab == l)]
@@ -189,7 +241,7 @@ def evaluate_segmentation(segments: Sequence[Segment], labels: np.ndarray, label
         "majority": m["majority"], "hungarian": m["hungarian"], "frame_accuracy": m["frame_accuracy"],
         "frame_accuracy_majority": m["frame_accuracy_majority"], "types_captured": len(m["captured"]),
         "n_types": len(present), "captured": [names[l] for l in m["captured"]],
-        "allocation": allocation_table(counts).tolist(),
+        "allocation": allocation_table(counts).tolist(), "ari": _ari(segments, lab),
     })
     if Z is not None and models is not None:
         if len(models) <= max(ids):
@@ -198,6 +250,13 @@ def evaluate_segmentation(segments: Sequence[Segment], labels: np.ndarray, label
     if Z is not None and fit_model is not None:
         out["label_model_distance"] = _nan_to_none(label_model_table(fit_model, segments, Z, lab, L))
     return out
+
+
+def _ari(segments: Sequence[Segment], lab: np.ndarray) -> float:
+    from sklearn.metrics import adjusted_rand_score
+
+    ok = lab >= 0
+    return float(adjusted_rand_score(lab[ok], frame_actions(segments, len(lab))[ok])) if ok.any() else 0.0
 
 
 def _nan_to_none(a: np.ndarray) -> list:

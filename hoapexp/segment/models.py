@@ -7,16 +7,17 @@
 - ``still``: one posture and its noise (:class:`StillPosture`): standing, a pause.
 
 Each answers ``reconstruct`` (the model's point for each latent point), ``mse`` and ``point_errors`` the same
-way, so a segment's models are compared on equal terms. :func:`fit_segment_model` fits all three and keeps
-the one with the lowest Bayesian information criterion,
+way, so a segment's models are compared on equal terms. :func:`fit_segment_model` fits each kind to every
+other point of the segment and keeps the one with the lowest Bayesian information criterion on the points
+in between,
 
     BIC = n d log(mse + noise_var) + k log(n),
 
-n points of dimension d, k parameters: a curve counts its weights and the place of each point along it (one
-number a point, which is what lets a curve absorb a third of pure noise); a still posture counts its d
-coordinates. ``noise_var`` (the recording's noise level per coordinate) keeps a model from being credited
-for fitting noise: below it, errors are indistinguishable. The points are those of the working rate (about 30
-a cycle, see :mod:`hoapexp.segment.curves`), so n counts roughly independent samples, not the sensor's rate.
+n points of dimension d, k parameters (a net's weights, a posture's d coordinates). Scoring on points the
+model was not fitted to matters for curves: a curve through a cloud of pure noise absorbs a third of its
+variance (each point finds its own place along the curve), which held-out points do not repay.
+``noise_var`` (the recording's noise level per coordinate) keeps a model from being credited for fitting
+below the noise: errors that small are indistinguishable.
 """
 
 from __future__ import annotations
@@ -129,29 +130,27 @@ class StillPosture:
 
 
 def bic(model, Z: np.ndarray, noise_var: float) -> float:
-    """n d log(mse + noise_var) + k log(n) of ``model`` on Z (n, d) (k as the module doc counts it)."""
+    """n d log(mse + noise_var) + k log(n) of ``model`` on Z (n, d), k its parameters."""
     n, d = Z.shape
-    k = model.n_params + (0 if model.kind == "still" else n)  # a curve also places each point on it
-    return float(n * d * np.log(model.mse(Z) + noise_var) + k * np.log(n))
+    return float(n * d * np.log(model.mse(Z) + noise_var) + model.n_params * np.log(n))
+
+
+def _make(kind: str, make_cycle, make_stroke):
+    return StillPosture() if kind == "still" else make_stroke() if kind == "stroke" else make_cycle()
 
 
 def fit_segment_model(Z: np.ndarray, noise_var: float, make_cycle, make_stroke, kinds=KINDS,
                       max_points: int = 400):
-    """Fit each kind in ``kinds`` to Z (n, d) and return (the model with the lowest BIC, {kind: BIC}).
+    """The model of the best kind for Z (n, d) and {kind: BIC} (module doc).
 
-    ``make_cycle()`` / ``make_stroke()`` build unfitted nets. Training uses at most ``max_points`` points
-    spread evenly over the segment; the criterion is evaluated on all of them.
+    Each kind is fitted to every other point (at most ``max_points`` spread evenly) and scored on the points
+    between them, so that a curve gets no credit for the noise it learned; the chosen kind is then fitted
+    to all the points. ``make_cycle()`` / ``make_stroke()`` build unfitted nets.
     """
     Z = np.asarray(Z, float)
     train = Z if len(Z) <= max_points else Z[np.linspace(0, len(Z) - 1, max_points).round().astype(int)]
-    scores, models = {}, {}
-    for kind in kinds:
-        if kind == "still":
-            m = StillPosture().fit(train)
-        elif kind == "stroke":
-            m = make_stroke().fit(train)
-        else:
-            m = make_cycle().fit(train)
-        models[kind], scores[kind] = m, bic(m, Z, noise_var)
+    fit_half, test_half = (train[0::2], train[1::2]) if len(train) >= 8 else (train, train)
+    scores = {kind: bic(_make(kind, make_cycle, make_stroke).fit(fit_half), test_half, noise_var)
+              for kind in kinds}
     best = min(scores, key=scores.get)
-    return models[best], scores
+    return _make(best, make_cycle, make_stroke).fit(train), scores

@@ -1,8 +1,9 @@
 """task=segment: recording -> preprocessing -> reducer -> segmenter (+ baselines) -> evaluation -> outputs.
 
-Outputs in the run folder: ``segments.csv`` and ``segments_before_merge.csv`` (``start,end,action``: frames,
-end exclusive, time order), ``latent.npz``, ``models.npz`` (what regeneration needs to replay an action),
-``metrics.json`` and the figures.
+Outputs in the run folder: ``segments.csv`` (``start,end,action,kind,behaviour``: frames, end exclusive, time
+order; ``kind`` the action's model, cycle, stroke or still; ``behaviour`` the label the action was matched to,
+when the recording is labelled) and ``segments_before_merge.csv`` (the same columns), ``latent.npz``,
+``models.npz`` (what regeneration needs to replay an action), ``metrics.json`` and the figures.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from hoapexp.io import save_npz, versions, write_csv, write_json
 from hoapexp.paths import CONF_DIR
 from hoapexp.reduce.report import joint_space_rmse
 from hoapexp.segment.base import Segment
+from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.tasks.data import load_recording
 
 log = logging.getLogger("hoapexp")
@@ -41,17 +43,24 @@ def make_component(group: str, node: DictConfig, **runtime):
     return instantiate_checked(group, node, **extra)
 
 
-def preprocess(rec: Recording, motion_joints: list[str]):
-    """Z-score the robot's motion joints when the recording has them all, otherwise every channel."""
-    from hoapexp.reduce.preprocess import Preprocessor
-
-    channels = motion_joints if set(motion_joints) <= set(rec.joint_names) else None
-    pre = Preprocessor(channels=channels).fit(rec)
+def preprocess(cfg: DictConfig, rec: Recording, motion_joints: list[str]):
+    """The configured preprocessing, fitted: without channels of its own it takes the robot's motion joints
+    when the recording has them all, otherwise every channel (less the excluded ones)."""
+    node = cfg.preprocess
+    extra = {}
+    if node.get("channels") is None and set(motion_joints) <= set(rec.joint_names):
+        extra["channels"] = list(motion_joints)
+    pre = instantiate_checked("preprocess", node, **extra).fit(rec)
     return pre, pre.transform(rec)
 
 
-def segments_rows(segments: list[Segment]) -> list[tuple[int, int, int]]:
-    return [(s.start, s.end, s.action) for s in segments]
+def segments_rows(segments: list[Segment], kinds: list[str] | None = None,
+                  names: dict[int, str] | None = None) -> list[tuple]:
+    """(start, end, action, kind, behaviour) rows; kind "" where the segmenter has none, behaviour "" where
+    the action was matched to no label."""
+    names = names or {}
+    return [(s.start, s.end, s.action, kinds[s.action] if kinds and s.action < len(kinds) else "",
+             names.get(s.action, "")) for s in segments]
 
 
 def frame_actions(segments: list[Segment], n: int) -> np.ndarray:
@@ -73,7 +82,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
 
     robot = instantiate_checked("robot", cfg.robot)
     rec = load_recording(cfg)
-    pre, X = preprocess(rec, list(robot.motion_joints))
+    pre, X = preprocess(cfg, rec, list(robot.motion_joints))
     runtime = {"rate_hz": rec.rate_hz, "seed": int(cfg.seed), "progress": bool(cfg.progress)}
 
     t0 = time.perf_counter()
@@ -81,9 +90,10 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     reducer.fit(X)
     Z = np.asarray(reducer.transform(X), float)
     t_reduce = time.perf_counter() - t0
-    recon_rms = joint_space_rmse(pre, reducer, X)
-    log.info("reducer %s: %d -> %d dims in %.1f s, joint-space reconstruction RMS %.4f rad",
-             type(reducer).__name__, X.shape[1], Z.shape[1], t_reduce, recon_rms)
+    recon_rms = joint_space_rmse(pre, reducer, X) if pre.invertible else None
+    rms = f", joint-space reconstruction RMS {recon_rms:.4f} {pre.unit_}" if recon_rms is not None else ""
+    log.info("reducer %s: %d -> %d dims in %.1f s%s", type(reducer).__name__, X.shape[1], Z.shape[1],
+             t_reduce, rms)
 
     t0 = time.perf_counter()
     seg = make_component("segmenter", cfg.segmenter, **runtime)
@@ -92,20 +102,27 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     after = list(seg.segments_)
     before = list(getattr(seg, "segments_before_merge_", after))
     check_segments(after, len(Z))
+    kinds = list(getattr(seg, "kinds_", []))
+    if not kinds and seg.actions_ and all(isinstance(a, CNLPCA) for a in seg.actions_):
+        kinds = ["cycle"] * len(seg.actions_)  # paper 1's Table 1: every action a closed curve
     log.info("segmenter %s: %d segments before merging, %d after, %d actions, in %.1f s",
              type(seg).__name__, len(before), len(after), len({s.action for s in after}), t_segment)
 
     metrics: dict = {
         "recording": {"samples": rec.n_samples, "seconds": rec.n_samples * rec.dt, "rate_hz": rec.rate_hz,
-                      "channels": pre.channels_, "source": rec.source},
-        "reducer": {"name": type(reducer).__name__, "joint_rms_rad": recon_rms, "seconds": t_reduce},
+                      "channels": pre.channels_, "features": pre.feature_names_, "angle_unit": pre.unit_,
+                      "unwrapped": pre.unwrapped_, "dropped_constant": pre.dropped_, "source": rec.source},
+        "reducer": {"name": type(reducer).__name__, "joint_rms": recon_rms, "joint_rms_unit": pre.unit_,
+                    "seconds": t_reduce},
         "segmenter": {"name": type(seg).__name__, "seconds": t_segment, "n_before_merge": len(before),
-                      "n_after_merge": len(after), "n_actions": len({s.action for s in after})},
+                      "n_after_merge": len(after), "n_actions": len({s.action for s in after}),
+                      "kinds": kinds, "estimates": getattr(seg, "estimates_", None)},
     }
+    action_labels: dict[int, str] = {}
     if rec.labels is not None:
-        from hoapexp.evaluate.metrics import evaluate_segmentation
+        from hoapexp.evaluate.metrics import behaviour_margins, evaluate_segmentation
 
-        ev = {"tolerance_s": float(cfg.tolerance_s), "rate_hz": rec.rate_hz}
+        ev = {"tolerance_s": float(cfg.tolerance_s), "rate_hz": rec.rate_hz, "windows": rec.windows}
         models = list(getattr(seg, "actions_", []))
         metrics["after_merge"] = evaluate_segmentation(after, rec.labels, rec.label_names, Z=Z,
                                                        models=models if all(models) else None, **ev)
@@ -113,6 +130,8 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
         metrics["before_merge"] = evaluate_segmentation(before, rec.labels, rec.label_names, Z=Z,
                                                         models=nets_before if nets_before and all(nets_before)
                                                         else None, **ev)
+        if hasattr(seg, "segment_distances"):
+            metrics["after_merge"]["margins"] = behaviour_margins(seg.segment_distances(), after, rec.labels)
         metrics["baselines"] = {}
         for name in cfg.baselines or []:
             node = baseline_node(cfg, name)
@@ -122,42 +141,60 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
             res["seconds"] = time.perf_counter() - t0
             metrics["baselines"][name] = res
         _log_table(metrics)
+        am = metrics["after_merge"]
+        pairs = zip(am["action_ids"], am["hungarian"], strict=True)
+        action_labels = {int(a): am["label_names"][h] for a, h in pairs if h >= 0}
 
-    write_csv(out / "segments_before_merge.csv", ["start", "end", "action"], segments_rows(before))
-    write_csv(out / "segments.csv", ["start", "end", "action"], segments_rows(after))
+    header = ["start", "end", "action", "kind", "behaviour"]
+    write_csv(out / "segments_before_merge.csv", header, segments_rows(before))
+    write_csv(out / "segments.csv", header, segments_rows(after, kinds, action_labels))
     save_npz(out / "latent.npz", t=rec.t, Z=Z, labels=rec.labels if rec.labels is not None else
              np.full(len(Z), -1), label_names=np.asarray(rec.label_names or [], dtype=str),
              action=frame_actions(after, len(Z)), action_before_merge=frame_actions(before, len(Z)))
     from hoapexp.models_io import save_models
 
-    am = metrics.get("after_merge", {})
-    pairs = zip(am.get("action_ids", []), am.get("hungarian", []), strict=True)
-    action_labels = {int(a): am["label_names"][h] for a, h in pairs if h >= 0}
     save_models(out / "models.npz", pre, reducer, getattr(seg, "actions_", []), after,
                 joint_names=rec.joint_names, rate_hz=rec.rate_hz, action_labels=action_labels)
     if cfg.figures:
-        from hoapexp.plots.latent import plot_latent_actions
-
-        plot_latent_actions(Z, after, out / "latent_actions.png", labels=rec.labels,
-                            label_names=rec.label_names)
-        if "after_merge" in metrics:
-            from hoapexp.plots.tables import plot_segmentation_tables
-
-            plot_segmentation_tables(metrics["after_merge"], out)  # paper 1 Figs 7 and 9
-            plot_segmentation_tables(metrics["before_merge"], out, prefix="before_merge_")  # Figs 6 and 8
+        _figures(metrics, out, Z, rec, after, action_labels, kinds)
     metrics["versions"] = versions()
     write_json(out / "metrics.json", metrics)
     return metrics
 
 
+def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: list[Segment],
+             action_labels: dict[int, str], kinds: list[str] | None) -> None:
+    from hoapexp.plots.latent import plot_latent_actions
+    from hoapexp.plots.timeline import plot_timeline
+
+    plot_timeline(after, out / "timeline.png", rec.rate_hz, labels=rec.labels, label_names=rec.label_names,
+                  action_names=action_labels, kinds=kinds, windows=rec.windows)
+    if Z.shape[1] >= 3:
+        plot_latent_actions(Z[:, :3], after, out / "latent_actions.png", labels=rec.labels,
+                            label_names=rec.label_names)
+    if "after_merge" in metrics:
+        from hoapexp.plots.tables import plot_segmentation_tables
+
+        plot_segmentation_tables(metrics["after_merge"], out)  # paper 1 Figs 7 and 9
+        plot_segmentation_tables(metrics["before_merge"], out, prefix="before_merge_")  # Figs 6 and 8
+
+
 def _log_table(metrics: dict) -> None:
     from tabulate import tabulate
 
+    seg = metrics["segmenter"]["name"]
+    results = [(f"{seg} (before merging)", metrics["before_merge"]),
+               (f"{seg} (after merging)", metrics["after_merge"]), *metrics.get("baselines", {}).items()]
+    win = any(r.get("precision_window") != r.get("precision") for _, r in results)
     rows = []
-    for name, res in [("cnlpca (before merge)", metrics["before_merge"]),
-                      ("cnlpca (after merge)", metrics["after_merge"]),
-                      *metrics.get("baselines", {}).items()]:
-        rows.append([name, res.get("n_segments"), res.get("precision"), res.get("recall"),
-                     res.get("frame_accuracy"), res.get("types_captured")])
-    log.info("\n%s", tabulate(rows, headers=["segmenter", "segments", "precision", "recall", "frame acc",
-                                             "types captured"], floatfmt=".2f"))
+    for name, res in results:
+        row = [name, res.get("n_segments"), res.get("precision"), res.get("recall")]
+        row += [res.get("precision_window"), res.get("recall_window")] if win else []
+        rows.append(row + [res.get("frame_accuracy"), res.get("ari"), res.get("types_captured")])
+    head = ["segmenter", "segments", "precision", "recall"] + (["P (windows)", "R (windows)"] if win else [])
+    head += ["frame acc", "ARI", "types"]
+    log.info("\n%s\n(precision, recall: found cuts within tolerance_s of a true cut, one to one%s; frame "
+             "acc: labelled frames whose action is matched to their label, one action per label (Hungarian); "
+             "ARI: adjusted Rand index; types: behaviours found as an action of their own)",
+             tabulate(rows, headers=head, floatfmt=".2f"),
+             "; windows: or inside the annotated transition window" if win else "")

@@ -1,0 +1,24 @@
+# @package _global_
+# Segment human motion capture (CMU .amc with its .asf, or a .csv / .npy of joint angles in degrees or
+# radians) with one default for every recording:
+#   python -m hoapexp +experiment=segment_mocap data.path=FILE data.rate_hz=120 [data.labels=LABELS.csv]
+# The angles without the root, in radians, centred (preprocess: mocap), PCA to 3-D, and the curve
+# segmenter with the settings for people: one person's repeats of a behaviour vary far more than a robot's,
+# so two stretches are one behaviour when each curve explains the other within a factor of 8, and a behaviour
+# is at least two cycles long.
+defaults:
+  - override /data: file
+  - override /preprocess: mocap
+  - override /reducer: pca
+  - override /segmenter: curves
+  - override /hydra/launcher: joblib
+
+task: segment
+segmenter:
+  merge_ratio: 8.0
+  min_cycles: 2.0
+hydra:
+  job:
+    name: segment_mocap
+  launcher:
+    n_jobs: 2

@@ -1,0 +1,23 @@
+# Behaviours as curves in latent space (hoapexp/segment/curves.py): candidate cuts where the statistics of
+# one cycle change, then the same-behaviour test between the CNLPCA curves of stretches joins neighbours and
+# groups repeats into actions; each action is a cycle, a stroke or a still posture (BIC). The period, the
+# working rate, the noise level and the candidate penalty come from the recording (metrics.json:
+# segmenter.estimates). These are the values for robot recordings: a robot repeats a gait to within its
+# noise, and in the 3-D latent its gaits differ by a few times their own error, so two stretches are one
+# behaviour within a factor of 2; a robot's stop-and-start between behaviours lasts up to about two cycles,
+# so a behaviour is at least 2.5 cycles long. The human motion capture preset (segment_mocap) sets its own.
+_target_: hoapexp.segment.curves.CurveSegmenter
+samples_per_cycle: 30
+merge_ratio: 2.0
+transition_ratio: 8.0
+min_cycles: 2.5
+kinds: [cycle, stroke, still]
+default_period_s: 1.0
+hidden: 3
+max_iter: 200
+restarts: 3
+weight_decay: 1.0e-06
+backend: numpy
+max_train: 400
+seed: ${seed}
+progress: ${progress}
