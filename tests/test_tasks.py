@@ -94,7 +94,7 @@ def test_segmentation_sweep_study(tmp_path):
     for i, alpha in enumerate((0.05, 0.1)):
         job = tmp_path / f"{i}_segmenter.alpha={alpha}"
         (job / ".hydra").mkdir(parents=True)
-        cfg = compose(["+experiment=soccer_seg", f"segmenter.alpha={alpha}"])
+        cfg = compose(["+experiment=soccer_seg", "segmenter=cnlpca", f"segmenter.alpha={alpha}"])
         (job / ".hydra" / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
         (job / "metrics.json").write_text(json.dumps({
             "segmenter": {"n_before_merge": 10 - i, "n_after_merge": 7, "n_actions": 6, "seconds": 9.0},
