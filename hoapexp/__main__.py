@@ -7,6 +7,7 @@ component's parameters are checked, so a bad value stops with one clear line bef
 from __future__ import annotations
 
 import sys
+import warnings
 
 import hydra
 from omegaconf import DictConfig
@@ -41,7 +42,13 @@ def hoist_multirun(argv: list[str]) -> list[str]:
     return flags[:1] + [a for a in argv if a not in ("--multirun", "-m")] if flags else list(argv)
 
 
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as ``warning: <text>``, without the source line that raised it."""
+    return f"warning: {message}\n"
+
+
 def main() -> None:
+    warnings.formatwarning = _one_line_warning
     sys.argv[1:] = hoist_multirun(sys.argv[1:])
     try:
         precheck_command_line(sys.argv[1:])

@@ -142,3 +142,41 @@ def test_segments_must_tile_the_labels():
         evaluate_segmentation([Segment(0, 100, 0)], LAB, NAMES, RATE)
     with pytest.raises(DataError, match="labels outside"):
         evaluate_segmentation([Segment(0, 130, 0)], LAB + 5, NAMES, RATE)
+
+
+def test_a_cut_inside_the_annotated_window_counts():
+    # true cut 40 annotated as a transition from 30 to 52; a cut at 50 misses the 0.5 s tolerance (5 frames)
+    segs = _segs([0, 50, 70, 110, 130], [0, 1, 0, 2])
+    windows = [(30, 40, 52)]
+    ev = evaluate_segmentation(segs, LAB, NAMES, RATE, windows=windows)
+    assert ev["precision"] == pytest.approx(2 / 3) and ev["recall"] == pytest.approx(2 / 3)
+    assert ev["precision_window"] == 1.0 and ev["recall_window"] == 1.0 and ev["f1_window"] == 1.0
+    # one to one: two cuts in one window count once
+    segs = _segs([0, 35, 50, 70, 110, 130], [0, 1, 1, 0, 2])
+    ev = evaluate_segmentation(segs, LAB, NAMES, RATE, windows=windows)
+    assert ev["precision_window"] == pytest.approx(3 / 4) and ev["recall_window"] == 1.0
+    # outside the window and the tolerance: no hit
+    ev = evaluate_segmentation(_segs([0, 55, 70, 110, 130], [0, 1, 0, 2]), LAB, NAMES, RATE, windows=windows)
+    assert ev["recall_window"] == pytest.approx(2 / 3)
+    # without windows the window scores are the plain ones
+    ev = evaluate_segmentation(_segs([0, 50, 70, 110, 130], [0, 1, 0, 2]), LAB, NAMES, RATE)
+    assert (ev["precision_window"], ev["recall_window"]) == (ev["precision"], ev["recall"])
+
+
+def test_ari_is_one_for_the_labels_and_near_zero_for_chance():
+    assert evaluate_segmentation(_segs([0, 40, 70, 110, 130], [0, 1, 0, 2]), LAB, NAMES, RATE)["ari"] == 1.0
+    # renaming the actions changes nothing
+    assert evaluate_segmentation(_segs([0, 40, 70, 110, 130], [5, 3, 5, 9]), LAB, NAMES, RATE)["ari"] == 1.0
+    ev = evaluate_segmentation(_segs([0, 130], [0]), LAB, NAMES, RATE)
+    assert ev["ari"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_behaviour_margins_from_segment_distances():
+    from hoapexp.evaluate.metrics import behaviour_margins
+
+    segs = _segs([0, 40, 70, 110, 130], [0, 1, 0, 2])  # walk, turn, walk, kick
+    D = np.array([[0, 1.0, 0.2, 0.9], [1.0, 0, 0.8, 0.7], [0.2, 0.8, 0, 0.6], [0.9, 0.7, 0.6, 0]])
+    m = behaviour_margins(D, segs, LAB)
+    assert m["max_same"] == 0.2 and m["min_different"] == 0.6 and m["margin"] == pytest.approx(0.4)
+    m = behaviour_margins(D[:2, :2], segs[:2], LAB)  # no behaviour twice: no same-behaviour distance
+    assert m["max_same"] is None and m["min_different"] == 1.0 and m["margin"] is None

@@ -89,6 +89,27 @@ def test_segment_file_preset_on_cmu(tmp_path, shared_dir):
     assert (tmp_path / "segments.csv").exists()
 
 
+def test_segment_mocap_preset_on_a_cmu_trial(tmp_path, shared_dir):
+    """The human-motion default on a four-channel CMU trial with its annotated transition windows."""
+    cmu = shared_dir / "data" / "cmu"
+    trial = cmu / "4ch" / "86_02"
+    cfg = compose(["+experiment=segment_mocap", f"data.path={trial}.csv", "data.rate_hz=120",
+                   f"data.labels={trial}.labels.csv", f"data.windows={cmu / 'aca_windows.csv'}",
+                   "progress=false", "baselines=[]"])
+    metrics = run(cfg, tmp_path)
+    rows = _rows(tmp_path / "segments.csv")
+    assert list(rows[0]) == ["start", "end", "action", "kind", "behaviour"]
+    assert {r["kind"] for r in rows} <= {"cycle", "stroke", "still"}
+    assert {r["behaviour"] for r in rows} <= {"", *metrics["after_merge"]["label_names"]}
+    on_disk = json.loads((tmp_path / "metrics.json").read_text())
+    est = on_disk["segmenter"]["estimates"]
+    assert 0.2 <= est["period_s"] <= 4.0 and est["noise_std"] > 0
+    after = on_disk["after_merge"]
+    assert after["f1_window"] >= after["f1"]  # a cut inside an annotated window counts as well
+    assert 0 <= after["ari"] <= 1 and after["frame_accuracy"] > 0.5
+    assert (tmp_path / "timeline.png").exists()
+
+
 def test_segmentation_sweep_study(tmp_path):
     """Two finished 'jobs' of a sweep folder -> one table and one figure."""
     for i, alpha in enumerate((0.05, 0.1)):

@@ -11,7 +11,7 @@ recording gives (``Recording.angle_unit``) and converted to radians here.
 from __future__ import annotations
 
 import fnmatch
-import warnings
+import logging
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -33,6 +33,7 @@ ACA_JOINTS = ("lowerback", "upperback", "thorax", "lowerneck", "upperneck", "hea
 
 SCALES = ("zscore", "none")
 FEATURES = ("angles", "sincos", "quat_log")
+log = logging.getLogger("hoapexp")
 _UNITS = {"rad": 1.0, "deg": np.pi / 180.0}
 
 
@@ -149,6 +150,8 @@ class Preprocessor:
             else:
                 groups.append((None, [j]))
                 names.append(c)
+        if self.features == "sincos":
+            names = [f"sin_{c}" for c in self.channels_] + [f"cos_{c}" for c in self.channels_]
         return groups, names
 
     def fit(self, rec: Recording) -> Preprocessor:
@@ -169,8 +172,9 @@ class Preprocessor:
                                 "drop them (drop_constant=True) or select other channels")
             if const.all():
                 raise DataError(rec.source, "every selected channel is constant: there is no motion")
-            warnings.warn(f"{rec.source}: dropping {len(self.dropped_)} constant channel(s) (zero variance): "
-                          f"{', '.join(self.dropped_)}", stacklevel=2)
+            # the loader has warned about them; the log says what the features leave out
+            log.info("preprocess: %s: dropped %d constant channel(s): %s", rec.source, len(self.dropped_),
+                     ", ".join(self.dropped_))
         self.channels_ = [n for n, c in zip(names, const, strict=True) if not c]
         self.unit_ = getattr(rec, "angle_unit", "rad") or "rad"
         if self.unit_ not in _UNITS:

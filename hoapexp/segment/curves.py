@@ -322,7 +322,7 @@ class CurveSegmenter:
         if len(Z) < need:
             raise DataError("segmenter input", f"only {len(Z)} samples ({len(Z) / self.rate_hz:.2f} s); at "
                             f"least {need} ({need / self.rate_hz:.2f} s, two cycles) are needed",
-                            "give a longer recording (a few cycles of each behaviour)")
+                            "give a longer recording, a few cycles of each behaviour")
         return Z
 
     def fit(self, Z: np.ndarray) -> CurveSegmenter:

@@ -78,12 +78,16 @@ def baseline_node(cfg: DictConfig, name: str) -> DictConfig:
 
 
 def run_segment(cfg: DictConfig, out: Path) -> dict:
+    from hoapexp.data.checks import check_segmentable
     from hoapexp.segment.base import check_segments
 
     robot = instantiate_checked("robot", cfg.robot)
     rec = load_recording(cfg)
     pre, X = preprocess(cfg, rec, list(robot.motion_joints))
     runtime = {"rate_hz": rec.rate_hz, "seed": int(cfg.seed), "progress": bool(cfg.progress)}
+    seg = make_component("segmenter", cfg.segmenter, **runtime)
+    if hasattr(seg, "min_samples"):  # a recording too short to segment stops here, named, before any work
+        check_segmentable(rec, seg.min_samples())
 
     t0 = time.perf_counter()
     reducer = make_component("reducer", cfg.reducer, **runtime)
@@ -96,7 +100,6 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
              t_reduce, rms)
 
     t0 = time.perf_counter()
-    seg = make_component("segmenter", cfg.segmenter, **runtime)
     seg.fit(Z)
     t_segment = time.perf_counter() - t0
     after = list(seg.segments_)

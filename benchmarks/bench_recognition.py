@@ -1,0 +1,392 @@
+"""Recognition benchmark: every labelled recording in ../shared/data and simulated sessions, the default
+segmentation of each kind of data against its peers, with the targets checked and the speed measured.
+
+    python benchmarks/bench_recognition.py [--shared DIR] [--sim full|small|none] [--jobs 2]
+        [--claspy-python PATH] [--out DIR] [--no-speed]
+
+Each recording is segmented with its kind's one default config, composed from the presets exactly as a
+run gets it: human motion capture with ``+experiment=segment_mocap`` (CMU 86_01 in full AMC, the four-channel
+CMU trials 02, 03, 07, 08, the mocap6 routines 13_29, 13_30, 13_31), robot sessions with
+``+experiment=soccer_seg`` (simulated in three orders, cycles of 0.5, 0.6 and 0.7 s, joint noise 0, 0.003
+and 0.01 rad; ``--sim small`` keeps the default order at each cycle and noise). On the same latent
+sequence run the default before and after merging, paper 1's incremental CNLPCA (``cnlpca``, Tables 1-2)
+before and after merging, Barbic et al.'s PCA, PPCA and GMM segmenters, ruptures' KernelCPD (its penalty
+fixed once, the config's) and, given ``--claspy-python`` (a Python with claspy 0.2.8, whose pins conflict
+with the project's), ClaSP (``benchmarks/claspy_peer.py``).
+
+Scores (:func:`hoapexp.evaluate.metrics.evaluate_segmentation`): cut precision and recall within 0.5 s,
+one to one, where a cut inside the annotators' transition window (``cmu/aca_windows.csv``) counts too; their
+F1; frame accuracy under the Hungarian matching; ARI; the behaviours found as actions of their own. Printed:
+one table per group of recordings, the means, the same/different-behaviour margins of the default, the
+targets with PASS or MISS, and the speed: a 5,000-frame 120 Hz trial (86_01 continued by its own start)
+through segment_mocap, the default session through soccer_seg (peers and figures left out), and the time
+of 4T against T frames (86_02 four-channel). Written to ``--out``: ``recognition.json``, ``recognition.csv``
+and ``recognition.png``.
+
+The data: mocap.cs.cmu.edu, created with funding from NSF EIA-0196217; mocap6 by Fox, Hughes, Sudderth and
+Jordan (2014).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+ORDERS = {
+    "A": ["walk", "turn_right", "turn_left", "walk", "side_step_right", "side_step_left", "kick"],
+    "B": ["side_step_left", "walk", "kick", "turn_left", "walk", "turn_right", "side_step_right"],
+    "C": ["kick", "side_step_right", "walk", "turn_left", "side_step_left", "walk", "turn_right"],
+}
+PERIODS = (0.5, 0.6, 0.7)
+NOISES = (0.0, 0.003, 0.01)
+PEERS = ("barbic_pca", "barbic_ppca", "barbic_gmm", "kernel_cpd")
+METHODS = ("default", "default_before", "cnlpca", "cnlpca_before", *PEERS, "claspy")
+
+
+# ---------------------------------------------------------------------------------------------- cases
+def real_cases(shared: Path) -> list[dict]:
+    cmu, m6 = shared / "data" / "cmu", shared / "data" / "mocap6"
+    out = [{"name": "cmu 86_01", "path": cmu / "86_01.amc", "labels": cmu / "86_01.labels.csv",
+            "windows": cmu / "aca_windows.csv"}]
+    out += [{"name": f"cmu4 86_{t}", "path": cmu / "4ch" / f"86_{t}.csv",
+             "labels": cmu / "4ch" / f"86_{t}.labels.csv", "windows": cmu / "aca_windows.csv"}
+            for t in ("02", "03", "07", "08")]
+    out += [{"name": f"mocap6 13_{t}", "path": m6 / f"13_{t}.csv", "labels": m6 / f"13_{t}.labels.csv",
+             "windows": None} for t in ("29", "30", "31")]
+    for c in out:
+        c["kind"] = "mocap"
+    return [c for c in out if Path(c["path"]).exists()]
+
+
+def sim_cases(which: str) -> list[dict]:
+    if which == "none":
+        return []
+    orders = "ABC" if which == "full" else "A"
+    return [{"name": f"sim {o} {p:.1f}s {n:g}", "order": o, "period": p, "noise": n, "kind": "robot"}
+            for o in orders for p in PERIODS for n in NOISES]
+
+
+def _load(case: dict):
+    from hoapexp.data.files import FileSource
+    from hoapexp.data.soccer import SoccerSession
+
+    if case["kind"] == "robot":
+        return SoccerSession(behaviours=ORDERS[case["order"]], step_period=case["period"],
+                             noise_std=case["noise"], progress=False).load()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return FileSource(str(case["path"]), rate_hz=120.0, labels=str(case["labels"]),
+                          windows=str(case["windows"]) if case["windows"] else None).load()
+
+
+def _config(kind: str):
+    from hoapexp.config_check import compose
+
+    preset = "segment_mocap" if kind == "mocap" else "soccer_seg"
+    over = ["data.path=unused"] if kind == "mocap" else []
+    return compose([f"+experiment={preset}", "progress=false", *over])
+
+
+# ---------------------------------------------------------------------------------------------- one case
+def _segment(cfg, rec):
+    """The preset's preprocessing, reducer and segmenter on ``rec``: (Z, fitted segmenter, seconds)."""
+    import torch
+
+    from hoapexp.robot.registry import get_robot
+    from hoapexp.tasks.segment import make_component, preprocess
+
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():  # the constant-channel notes of CMU files, once per recording
+        warnings.simplefilter("ignore")
+        _, X = preprocess(cfg, rec, list(get_robot("hoap2").motion_joints))
+    runtime = {"rate_hz": rec.rate_hz, "seed": int(cfg.seed), "progress": False}
+    Z = np.asarray(make_component("reducer", cfg.reducer, **runtime).fit(X).transform(X), float)
+    seg = make_component("segmenter", cfg.segmenter, **runtime).fit(Z)
+    return Z, seg, runtime, time.perf_counter() - t0
+
+
+def _score(segments, rec) -> dict:
+    from hoapexp.evaluate.metrics import evaluate_segmentation
+
+    ev = evaluate_segmentation(segments, rec.labels, rec.label_names, rec.rate_hz, 0.5, windows=rec.windows)
+    keep = ("precision", "recall", "precision_window", "recall_window", "f1_window", "frame_accuracy", "ari",
+            "types_captured", "n_types", "n_cuts", "n_true_cuts", "cuts", "true_cuts")
+    out = {k: ev[k] for k in keep}
+    out["P"], out["R"], out["F1"] = ev["precision_window"], ev["recall_window"], ev["f1_window"]
+    # repeats merged: every labelled behaviour whose stretches all fall mostly in one action
+    runs = rec.segments_from_labels()
+    act = np.full(len(rec.labels), -1)
+    for s in segments:
+        act[s.start:s.end] = s.action
+    by_label: dict[int, set] = {}
+    for a, b, lab in runs:
+        if lab >= 0:
+            by_label.setdefault(lab, set()).add(int(np.bincount(act[a:b]).argmax()))
+    repeated = [lab for lab in by_label if sum(1 for _, _, x in runs if x == lab) > 1]
+    out["repeats_merged"] = all(len(by_label[lab]) == 1 for lab in repeated) if repeated else None
+    return out
+
+
+def _claspy(python: str, Z: np.ndarray, rate_hz: float) -> list[int] | str:
+    step = max(1, int(round(rate_hz / 15)))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "z.npy"
+        np.save(path, Z)
+        r = subprocess.run([python, str(REPO / "benchmarks" / "claspy_peer.py"), str(path), str(step)],
+                           capture_output=True, text=True, timeout=3600)
+    if r.returncode != 0:
+        return (r.stderr.strip().splitlines() or ["failed"])[-1]
+    return json.loads(r.stdout.strip().splitlines()[-1])["cuts"]
+
+
+def run_case(case: dict, claspy_python: str | None) -> dict:
+    """Every method on one recording: {method: scores}, plus the default's estimates and margins."""
+    from hoapexp.evaluate.metrics import behaviour_margins
+    from hoapexp.segment.base import from_bkps
+    from hoapexp.tasks.segment import baseline_node, make_component
+
+    rec = _load(case)
+    cfg = _config(case["kind"])
+    Z, seg, runtime, secs = _segment(cfg, rec)
+    res: dict = {"name": case["name"], "kind": case["kind"], "frames": rec.n_samples,
+                 "estimates": seg.estimates_, "methods": {}}
+    res["methods"]["default"] = {**_score(seg.segments_, rec), "seconds": secs,
+                                 "kinds": [seg.kinds_[s.action] for s in seg.segments_]}
+    res["methods"]["default_before"] = _score(seg.segments_before_merge_, rec)
+    res["margins"] = behaviour_margins(seg.segment_distances(), seg.segments_, rec.labels)
+    for name in ("cnlpca", *PEERS):
+        t0 = time.perf_counter()
+        try:
+            b = make_component(f"baselines.{name}", baseline_node(cfg, name), **runtime).fit(Z)
+        except Exception as exc:  # a peer that cannot segment this recording scores nothing
+            res["methods"][name] = {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+            continue
+        res["methods"][name] = {**_score(b.segments_, rec), "seconds": time.perf_counter() - t0}
+        if name == "cnlpca":
+            res["methods"]["cnlpca_before"] = _score(b.segments_before_merge_, rec)
+    if claspy_python:
+        t0 = time.perf_counter()
+        cuts = _claspy(claspy_python, Z, rec.rate_hz)
+        if isinstance(cuts, str):
+            res["methods"]["claspy"] = {"error": cuts}
+        else:
+            res["methods"]["claspy"] = {**_score(from_bkps(cuts + [rec.n_samples]), rec),
+                                        "seconds": time.perf_counter() - t0}
+    return res
+
+
+# ---------------------------------------------------------------------------------------------- speed
+def speed(shared: Path) -> dict:
+    """Seconds of the default pipelines (load to evaluation, one core) and the 4T / T ratio."""
+    from hoapexp.data.files import FileSource
+    from hoapexp.data.soccer import SoccerSession
+
+    cmu = shared / "data" / "cmu"
+    out: dict = {}
+    # a 5,000-frame, 120 Hz, 62-channel trial: 86_01 continued by its own first frames
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rec = FileSource(str(cmu / "86_01.amc"), labels=str(cmu / "86_01.labels.csv")).load()
+    extra = rec.slice(0, 5000 - rec.n_samples)
+    rec5 = replace(rec, q=np.concatenate([rec.q, extra.q]), t=np.arange(5000) / rec.rate_hz,
+                   labels=np.concatenate([rec.labels, extra.labels]), base_pos=None, base_quat=None)
+    _, seg, _, _ = _segment(_config("mocap"), rec5)
+    _score(seg.segments_, rec5)
+    out["trial_5000_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    rec = SoccerSession(progress=False).load()
+    _, seg, _, _ = _segment(_config("robot"), rec)
+    _score(seg.segments_, rec)
+    out["default_session_s"] = time.perf_counter() - t0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        long = FileSource(str(cmu / "4ch" / "86_02.csv"), rate_hz=120.0, labels=str(cmu / "4ch" /
+                                                                                      "86_02.labels.csv")).load()
+    n = long.n_samples // 4
+    times = {}
+    for k in (1, 4):
+        part = long.slice(0, k * n)
+        t0 = time.perf_counter()
+        _segment(_config("mocap"), part)
+        times[k] = time.perf_counter() - t0
+    out["T_frames"], out["T_s"], out["4T_s"] = n, times[1], times[4]
+    out["ratio_4T_T"] = times[4] / times[1]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- report
+def _mean(rows: list[dict], method: str, key: str) -> float | None:
+    v = [r["methods"][method][key] for r in rows if key in r["methods"].get(method, {})]
+    return float(np.mean(v)) if v else None
+
+
+def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, bool]]:
+    from tabulate import tabulate
+
+    real = [r for r in results if r["kind"] == "mocap"]
+    sim = [r for r in results if r["kind"] == "robot"]
+    methods = [m for m in METHODS if any(m in r["methods"] for r in results)]
+    groups = (("real motion capture (segment_mocap)", real), ("simulated sessions (soccer_seg)", sim))
+    for title, rows in groups:
+        if not rows:
+            continue
+        table = []
+        for r in rows:
+            d = r["methods"]["default"]
+            mg = r["margins"]
+            table.append([r["name"], d["P"], d["R"], d["F1"], d["frame_accuracy"], d["ari"],
+                          f"{d['types_captured']}/{d['n_types']}", f"{d['n_cuts']}/{d['n_true_cuts']}",
+                          {True: "yes", False: "NO", None: "-"}[d["repeats_merged"]],
+                          mg["max_same"], mg["min_different"], r["estimates"]["period_s"], d["seconds"]]
+                         + [r["methods"].get(m, {}).get("F1") for m in methods if m != "default"])
+        print(f"\n== {title}: the default config")
+        print(tabulate(table, floatfmt=".2f", headers=[
+            "recording", "P", "R", "F1", "frame acc", "ARI", "types", "cuts", "repeats", "D same max",
+            "D diff min", "period s", "s"] + [f"F1 {m}" for m in methods if m != "default"]))
+        keys = ("P", "R", "F1", "frame_accuracy", "ari")
+        means = [[m] + [_mean(rows, m, k) for k in keys] for m in methods]
+        print(tabulate(means, headers=["mean of", "P", "R", "F1", "frame acc", "ARI"], floatfmt=".3f"))
+    checks: list[tuple[str, bool]] = []
+    for noise, lo in ((0.0, 0.95), (0.003, 0.95), (0.01, 0.90)):
+        rows = [r for r in sim if abs(float(r["name"].split()[-1]) - noise) < 1e-12]
+        if rows:
+            d = [r["methods"]["default"] for r in rows]
+            ok = all(x["precision"] >= lo and x["recall"] >= lo for x in d)
+            ok_types = all(x["types_captured"] == x["n_types"] and x["repeats_merged"] is not False
+                           for x in d)
+            checks.append((f"sim, noise {noise:g}: every session P and R >= {lo} (worst P "
+                           f"{min(x['precision'] for x in d):.2f}, R {min(x['recall'] for x in d):.2f})", ok))
+            if noise < 0.01:
+                checks.append((f"sim, noise {noise:g}: every session 6 of 6 types and repeats merged",
+                               ok_types))
+    default = [r for r in sim if r["name"] == "sim A 0.6s 0"]
+    if default:
+        d = default[0]["methods"]["default"]
+        checks.append((f"default session: P {d['precision']:.2f}, R {d['recall']:.2f}, types "
+                       f"{d['types_captured']} of {d['n_types']}", d["precision"] == d["recall"] == 1.0
+                       and d["types_captured"] == d["n_types"]))
+    if real:
+        p, r_, acc = (_mean(real, "default", k) for k in ("P", "R", "frame_accuracy"))
+        checks.append((f"real: mean P {p:.3f} >= 0.90", p >= 0.9))
+        checks.append((f"real: mean R {r_:.3f} >= 0.90 (inside the annotated window counts)", r_ >= 0.9))
+        checks.append((f"real: mean frame accuracy {acc:.3f} >= 0.85", acc >= 0.85))
+        worst = min(min(x["methods"]["default"][k] for k in ("P", "R", "frame_accuracy")) for x in real)
+        checks.append((f"real: no recording below 0.75 on P, R or frame accuracy (worst {worst:.2f})",
+                       worst >= 0.75))
+        f1 = _mean(real, "default", "F1")
+        peers = {m: _mean(real, m, "F1") for m in methods if m not in ("default", "default_before")}
+        best = max((v, m) for m, v in peers.items() if v is not None)
+        checks.append((f"real: mean F1 {f1:.3f} ahead of every peer (best: {best[1]} {best[0]:.3f})",
+                       f1 > best[0]))
+    if spd:
+        checks.append((f"speed: a 5,000-frame 120 Hz trial in {spd['trial_5000_s']:.1f} s <= 30 s",
+                       spd["trial_5000_s"] <= 30))
+        checks.append((f"speed: the default session in {spd['default_session_s']:.1f} s <= 40 s",
+                       spd["default_session_s"] <= 40))
+        checks.append((f"speed: time(4T) / time(T) = {spd['ratio_4T_T']:.2f} <= 4.5 (T = {spd['T_frames']} "
+                       f"frames: {spd['T_s']:.1f} s against {spd['4T_s']:.1f} s)", spd["ratio_4T_T"] <= 4.5))
+    print("\n== targets")
+    for text, ok in checks:
+        print(f"  {'PASS' if ok else 'MISS'}  {text}")
+    out.mkdir(parents=True, exist_ok=True)
+    from hoapexp.io import versions
+
+    summary = {"results": results, "speed": spd, "versions": versions(), "targets": checks}
+    (out / "recognition.json").write_text(json.dumps(summary, indent=1, default=float))
+    lines = ["recording,method,P,R,F1,frame_accuracy,ari,types,n_cuts,n_true_cuts"]
+    for r in results:
+        for m, v in r["methods"].items():
+            if "F1" in v:
+                lines.append(f"{r['name']},{m},{v['P']:.4f},{v['R']:.4f},{v['F1']:.4f},{v['frame_accuracy']:.4f},"
+                             f"{v['ari']:.4f},{v['types_captured']}/{v['n_types']},{v['n_cuts']},{v['n_true_cuts']}")
+    (out / "recognition.csv").write_text("\n".join(lines) + "\n")
+    _figure(results, methods, out / "recognition.png")
+    print(f"\nwritten: {out}/recognition.json, recognition.csv, recognition.png")
+    return checks
+
+
+def _figure(results: list[dict], methods: list[str], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["name"] for r in results]
+    F = np.array([[r["methods"].get(m, {}).get("F1", np.nan) for m in methods] for r in results])
+    fig, axes = plt.subplots(1, 2, figsize=(14, max(4.0, 0.28 * len(names) + 1.5)),
+                             gridspec_kw={"width_ratios": [3, 1.4]})
+    im = axes[0].imshow(F, aspect="auto", cmap="viridis", vmin=0, vmax=1)
+    axes[0].set_xticks(range(len(methods)), methods, rotation=30, ha="right", fontsize=8)
+    axes[0].set_yticks(range(len(names)), names, fontsize=7)
+    for i in range(F.shape[0]):
+        for j in range(F.shape[1]):
+            if np.isfinite(F[i, j]):
+                axes[0].text(j, i, f"{F[i, j]:.2f}", ha="center", va="center", fontsize=6,
+                             color="w" if F[i, j] < 0.6 else "k")
+    fig.colorbar(im, ax=axes[0], label="cut F1 (0.5 s, annotated windows count)")
+    axes[0].set_title("cut F1 per recording and method")
+    for k, (kind, label) in enumerate((("mocap", "real"), ("robot", "simulated"))):
+        rows = [r for r in results if r["kind"] == kind]
+        if rows:
+            m = [_mean(rows, x, "F1") or 0.0 for x in methods]
+            axes[1].barh(np.arange(len(methods)) + 0.4 * k - 0.2, m, 0.4, label=label)
+    axes[1].set_yticks(range(len(methods)), methods, fontsize=8)
+    axes[1].invert_yaxis()
+    axes[1].set_xlim(0, 1)
+    axes[1].set_xlabel("mean cut F1")
+    axes[1].legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _worker(args):
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    return run_case(*args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shared", default=str(REPO.parent / "shared"), help="the shared folder (data/ inside)")
+    ap.add_argument("--sim", choices=("full", "small", "none"), default="full")
+    ap.add_argument("--jobs", type=int, default=2, help="recordings segmented at once (one core each)")
+    ap.add_argument("--claspy-python", default=None, help="a Python with claspy 0.2.8 (runs ClaSP)")
+    ap.add_argument("--out", default=str(REPO / "outputs" / "bench_recognition" /
+                                         time.strftime("%Y-%m-%d_%H-%M-%S")))
+    ap.add_argument("--no-speed", action="store_true")
+    args = ap.parse_args(argv)
+    shared = Path(args.shared)
+    cases = real_cases(shared) + sim_cases(args.sim)
+    if not cases:
+        print(f"error: no labelled recordings under {shared}/data and --sim none", file=sys.stderr)
+        return 2
+    if not args.claspy_python:
+        print("ClaSP: not run (give --claspy-python PATH, a Python with claspy 0.2.8)")
+    from tqdm.auto import tqdm
+
+    results = []
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = [pool.submit(_worker, (c, args.claspy_python)) for c in cases]
+        for f in tqdm(futures, desc="recordings", unit="rec"):
+            results.append(f.result())
+    spd = None if args.no_speed or not (shared / "data" / "cmu" / "86_01.amc").exists() else speed(shared)
+    checks = report(results, spd, Path(args.out))
+    return 0 if all(ok for _, ok in checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
