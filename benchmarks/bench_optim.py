@@ -153,7 +153,7 @@ HORIZON_SETTINGS = [
 
 
 HORIZON_MODELS = {
-    # the plain network, as walk_opt_state (now walk_opt) had it before rbf_arx
+    # the plain time-delay network
     "rbf": dict(order=3, n_centres=150),
     "rbf_arx": dict(order=4, n_centres=32, width_scale=1.0, ridge=0.01, form="rbf_arx"),  # walk_opt
 }

@@ -1,4 +1,4 @@
-"""Targets of the walk optimisation (issue 5), printed from a walk_opt run folder (or a fresh run).
+"""Targets of the walk optimisation, printed from a walk_opt run folder (or a fresh run).
 
     python benchmarks/bench_walk_opt.py --run DIR         # DIR from python -m hoapexp +experiment=walk_opt
     python benchmarks/bench_walk_opt.py                   # runs walk_opt first (about 9 minutes)

@@ -35,6 +35,43 @@ hydra:
   job:
     name: hoapexp
     chdir: false
+  help:
+    app_name: hoapexp
+    template: |-
+      hoapexp: motion recognition and regeneration on the HOAP-2 humanoid (MuJoCo, Pinocchio, torch, CasADi).
+      A long recording is reduced to a 3-D latent curve, segmented into abstract actions with no prior number of
+      motions, and an action is replayed and optimised against its predicted gyro.
+
+      Usage: hoapexp [+experiment=PRESET] [key=value ...] [--multirun key=a,b,...]
+             (python -m hoapexp is the same)
+
+      Presets (a preset is added to the config, hence the +):
+        +experiment=soccer_seg     the main job: simulate the soccer session, segment it, evaluate
+        +experiment=soccer_data    simulate and record the session (recording.npz, figures; video=true: MP4)
+        +experiment=segment_file   segment a robot recording: data.path=FILE data.rate_hz=HZ [data.labels=CSV]
+        +experiment=segment_mocap  segment human motion capture: data.path=FILE data.rate_hz=120 [data.labels=CSV]
+        +experiment=walk_opt       regenerate the walk, learn F, optimise theta (1-D) and z (3-D), faster gaits
+        +experiment=walk_opt_paper the same study in the papers' setup (gyro-only F, one-step objective)
+
+      Tasks (task=..., set by the presets): info (load the robot, the default), data, segment, regen.
+
+      Config groups (choose with group=option; keys with group.key=value):
+        robot         hoap2
+        data          soccer (the simulated session), file (npz, csv, npy, CMU amc)
+        preprocess    robot (20 motion joints, z-scored), mocap (angles less the root, radians)
+        reducer       nlpca (20-25-3-25-20 torch net), pca
+        segmenter     curves, cnlpca (paper 1, Tables 1-2), barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd
+        sensorimotor  rbf (time-delay RBF model F as a casadi.Function)
+        optimiser     phase (theta per step), latent3d (a 3-D latent point per step)
+
+      Examples:
+        hoapexp +experiment=soccer_seg hydra.run.dir=out/seg
+        hoapexp +experiment=segment_mocap data.path=86_02.amc data.rate_hz=120
+        hoapexp +experiment=soccer_seg --multirun segmenter.merge_ratio=1.5,2,3
+        hoapexp +experiment=soccer_seg --cfg job     (print the composed config)
+
+      Results land in outputs/<job>/<date_time>/ (segments.csv, metrics.json, figures).
+      Hydra's own options: hoapexp --hydra-help
   run:
     dir: outputs/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

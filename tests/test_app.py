@@ -47,17 +47,13 @@ def test_misspelled_key_names_it_and_what_is_allowed():
 
 def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():
     """walk_opt builds on walk_opt_paper (the papers' one-step objective on a gyro-only F) and changes the
-    phase optimiser to its 10-step objective; walk_opt_state, its name until issue 5's 15th session, gives
-    the same config."""
-    names = ("walk_opt_paper", "walk_opt", "walk_opt_state")
-    paper, opt, state = (compose([f"+experiment={e}"]) for e in names)
+    phase optimiser to its 10-step objective."""
+    paper, opt = (compose([f"+experiment={e}"]) for e in ("walk_opt_paper", "walk_opt"))
     assert (paper.optimiser.horizon, list(paper.sensorimotor.sensors)) == (1, ["gyro"])
     assert (opt.optimiser.horizon, list(opt.optimiser.lambda_steps)) == (10, [10, 10, 5])
     assert opt.regen.explore_hold_steps == 1 and opt.regen.latent_explore_hold_steps == 10
-    assert opt.regen.frames and not paper.regen.frames  # paper 1 Fig 11 from the issue's command
+    assert opt.regen.frames and not paper.regen.frames  # paper 1 Fig 11
     assert opt.data == paper.data and opt.segmenter == paper.segmenter
-    for key in ("optimiser", "sensorimotor", "regen", "data", "reducer", "segmenter"):
-        assert state[key] == opt[key], key
 
 
 def test_a_mapping_given_a_key_it_lacks_says_how_to_add_one():
@@ -124,3 +120,16 @@ def test_multirun_flag_may_stand_between_overrides():
     argv = ["+experiment=soccer_seg", "--multirun", "segmenter.alpha=0.1,0.2"]
     assert hoist_multirun(argv) == ["--multirun", "+experiment=soccer_seg", "segmenter.alpha=0.1,0.2"]
     assert hoist_multirun(["a=1"]) == ["a=1"]
+
+
+def test_help_names_every_preset_and_group_option():
+    r = _cli("--help")
+    assert r.returncode == 0
+    text = r.stdout
+    assert text.startswith("hoapexp: motion recognition and regeneration")
+    for name in group_options("experiment"):
+        assert f"+experiment={name} " in text, name
+    for group in GROUPS:
+        line = next((ln for ln in text.splitlines() if ln.strip().startswith(group + " ")), "")
+        for option in group_options(group):
+            assert option in line, (group, option)

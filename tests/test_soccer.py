@@ -156,7 +156,7 @@ def test_default_session_meets_the_behaviour_bounds(tmp_path):
     rec = s.load()
     assert not s.fell_
     path = rec.save(tmp_path / "recording.npz")
-    if CHECK.is_file():  # the shared checker, as the reviewers run it
+    if CHECK.is_file():  # the shared checker of the session contract
         out = subprocess.run([sys.executable, str(CHECK), str(path)], capture_output=True, text=True)
         assert out.returncode == 0, out.stdout + out.stderr
     # the same bounds here, so the test stands without ../shared

@@ -19,16 +19,12 @@ defaults:
 task: regen
 baselines: []
 # the re-timed walk's phase advances 0.0524 rad per 10 ms step (2 pi / 1.2 s): with regen.phase_floor 0.8
-# the interval is (0.8, 1.2) x that step. Wider intervals let the greedy one-step objective stall or rush
-# the gait, and it falls (see the eps_theta sweep); regen.rate_cost does not replace the floor (with floor 0,
-# eps 2x the step and rate_cost 0.1 every iteration fell)
+# the interval is (0.8, 1.2) x that step; wider intervals let the greedy one-step objective stall or rush
+# the gait (the eps_theta sweep shows where it falls)
 optimiser:
   eps_theta: 0.021
-# latent3d: a tube of 0.01 around the curve and eps 0.017 (on the re-timed walk eps 0.021 fell in all three
-# iterations, 0.017 in the first). Until the qpOASES fix of issue 5's sixth session most latent NLPs stalled
-# at their start (the grid's point). Solved properly, the greedy one-step latent optimiser is fragile: with
-# a tube of 0.03 iterations 1 and 2 swayed (roll rate 3.4x the replay's) and 3 fell; with 0.01 iterations
-# 1 and 2 walked (1.4x) and 3 fell (a latent-only run walked all three, as did 0.003)
+# latent3d: its own phase interval (regen.latent_eps_theta) and a tube of 0.01 around the curve; the greedy
+# one-step latent objective sways with wider tubes
 regen:
   latent_eps_theta: 0.017
   latent:

@@ -150,9 +150,8 @@ def nlp_solver(
     constraint row; callers give sqpmethod at least one constraint.
     """
     # calc_lam_p: nlpsol's base class otherwise differentiates the Lagrangian with respect to every
-    # parameter after each solve (the multipliers of p, which nothing here reads). Without it the phase
-    # optimiser's step in walk_opt_state (now walk_opt) took 1.37-1.43 ms against 0.88-0.90 (the latent's 6.6
-    # against 6.0), on the same steps with the same answers (notes of issue 5's eleventh session)
+    # parameter after each solve (the multipliers of p, which nothing here reads): a third of a phase step's
+    # solve time, for the same answers
     opts: dict = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
     opts.update(jit_options(compile))
     if solver == "sqpmethod":

@@ -219,8 +219,7 @@ class Latent3DOptimiser:
         self._check_call = BufferedCall(self.check_)
         self.grid_fn_ = self._grid_function(self.grid_s_, "latent_grid", self.compile)
         # the per-step calls go through Function.buffer (BufferedCall): a dict-style call converts each
-        # argument and result, 1.4 of the 5.9 ms a step took on the default walk (notes of issue 5's
-        # twelfth session; the same walks to the bit)
+        # argument and result, about a quarter of a step's time (the same walks to the bit)
         self._grid_call = BufferedCall(self.grid_fn_)
         self._dense_fn = None
         self.nlp_ = None

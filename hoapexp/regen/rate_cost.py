@@ -11,8 +11,7 @@ a soft pull towards the nominal rate instead of a hard floor on the interval,
 
     lambda_change * ((theta_t - theta_{t-1}) - (theta_{t-1} - theta_{t-2}))^2 / step_nominal^2
 
-a cost on changing the rate from one step to the next (on the default walk it cut the phase step's
-fluctuation above 8 Hz but not the rise of the pitch rate; notes of issue 5's twelfth session), and
+a cost on changing the rate from one step to the next (it damps the phase step's fluctuation), and
 
     lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2
 
