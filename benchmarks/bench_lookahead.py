@@ -97,7 +97,7 @@ def main(argv=None) -> int:
 
     from hoapexp.app import limited_threads
 
-    # the task's thread count (conf/config.yaml threads): the replay's networks are refitted here, and torch
+    # the task's thread count (config.yaml: threads): the replay's networks are refitted here, and torch
     # with another thread count sums in another order, giving a replay a little off the run's own
     cfg_file = a.run / ".hydra" / "config.yaml"
     threads = int(OmegaConf.load(cfg_file).get("threads", 1)) if cfg_file.is_file() else 1

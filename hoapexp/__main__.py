@@ -15,7 +15,7 @@ from omegaconf import DictConfig
 from hoapexp.app import run
 from hoapexp.config_check import precheck_command_line
 from hoapexp.errors import HoapexpError
-from hoapexp.paths import CONF_DIR
+from hoapexp.paths import CONF_DIR, check_install
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
@@ -51,6 +51,7 @@ def main() -> None:
     warnings.formatwarning = _one_line_warning
     sys.argv[1:] = hoist_multirun(sys.argv[1:])
     try:
+        check_install()
         precheck_command_line(sys.argv[1:])
     except HoapexpError as exc:
         print(f"error: {exc}", file=sys.stderr)

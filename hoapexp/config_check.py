@@ -6,6 +6,7 @@ into one :class:`~hoapexp.errors.ConfigError` naming the key, the value and what
 
 from __future__ import annotations
 
+import difflib
 import inspect
 from collections.abc import Iterable
 from pathlib import Path
@@ -25,7 +26,7 @@ _HYDRA_FLAGS = {"--multirun", "-m", "--cfg", "-c", "--help", "-h", "--hydra-help
 
 
 def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
-    """The options of a config group: the yaml files in ``conf/<group>/``."""
+    """The options of a config group: the yaml files in ``hoapexp/conf/<group>/``."""
     return sorted(p.stem for p in (conf_dir / group).glob("*.yaml"))
 
 
@@ -94,7 +95,7 @@ def precheck_command_line(argv: list[str]) -> None:
 
 
 def compose(overrides: list[str]) -> DictConfig:
-    """Compose ``conf/config.yaml`` with overrides, turning Hydra's errors into one ConfigError line."""
+    """Compose the package config (``hoapexp/conf``) with overrides; Hydra's errors as one ConfigError."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
@@ -123,7 +124,10 @@ def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError
                 return ConfigError(key, ov.split("=", 1)[-1], "a mapping" + (
                     f" with the keys {', '.join(inner)}" if inner else " (empty here)")
                     + f": add a key with +{key}.NAME=VALUE, or give the whole mapping with ++{key}={{...}}")
-            return ConfigError(key, ov.split("=", 1)[-1], "no such key; keys here: " + ", ".join(allowed)
+            close = difflib.get_close_matches(leaf, allowed, n=1)
+            hint = f"no such key; did you mean {parent + '.' if parent else ''}{close[0]}? " if close else \
+                "no such key; "
+            return ConfigError(key, ov.split("=", 1)[-1], hint + "keys here: " + ", ".join(allowed)
                                + f" (use +{key}=... to add a new key on purpose)")
     return ConfigError("command line", " ".join(overrides), msg)
 
@@ -131,9 +135,9 @@ def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError
 def _keys_at(parent: str, overrides: list[str]) -> list[str] | None:
     """Keys of the composed config at ``parent`` (composing without the overrides at or below it); None
     where ``parent`` is not a mapping."""
-    def below(o: str) -> bool:
+    def below(o: str) -> bool:  # parent or a key under it; a group choice such as segmenter=cnlpca stays
         k = o.split("=")[0].lstrip("+~")
-        return k == parent or k.rpartition(".")[0] == parent or k.startswith(parent + ".")
+        return k.startswith(parent + ".") or (k == parent and parent not in GROUPS)
 
     keep = [o for o in overrides if not below(o)] if parent else []
     try:

@@ -39,3 +39,7 @@ def require(cond: bool, key: str, value: object, allowed: str) -> None:
     """Raise :class:`ConfigError` unless ``cond`` holds."""
     if not cond:
         raise ConfigError(key, value, allowed)
+
+
+class InstallError(HoapexpError):
+    """The package's own files (configs, robots) are missing: the install is broken."""

@@ -42,7 +42,12 @@ def test_unknown_robot_is_one_clear_line():
 def test_misspelled_key_names_it_and_what_is_allowed():
     with pytest.raises(ConfigError) as e:
         precheck_command_line(["segmenter.alhpa=0.1"])
-    assert "segmenter.alhpa" in str(e.value) and "alpha" in str(e.value)
+    assert "segmenter.alhpa" in str(e.value) and "did you mean segmenter.alpha?" in str(e.value)
+    # the keys listed are those of the segmenter chosen on the command line, not the preset's
+    with pytest.raises(ConfigError, match="did you mean segmenter.alpha\\? keys here: alpha,"):
+        precheck_command_line(["+experiment=soccer_seg", "segmenter=cnlpca", "segmenter.alpa=0.1"])
+    with pytest.raises(ConfigError, match="did you mean segmenter.merge_ratio\\?"):
+        precheck_command_line(["+experiment=soccer_seg", "segmenter.merge_ration=3"])
 
 
 def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():

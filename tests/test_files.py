@@ -302,3 +302,13 @@ def test_nothing_written_on_error(tmp_path):
     with pytest.raises(DataError):
         FileSource(str(tmp_path / "r.npz"), labels=str(tmp_path / "lab.csv")).load()
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_relative_path_is_reported_as_found(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DataError, match=f"^{tmp_path}/nosuch.csv: file not found"):
+        FileSource("nosuch.csv", rate_hz=100.0).load()
+    (tmp_path / "l.csv").write_text("start,end,label\n0,5,a\n")
+    _recording(labelled=False).save(tmp_path / "r.npz")
+    with pytest.raises(DataError, match=f"^{tmp_path}/nolabels.csv: labels file not found"):
+        FileSource("r.npz", labels="nolabels.csv").load()

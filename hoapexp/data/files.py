@@ -117,7 +117,7 @@ class FileSource:
             self.check_params()
         except ConfigError as exc:  # called on its own, outside the runner: name the group too
             raise ConfigError(f"data.{exc.key}", exc.value, exc.allowed) from None
-        path = Path(str(self.path)).expanduser()
+        path = Path(str(self.path)).expanduser().absolute()  # errors name the file as found
         src = str(path)
         ext = path.suffix.lower()
         if ext not in SUPPORTED:

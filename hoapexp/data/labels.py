@@ -37,7 +37,7 @@ def parse_label_column(src: str, cells: list[str]) -> tuple[np.ndarray, list[str
 
 def read_labels_csv(path: str, n_samples: int) -> tuple[np.ndarray, list[str]]:
     """A ``start,end,label`` CSV -> (T,) int labels (-1 unlabelled) and names in order of first appearance."""
-    p = Path(str(path)).expanduser()
+    p = Path(str(path)).expanduser().absolute()
     src = str(p)
     if not p.is_file():
         raise DataError(src, "labels file not found")
@@ -81,7 +81,7 @@ def read_windows_csv(path: str, trial: str, n_samples: int) -> list[tuple[int, i
     ``label``); with a ``trial`` column only the rows of ``trial`` count. A row whose cut is the recording's
     last frame or beyond marks its end, not a cut, and is left out.
     """
-    p = Path(str(path)).expanduser()
+    p = Path(str(path)).expanduser().absolute()
     src = str(p)
     if not p.is_file():
         raise DataError(src, "windows file not found")

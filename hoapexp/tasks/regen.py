@@ -24,7 +24,7 @@ log = logging.getLogger("hoapexp")
 
 
 def _regen_defaults() -> dict:
-    """The ``regen:`` block of ``conf/config.yaml``: the keys and defaults a run's ``regen`` may override."""
+    """The ``regen:`` block of the package's ``config.yaml``: the keys and defaults a run may override."""
     node = OmegaConf.load(CONF_DIR / "config.yaml").get("regen")
     return OmegaConf.to_container(node, resolve=True)
 
@@ -90,7 +90,7 @@ def regen_settings(cfg: DictConfig) -> dict:
 def optimiser_node(cfg: DictConfig, kind: str, eps_default: float | None, extra: dict | None = None
                    ) -> DictConfig:
     """The optimiser's config: ``cfg.optimiser`` when it is this kind (command-line overrides apply),
-    else ``conf/optimiser/<kind>.yaml`` with eps_theta taken from ``eps_default`` (when given) and the
+    else ``hoapexp/conf/optimiser/<kind>.yaml`` with eps_theta taken from ``eps_default`` (when given) and the
     keys of ``extra`` (``regen.latent`` for latent3d) set."""
     if str(cfg.optimiser.get("_target_")) == _TARGETS[kind]:
         return cfg.optimiser
