@@ -57,6 +57,10 @@ def precheck_command_line(argv: list[str]) -> None:
     overrides, _ = _split_args(argv)
     if any(a in ("--help", "-h", "--hydra-help", "--version", "--shell-completion", "-sc") for a in argv):
         return
+    # a config folder of the user's own (--config-dir): Hydra composes it, and the run checks the result
+    if any(a.split("=")[0] in ("--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn")
+           for a in argv):
+        return
     try:
         parsed = OverridesParser.create().parse_overrides(overrides)
     except Exception as exc:  # Hydra's grammar error: say which argument

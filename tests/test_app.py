@@ -138,3 +138,12 @@ def test_help_names_every_preset_and_group_option():
         line = next((ln for ln in text.splitlines() if ln.strip().startswith(group + " ")), "")
         for option in group_options(group):
             assert option in line, (group, option)
+
+
+def test_a_config_folder_of_ones_own(tmp_path):
+    (tmp_path / "experiment").mkdir()
+    (tmp_path / "experiment" / "mine.yaml").write_text(
+        "# @package _global_\ndefaults:\n  - soccer_seg\n  - _self_\nsegmenter:\n  merge_ratio: 3.0\n")
+    r = _cli("--config-dir", str(tmp_path), "+experiment=mine", "--cfg", "job")
+    assert r.returncode == 0, r.stderr
+    assert "merge_ratio: 3.0" in r.stdout and "CurveSegmenter" in r.stdout

@@ -28,8 +28,10 @@ def _scatter3d(ax, Z: np.ndarray, colour_idx: np.ndarray, names: list[str], titl
 
 
 def plot_latent_actions(Z: np.ndarray, segments: list[Segment], path: str | Path,
-                        labels: np.ndarray | None = None, label_names: list[str] | None = None) -> Path:
-    """Z (T, 3) coloured by each frame's action; a second panel by the true labels when known."""
+                        labels: np.ndarray | None = None, label_names: list[str] | None = None,
+                        action_names: dict[int, str] | None = None) -> Path:
+    """Z (T, 3) coloured by each frame's action (named with ``action_names``, its matched behaviour, where
+    given); a second panel by the true labels when known."""
     action = np.full(len(Z), -1)
     for s in segments:
         action[s.start:s.end] = s.action
@@ -37,7 +39,9 @@ def plot_latent_actions(Z: np.ndarray, segments: list[Segment], path: str | Path
     fig = plt.figure(figsize=(6 * n_panels, 5))
     ax = fig.add_subplot(1, n_panels, 1, projection="3d")
     n_act = int(action.max()) + 1
-    _scatter3d(ax, Z, action, [f"action {a}" for a in range(n_act)], "abstract actions")
+    names = action_names or {}
+    legend = [f"action {a}" + (f" ({names[a]})" if names.get(a) else "") for a in range(n_act)]
+    _scatter3d(ax, Z, action, legend, "abstract actions")
     if labels is not None:
         ax2 = fig.add_subplot(1, 2, 2, projection="3d")
         _scatter3d(ax2, Z, np.asarray(labels), list(label_names or []), "true behaviours")

@@ -36,12 +36,15 @@ def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[s
 
 
 def heatmap_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[str], path: str | Path,
-                  title: str, fmt: str = "{:.2f}", cmap: str = "viridis") -> Path:
-    """A labelled heatmap of (R, C) ``table`` with the values written in the cells (NaN cells blank)."""
+                  title: str, fmt: str = "{:.2f}", cmap: str = "viridis", cbar_label: str = "",
+                  vrange: tuple[float, float] | None = None) -> Path:
+    """A labelled heatmap of (R, C) ``table`` with the values written in the cells (NaN cells blank);
+    ``vrange`` fixes the colour scale (fractions: (0, 1), the same in every run)."""
     table = np.asarray(table, dtype=float)
     R, C = table.shape
     fig, ax = plt.subplots(figsize=(max(4.0, 0.7 * C + 2.5), max(3.0, 0.45 * R + 1.5)))
-    im = ax.imshow(np.ma.masked_invalid(table), cmap=cmap, aspect="auto")
+    lo, hi = vrange if vrange is not None else (None, None)
+    im = ax.imshow(np.ma.masked_invalid(table), cmap=cmap, aspect="auto", vmin=lo, vmax=hi)
     ax.set_xticks(np.arange(C), [str(n) for n in col_names], rotation=30, ha="right")
     ax.set_yticks(np.arange(R), [str(n) for n in row_names])
     for i in range(R):
@@ -51,7 +54,7 @@ def heatmap_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequen
                 dark = 0.299 * r + 0.587 * g + 0.114 * b < 0.5  # text readable on the cell's colour
                 ax.text(j, i, fmt.format(table[i, j]), ha="center", va="center", fontsize=7,
                         color="white" if dark else "black")
-    fig.colorbar(im, ax=ax)
+    fig.colorbar(im, ax=ax, label=cbar_label)
     ax.set_title(title)
     fig.tight_layout()
     return save_figure(fig, path)
@@ -66,19 +69,25 @@ def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "") -
     """
     out = Path(out)
     labels = metrics["label_names"]
-    actions = [f"action {a}" for a in metrics["action_ids"]]
+    # each action named with the behaviour it was matched to (Hungarian), where it was matched to one
+    matched = metrics.get("hungarian") or [-1] * len(metrics["action_ids"])
+    actions = [f"action {a}" + (f" ({labels[h]})" if h is not None and h >= 0 else "")
+               for a, h in zip(metrics["action_ids"], matched, strict=True)]
+    when = " (before merging)" if prefix.startswith("before") else " (after merging)" if prefix == "" else ""
     paths = []
     alloc = np.asarray(metrics["allocation"], float)
     paths.append(bar_table(alloc, labels, actions, out / f"{prefix}allocation.png",
-                           "Allocation of each pattern's points to the automatic actions",
+                           "Allocation of each pattern's points to the automatic actions" + when,
                            "fraction of points"))
     paths.append(heatmap_table(alloc, labels, actions, out / f"{prefix}allocation_heatmap.png",
-                               "Point allocation (rows: labelled patterns)"))
+                               "Point allocation (rows: labelled patterns)" + when,
+                               cbar_label="fraction of the pattern's points", vrange=(0.0, 1.0)))
     if metrics.get("distance") is not None:
         dist = np.array([[np.nan if v is None else v for v in row] for row in metrics["distance"]], float)
         paths.append(bar_table(dist, actions, labels, out / f"{prefix}distance.png",
-                               "Average distance of each automatic network to each labelled pattern",
-                               "mean ||z - reconstruction||"))
+                               "Average distance of each automatic network to each labelled pattern" + when,
+                               "mean ||z - reconstruction|| (latent units)"))
         paths.append(heatmap_table(dist, actions, labels, out / f"{prefix}distance_heatmap.png",
-                                   "Distance (rows: automatic actions)", cmap="viridis_r"))
+                                   "Distance (rows: automatic actions)" + when, cmap="viridis_r",
+                                   cbar_label="mean ||z - reconstruction|| (latent units)"))
     return paths

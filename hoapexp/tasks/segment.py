@@ -174,7 +174,7 @@ def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: lis
                   action_names=action_labels, kinds=kinds, windows=rec.windows)
     if Z.shape[1] >= 3:
         plot_latent_actions(Z[:, :3], after, out / "latent_actions.png", labels=rec.labels,
-                            label_names=rec.label_names)
+                            label_names=rec.label_names, action_names=action_labels)
     if "after_merge" in metrics:
         from hoapexp.plots.tables import plot_segmentation_tables
 
