@@ -56,10 +56,12 @@ def test_preprocessor_picks_and_zscores():
     assert Preprocessor().fit(rec).transform(rec.q).shape == (200, 21)
 
 
-def test_preprocessor_drops_constant_channel_with_warning():
+def test_preprocessor_drops_constant_channel_and_says_so(caplog):
+    """The loader warns about a channel that never changes; the preprocessing drops it and logs that."""
     rec = _rec(constant=True)
-    with pytest.warns(UserWarning, match="neck_joint_1"):
+    with caplog.at_level("INFO", logger="hoapexp"):
         pre = Preprocessor().fit(rec)
+    assert "dropped 1 constant channel(s): neck_joint_1" in caplog.text
     assert "neck_joint_1" not in pre.channels_ and pre.dropped_ == ["neck_joint_1"]
     assert np.isfinite(pre.transform(rec)).all()
     with pytest.raises(DataError, match="never change: neck_joint_1"):

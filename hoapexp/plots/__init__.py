@@ -11,6 +11,6 @@ def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")  # legends placed beside the axes stay in
     plt.close(fig)
     return path

@@ -54,13 +54,15 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
     groups = [("legs", [n for n in joints if "leg" in n]), ("arms", [n for n in joints if "arm" in n])]
     groups = [g for g in groups if g[1]] or [("channels", joints)]
     fig, axes = plt.subplots(len(groups), 1, figsize=(14, 3.2 * len(groups)), sharex=True, squeeze=False)
+    unit = getattr(rec, "angle_unit", "rad") or "rad"
     for ax, (title, chans) in zip(axes[:, 0], groups, strict=True):
         _bands(ax, rec)
         for n in chans:
-            ax.plot(rec.t, rec.q[:, names.index(n)], lw=0.6, label=None)
-        ax.set_ylabel(f"{title} (rad)")
-    if rec.labels is not None:
-        axes[0, 0].legend(loc="upper right", fontsize=7, ncol=4)
+            ax.plot(rec.t, rec.q[:, names.index(n)], lw=0.6, label=n)
+        ax.set_ylabel(f"{title} ({unit})")
+        # joints and behaviours named beside the axes, not over the data
+        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=6, ncol=1 + len(chans) // 14,
+                  frameon=False)
     axes[-1, 0].set_xlabel("time (s)")
     axes[0, 0].set_title("joint angles by behaviour")
     fig.tight_layout()

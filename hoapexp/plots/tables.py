@@ -17,8 +17,9 @@ from hoapexp.plots import save_figure  # noqa: E402
 
 
 def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[str], path: str | Path,
-              title: str, ylabel: str) -> Path:
-    """Grouped bars: one group per row, one bar per column (the papers' style). table: (R, C)."""
+              title: str, ylabel: str, ylim: tuple[float, float] | None = None) -> Path:
+    """Grouped bars: one group per row, one bar per column (the papers' style). table: (R, C); ``ylim`` fixes
+    the scale (fractions: (0, 1), the same in every run)."""
     table = np.asarray(table, dtype=float)
     R, C = table.shape
     fig, ax = plt.subplots(figsize=(min(12.0, max(5.0, 0.3 * R * max(1, C) + 2)), 3.8))
@@ -29,8 +30,10 @@ def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[s
                label=str(col_names[c]), color=cmap(c % n_col))
     ax.set_xticks(np.arange(R), [str(n) for n in row_names], rotation=20)
     ax.set_ylabel(ylabel)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
     ax.set_title(title)
-    ax.legend(fontsize=7, ncol=min(C, 4))
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), frameon=False)  # beside the bars
     fig.tight_layout()
     return save_figure(fig, path)
 
@@ -78,7 +81,7 @@ def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "") -
     alloc = np.asarray(metrics["allocation"], float)
     paths.append(bar_table(alloc, labels, actions, out / f"{prefix}allocation.png",
                            "Allocation of each pattern's points to the automatic actions" + when,
-                           "fraction of points"))
+                           "fraction of points", ylim=(0.0, 1.0)))
     paths.append(heatmap_table(alloc, labels, actions, out / f"{prefix}allocation_heatmap.png",
                                "Point allocation (rows: labelled patterns)" + when,
                                cbar_label="fraction of the pattern's points", vrange=(0.0, 1.0)))
