@@ -312,3 +312,28 @@ def test_a_relative_path_is_reported_as_found(tmp_path, monkeypatch):
     _recording(labelled=False).save(tmp_path / "r.npz")
     with pytest.raises(DataError, match=f"^{tmp_path}/nolabels.csv: labels file not found"):
         FileSource("r.npz", labels="nolabels.csv").load()
+
+
+def test_errors_that_point_at_the_fix(tmp_path):
+    """A CSV without a header row, a .npy without a rate: the message says what to add."""
+    (tmp_path / "nohead.csv").write_text("-0.3,0.2\n0.1,0.5\n0.2,0.4\n")
+    with pytest.raises(DataError, match="first line is numbers, not a header of channel names"):
+        FileSource(str(tmp_path / "nohead.csv"), rate_hz=100.0).load()
+    np.save(tmp_path / "x.npy", np.random.default_rng(0).normal(size=(50, 3)))
+    with pytest.raises(DataError, match=r"x\.npy: the sample rate is unknown \(set data\.rate_hz\)"):
+        FileSource(str(tmp_path / "x.npy")).load()
+
+
+def test_a_constant_channel_is_warned_about_once(tmp_path, shared_dir):
+    """Loading and preprocessing a CMU trial with constant channels: one warning, the drop in the log."""
+    import warnings as w
+
+    from hoapexp.reduce.preprocess import Preprocessor
+
+    with w.catch_warnings(record=True) as caught:
+        w.simplefilter("always")
+        rec = FileSource(str(shared_dir / "data" / "cmu" / "86_01.amc")).load()
+        Preprocessor(exclude=["root_*"], scale="none").fit(rec)
+    notes = [str(c.message) for c in caught if "never change" in str(c.message) or "constant" in
+             str(c.message)]
+    assert len(notes) == 1, notes
