@@ -38,7 +38,8 @@ def test_the_wheel_holds_the_configs_and_the_robot(wheel):
 @pytest.mark.slow
 def test_a_fresh_environment_runs_the_cli_from_another_folder(wheel, tmp_path):
     """The wheel in a new venv (its dependencies borrowed from this environment through a path file, so that
-    nothing is downloaded), then ``hoapexp --cfg job`` and a short job from a folder outside the checkout."""
+    nothing is downloaded), then ``hoapexp --cfg job`` and the main job, shrunk, from a folder outside the
+    checkout."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=300)
     py = venv / "bin" / "python"
@@ -64,11 +65,13 @@ def test_a_fresh_environment_runs_the_cli_from_another_folder(wheel, tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "CurveSegmenter" in r.stdout
-    r = subprocess.run([str(py), "-m", "hoapexp", "+experiment=soccer_data", "data.steps_per_behaviour=2",
-                        "progress=false", "figures=false", "hydra.run.dir=run"], cwd=work, env=env,
-                       capture_output=True, text=True, timeout=600)
+    # the main job, shrunk (a short session, a short training), from the console script
+    small = ["data.steps_per_behaviour=4", "reducer.max_iter=150", "baselines=[]", "progress=false",
+             "figures=false", "hydra.run.dir=run"]
+    r = subprocess.run([str(cli), "+experiment=soccer_seg", *small], cwd=work, env=env, capture_output=True,
+                       text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert (work / "run" / "recording.npz").stat().st_size > 0
+    assert (work / "run" / "segments.csv").stat().st_size > 0 and (work / "run" / "metrics.json").is_file()
 
 
 def test_a_broken_install_says_so_in_one_line(monkeypatch, tmp_path):
