@@ -38,11 +38,11 @@ def _metrics(folder: Path | None) -> dict | None:
     return json.loads(f.read_text()) if f and f.is_file() else None
 
 
-def _run(cmd: list[str], log: Path) -> None:
+def _run(cmd: list[str], log: Path, ok: tuple[int, ...] = (0,)) -> None:
     print(f"running: {' '.join(cmd)}  (log: {log})", flush=True)
     with open(log, "w") as f:
         r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, cwd=REPO)
-    if r.returncode != 0:
+    if r.returncode not in ok:
         tail = log.read_text().strip().splitlines()[-1:] or ["failed"]
         raise SystemExit(f"error: {' '.join(cmd[:4])} ... failed: {tail[0]} (see {log})")
 
@@ -62,7 +62,7 @@ def ensure_runs(out: Path, walk: Path | None, seg: Path | None, recog: Path | No
              out / "soccer_seg.log")
     if run and not (recog / "recognition.json").is_file() and (shared / "data").is_dir():
         _run([py, str(REPO / "benchmarks" / "bench_recognition.py"), "--sim", "none", "--no-speed",
-              "--shared", str(shared), "--out", str(recog)], out / "recognition.log")
+              "--shared", str(shared), "--out", str(recog)], out / "recognition.log", ok=(0, 1))  # 1: a MISS
     return (walk if _metrics(walk) else None, seg if _metrics(seg) else None,
             recog if (recog / "recognition.json").is_file() else None)
 

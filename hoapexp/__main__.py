@@ -6,30 +6,44 @@ component's parameters are checked, so a bad value stops with one clear line bef
 
 from __future__ import annotations
 
+import logging
 import sys
 import warnings
+from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
 
-from hoapexp.app import run
+from hoapexp.app import objective_value, run
 from hoapexp.config_check import precheck_command_line
 from hoapexp.errors import HoapexpError
 from hoapexp.paths import CONF_DIR, check_install
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
-def _hydra_main(cfg: DictConfig) -> None:
+def _hydra_main(cfg: DictConfig) -> float | None:
+    """One run; returns its ``objective`` (for a sweeper). In a sweep a job that fails writes its error line
+    to ``error.txt`` in its folder (the traceback to its log) and the other jobs go on."""
     from hydra.core.hydra_config import HydraConfig
 
+    hc = HydraConfig.get()
     try:
-        run(cfg, out_dir=HydraConfig.get().runtime.output_dir)
-    except HoapexpError as exc:
-        # one clear line for the user; in a --multirun sweep the other jobs go on
-        print(f"error: {exc}", file=sys.stderr)
-        if HydraConfig.get().mode.name == "RUN":
-            sys.exit(2)
-        raise
+        metrics = run(cfg, out_dir=hc.runtime.output_dir)
+        return objective_value(metrics, cfg.get("objective"))
+    except Exception as exc:
+        user = isinstance(exc, HoapexpError)
+        line = str(exc).strip().splitlines()[0] if user and str(exc).strip() else \
+            f"{type(exc).__name__}: {(str(exc).strip().splitlines() or [''])[0]}"
+        print(f"error: {line}", file=sys.stderr)
+        if hc.mode.name == "RUN":
+            if user:
+                sys.exit(2)
+            raise
+        logging.getLogger("hoapexp").error("job failed: %s", line, exc_info=not user)
+        out = Path(hc.runtime.output_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "error.txt").write_text(line + "\n")
+        return float("nan") if cfg.get("objective") else None
 
 
 def hoist_multirun(argv: list[str]) -> list[str]:

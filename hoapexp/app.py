@@ -13,6 +13,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from hoapexp.config_check import check_config
+from hoapexp.errors import ConfigError
 
 log = logging.getLogger("hoapexp")
 
@@ -36,6 +37,29 @@ def run(cfg: DictConfig, out_dir: str | Path) -> dict:
         result = fn(cfg, out)
     log.info("results in %s", out.resolve())
     return result
+
+
+def objective_value(metrics: dict, path: str | None) -> float | None:
+    """The number at the dotted ``path`` of a run's results (``objective``: what a sweeper such as Optuna
+    optimises); None without a path. NaN stands for a result that does not exist for this run (a walk that
+    fell, say) and counts as a failed trial."""
+    if not path:
+        return None
+    node: object = metrics
+    for part in str(path).split("."):
+        if isinstance(node, list) and part.lstrip("-").isdigit() and -len(node) <= int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, dict) and part in node:
+            node = node[part]
+        else:
+            keys = ", ".join(sorted(map(str, node))[:12]) if isinstance(node, dict) else "none"
+            raise ConfigError("objective", path, f"a number of the run's metrics.json; no '{part}' there "
+                              f"(keys: {keys})")
+    if node is None:
+        return float("nan")
+    if isinstance(node, bool) or not isinstance(node, int | float):
+        raise ConfigError("objective", path, f"a number of the run's metrics.json, not {type(node).__name__}")
+    return float(node)
 
 
 @contextmanager

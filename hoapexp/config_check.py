@@ -70,7 +70,7 @@ def precheck_command_line(argv: list[str]) -> None:
     for o in parsed:
         key = o.key_or_group
         prefix = {"ADD": "+", "FORCE_ADD": "++", "DEL": "~"}.get(o.type.name, "")
-        if key.startswith("hydra.") or key == "hydra":
+        if key.startswith(("hydra.", "hydra/")) or key == "hydra":  # Hydra's own (launchers, sweepers)
             continue
         if o.is_sweep_override():
             vals = list(o.sweep_string_iterator())
@@ -161,6 +161,9 @@ def check_config(cfg: DictConfig) -> None:
     threads = cfg.get("threads", 1)
     if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
         raise ConfigError("threads", threads, "an integer >= 1")
+    obj = cfg.get("objective")
+    if obj is not None and not (isinstance(obj, str) and obj.strip()):
+        raise ConfigError("objective", obj, "null or a dotted path into metrics.json (after_merge.f1_window)")
     tol = cfg.get("tolerance_s", 0.5)
     if not isinstance(tol, int | float) or tol <= 0:
         raise ConfigError("tolerance_s", tol, "a positive number of seconds")

@@ -38,6 +38,21 @@ def collect(sweep_dir: str | Path) -> list[tuple[dict, dict, Path]]:
     return runs
 
 
+def failed(sweep_dir: str | Path) -> list[tuple[Path, str]]:
+    """(run folder, error line) of each job of a sweep folder without ``metrics.json``: its ``error.txt``
+    (a job that raised writes it) or a note that it did not finish."""
+    out = []
+    for cfg_file in sorted(Path(sweep_dir).glob("**/.hydra/config.yaml")):
+        run = cfg_file.parent.parent
+        if (run / "metrics.json").exists():
+            continue
+        err = run / "error.txt"
+        line = err.read_text().strip().splitlines()[0] if err.is_file() and err.read_text().strip() else \
+            "no metrics.json and no error.txt (still running, or stopped)"
+        out.append((run, line))
+    return out
+
+
 def get(d: dict, dotted: str, default=None):
     """``d['a']['b']`` for ``'a.b'``; ``default`` where a key is missing."""
     for k in dotted.split("."):
@@ -63,6 +78,11 @@ def study_main(study, doc: str, argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(text)
+    bad = failed(args.sweep_dir)
+    if bad:
+        print(f"{len(bad)} job(s) failed, left out of the table:")
+        for run, line in bad:
+            print(f"  {run.relative_to(args.sweep_dir)}: {line}")
     print(f"table: {csv_path}\nfigure: {png}")
     return 0
 

@@ -30,6 +30,9 @@ video: false
 baselines: [barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd]
 # cut tolerance of the evaluation, seconds
 tolerance_s: 0.5
+# what a run returns to a sweeper (hydra/sweeper=optuna): a number of its metrics.json as a dotted path,
+# e.g. after_merge.f1_window or optimisers.phase.score; null: nothing
+objective: null
 
 hydra:
   job:
@@ -52,6 +55,8 @@ hydra:
         +experiment=segment_mocap  segment human motion capture: data.path=FILE data.rate_hz=120 [data.labels=CSV]
         +experiment=walk_opt       regenerate the walk, learn F, optimise theta (1-D) and z (3-D), faster gaits
         +experiment=walk_opt_paper the same study in the papers' setup (gyro-only F, one-step objective)
+        +experiment=tune_segment   Optuna: tune the segmenter on a labelled recording (with --multirun)
+        +experiment=tune_walk      Optuna: tune the phase optimiser's weights on the walk (with --multirun)
 
       Tasks (task=..., set by the presets): info (load the robot, the default), data, segment, regen.
 
@@ -69,6 +74,9 @@ hydra:
         hoapexp +experiment=segment_mocap data.path=86_02.amc data.rate_hz=120
         hoapexp +experiment=soccer_seg --multirun segmenter.merge_ratio=1.5,2,3
         hoapexp +experiment=soccer_seg --cfg job     (print the composed config)
+
+      Sweeps: --multirun with hydra/launcher=joblib (default), ray (local, or hydra.launcher.ray.init.address=...)
+      or slurm (submitit); a failed job writes error.txt and the others go on.
 
       Results land in outputs/<job>/<date_time>/ (segments.csv, metrics.json, figures).
       Hydra's own options: hoapexp --hydra-help

@@ -127,8 +127,13 @@ def regenerate(
             )
             rows.append(_summary_row(r["run"].name, m))
         phase = kind == "phase"
-        metrics["optimisers"][kind] = {"eps_theta": eps_of[kind], "iterations": its, "final": its[-1],
-                                       "lag_cost": settings.lag_cost_of(kind),
+        fin = its[-1]
+        # a sweeper's objective (objective=optimisers.<kind>.score): the mean gyro ratio of the final walk
+        # where it keeps the replay's distance and stays up; none (a failed trial) otherwise
+        kept = not fin["fell"] and fin["distance_ratio"] >= 1.0
+        score = float(sum(fin["gyro_rms_ratio"]) / 3) if kept else None
+        metrics["optimisers"][kind] = {"eps_theta": eps_of[kind], "iterations": its, "final": fin,
+                                       "score": score, "lag_cost": settings.lag_cost_of(kind),
                                        "lag_integral_steps": settings.lag_integral_steps if phase else 0.0}
         final_data[kind] = data
         best[kind] = res[-1]["run"]
