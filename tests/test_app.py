@@ -5,9 +5,17 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from hoapexp.config_check import GROUPS, check_component, compose, group_options, precheck_command_line
+from hoapexp.config_check import (
+    GROUPS,
+    check_component,
+    check_config,
+    compose,
+    group_options,
+    precheck_command_line,
+)
 from hoapexp.errors import ConfigError
 
 REQUIRED = {("data", "file"): ["data.path=x.csv", "data.rate_hz=100"]}
@@ -147,3 +155,19 @@ def test_a_config_folder_of_ones_own(tmp_path):
     r = _cli("--config-dir", str(tmp_path), "+experiment=mine", "--cfg", "job")
     assert r.returncode == 0, r.stderr
     assert "merge_ratio: 3.0" in r.stdout and "CurveSegmenter" in r.stdout
+
+
+def test_the_objective_a_run_returns_to_a_sweeper():
+    from hoapexp.app import objective_value
+
+    metrics = {"after_merge": {"f1_window": 0.75, "cuts": [3, 9]}, "optimisers": {"phase": {"score": None}}}
+    assert objective_value(metrics, None) is None
+    assert objective_value(metrics, "after_merge.f1_window") == 0.75
+    assert objective_value(metrics, "after_merge.cuts.1") == 9.0
+    assert np.isnan(objective_value(metrics, "optimisers.phase.score"))  # a walk that fell: a failed trial
+    with pytest.raises(ConfigError, match=r"objective.*no 'f1' there \(keys: cuts, f1_window\)"):
+        objective_value(metrics, "after_merge.f1")
+    with pytest.raises(ConfigError, match="not list"):
+        objective_value(metrics, "after_merge.cuts")
+    with pytest.raises(ConfigError, match="objective"):
+        check_config(compose(["objective=''"]))

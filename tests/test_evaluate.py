@@ -180,3 +180,17 @@ def test_behaviour_margins_from_segment_distances():
     assert m["max_same"] == 0.2 and m["min_different"] == 0.6 and m["margin"] == pytest.approx(0.4)
     m = behaviour_margins(D[:2, :2], segs[:2], LAB)  # no behaviour twice: no same-behaviour distance
     assert m["max_same"] is None and m["min_different"] == 1.0 and m["margin"] is None
+
+
+def test_the_timeline_has_a_row_for_each_segmentation(tmp_path):
+    from hoapexp.plots.timeline import matched_names, plot_timeline
+
+    after = _segs([0, 40, 70, 110, 130], [0, 1, 0, 2])
+    before = _segs([0, 20, 40, 70, 110, 130], [0, 1, 2, 3, 4])
+    ev = evaluate_segmentation(before, LAB, NAMES, RATE)
+    names = matched_names(ev)
+    assert set(names.values()) <= set(NAMES) and len(names) == 3  # three behaviours, five actions
+    path = plot_timeline(after, tmp_path / "t.png", RATE, labels=LAB, label_names=NAMES,
+                         action_names={0: "walk", 1: "turn", 2: "kick"},
+                         others=[("before merging", before, names)])
+    assert path.stat().st_size > 5_000

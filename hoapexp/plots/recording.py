@@ -75,7 +75,7 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
             ax.plot(rec.t, rec.gyro[:, i], lw=0.6, label=f"gyro {axis}")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("rad/s")
-        ax.legend(loc="upper right", fontsize=7, ncol=5)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)  # beside the data
         ax.set_title("trunk gyroscope by behaviour")
         fig.tight_layout()
         paths.append(save_figure(fig, out / "gyro.png"))
@@ -91,7 +91,8 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
         ax.plot(*rec.base_pos[0, :2], "ko", ms=4, label="start")
         handles, labels = ax.get_legend_handles_labels()
         uniq = dict(zip(labels, handles, strict=True))
-        ax.legend(uniq.values(), uniq.keys(), fontsize=8)
+        ax.legend(uniq.values(), uniq.keys(), fontsize=8, loc="upper left", bbox_to_anchor=(1.005, 1.0),
+                  frameon=False)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")

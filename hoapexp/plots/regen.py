@@ -35,7 +35,7 @@ def plot_gyro(base, opt: dict, path: Path) -> Path:
             ax.plot(t, g[:, i], lw=0.8, label=f"{name} ({run.name}) RMS {rms:.3f}")
     for i, ax in enumerate(axes):
         ax.set_ylabel(f"gyro {'xyz'[i]} (rad/s)")
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), frameon=False)  # beside the data
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("gyro: plain replay against optimised (paper 2 Fig 10)")
     fig.tight_layout()

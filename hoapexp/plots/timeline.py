@@ -21,51 +21,67 @@ def _runs(lab: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(a), int(b), int(lab[a])) for a, b in zip(np.r_[0, cut], np.r_[cut, len(lab)], strict=True)]
 
 
+def matched_names(ev: dict) -> dict[int, str]:
+    """Action id -> the behaviour it was matched to (Hungarian), from an evaluation dict."""
+    pairs = zip(ev["action_ids"], ev["hungarian"], strict=True)
+    return {int(a): ev["label_names"][h] for a, h in pairs if h is not None and h >= 0}
+
+
 def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
                   labels: np.ndarray | None = None, label_names: Sequence[str] | None = None,
                   action_names: dict[int, str] | None = None, kinds: Sequence[str] | None = None,
-                  windows: Sequence[tuple[int, int, int]] | None = None, title: str = "segmentation") -> Path:
-    """One row of true behaviours (when labelled) over one row of found segments, time in seconds.
+                  windows: Sequence[tuple[int, int, int]] | None = None, title: str = "segmentation",
+                  others: Sequence[tuple[str, Sequence[Segment], dict[int, str] | None]] = ()) -> Path:
+    """A row of true behaviours (when labelled) over a row of found segments and, below, one row per entry
+    of ``others`` ((row name, segments, action names): the segments before merging, a peer's), time in s.
 
     A found action takes the colour of the behaviour it was matched to (``action_names``: action id ->
-    behaviour name); unmatched actions get colours of their own and their id. True cuts are black lines,
-    found cuts red ones; annotated transition windows are shaded.
+    behaviour name); unmatched actions are grey with their id. True cuts are black lines, found cuts red
+    ones; annotated transition windows are shaded.
     """
     names = list(label_names or [])
-    action_names = action_names or {}
     cmap = plt.get_cmap("tab20")
     colour: dict[str, tuple] = {n: cmap(i % 20) for i, n in enumerate(names)}
-    extra = len(names)
     T = segments[-1].end if segments else (len(labels) if labels is not None else 0)
-    rows = 2 if labels is not None else 1
-    fig, ax = plt.subplots(figsize=(12, 1.2 + 0.6 * rows))
-    handles = []
+    found = [("found", list(segments), action_names or {}, kinds)]
+    found += [(n, list(segs), names_ or {}, None) for n, segs, names_ in others]
+    rows = len(found) + (labels is not None)
+    fig, ax = plt.subplots(figsize=(12, 1.1 + 0.5 * rows))
+    handles = [Patch(color=colour[n], label=n) for n in names]
+    unmatched = False
+    top = rows - 1  # rows from the top: true, found, others
     if labels is not None:
         for a, b, lab in _runs(np.asarray(labels)):
             if lab >= 0:
-                ax.broken_barh([(a / rate_hz, (b - a) / rate_hz)], (1.05, 0.9), color=colour[names[lab]])
+                ax.broken_barh([(a / rate_hz, (b - a) / rate_hz)], (top + 0.05, 0.9),
+                               color=colour[names[lab]])
         for c in np.flatnonzero(np.diff(np.asarray(labels)) != 0) + 1:
-            ax.plot([c / rate_hz] * 2, [0.0, 2.0], color="k", lw=1.2)
+            ax.plot([c / rate_hz] * 2, [0.0, rows], color="k", lw=1.2)
         for ws, _, we in windows or []:
             ax.axvspan(ws / rate_hz, we / rate_hz, color="0.5", alpha=0.25, lw=0)
-        handles = [Patch(color=colour[n], label=n) for n in names]
-    for s in segments:
-        name = action_names.get(s.action)
-        if name is None:
-            key = f"action {s.action}"
-            if key not in colour:
-                colour[key] = cmap(extra % 20)
-                extra += 1
-                handles.append(Patch(color=colour[key], label=key))
-            name = key
-        ax.broken_barh([(s.start / rate_hz, (s.end - s.start) / rate_hz)], (0.05, 0.9), color=colour[name])
-        kind = kinds[s.action] if kinds is not None and s.action < len(kinds) else ""
-        if (s.end - s.start) / max(T, 1) > 0.04:
-            ax.text((s.start + s.end) / 2 / rate_hz, 0.5, f"{s.action}{' ' + kind if kind else ''}",
-                    ha="center", va="center", fontsize=7)
-    for s in segments[1:]:
-        ax.plot([s.start / rate_hz] * 2, [0.0, 1.0], color="r", lw=1.2)
-    ax.set_yticks([0.5, 1.5][:rows], ["found", "true"][:rows])
+        top -= 1
+    ticks, tick_names = [], []
+    for k, (row, segs, amap, knd) in enumerate(found):
+        y = top - k
+        for s in segs:
+            name = amap.get(s.action)
+            unmatched |= name is None
+            ax.broken_barh([(s.start / rate_hz, (s.end - s.start) / rate_hz)], (y + 0.05, 0.9),
+                           color=colour.get(name, "0.8"))
+            kind = knd[s.action] if knd is not None and s.action < len(knd) else ""
+            if (s.end - s.start) / max(T, 1) > 0.04:
+                ax.text((s.start + s.end) / 2 / rate_hz, y + 0.5, f"{s.action}{' ' + kind if kind else ''}",
+                        ha="center", va="center", fontsize=7)
+        for s in segs[1:]:
+            ax.plot([s.start / rate_hz] * 2, [y, y + 1.0], color="r", lw=1.2)
+        ticks.append(y + 0.5)
+        tick_names.append(row)
+    if labels is not None:
+        ticks.append(rows - 0.5)
+        tick_names.append("true")
+    if unmatched:
+        handles.append(Patch(color="0.8", label="matched to no behaviour"))
+    ax.set_yticks(ticks, tick_names)
     ax.set_ylim(0, rows)
     ax.set_xlim(0, T / rate_hz)
     ax.set_xlabel("time (s)")
@@ -74,7 +90,6 @@ def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
                                                           else ")")
     ax.set_title(title, fontsize=9)
     if handles:
-        ax.legend(handles=handles, fontsize=7, ncol=min(len(handles), 6), loc="upper center",
-                  bbox_to_anchor=(0.5, -0.45 if rows == 2 else -0.6), frameon=False)
+        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), frameon=False)
     fig.tight_layout()
     return save_figure(fig, path)

@@ -122,6 +122,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
                       "kinds": kinds, "estimates": getattr(seg, "estimates_", None)},
     }
     action_labels: dict[int, str] = {}
+    peers: dict[str, list[Segment]] = {}
     if rec.labels is not None:
         from hoapexp.evaluate.metrics import behaviour_margins, evaluate_segmentation
 
@@ -143,6 +144,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
             res = evaluate_segmentation(list(b.segments_), rec.labels, rec.label_names, **ev)
             res["seconds"] = time.perf_counter() - t0
             metrics["baselines"][name] = res
+            peers[name] = list(b.segments_)
         _log_table(metrics)
         am = metrics["after_merge"]
         pairs = zip(am["action_ids"], am["hungarian"], strict=True)
@@ -159,19 +161,24 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     save_models(out / "models.npz", pre, reducer, getattr(seg, "actions_", []), after,
                 joint_names=rec.joint_names, rate_hz=rec.rate_hz, action_labels=action_labels)
     if cfg.figures:
-        _figures(metrics, out, Z, rec, after, action_labels, kinds)
+        _figures(metrics, out, Z, rec, after, action_labels, kinds, before, peers)
     metrics["versions"] = versions()
     write_json(out / "metrics.json", metrics)
     return metrics
 
 
 def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: list[Segment],
-             action_labels: dict[int, str], kinds: list[str] | None) -> None:
+             action_labels: dict[int, str], kinds: list[str] | None, before: list[Segment],
+             peers: dict[str, list[Segment]]) -> None:
     from hoapexp.plots.latent import plot_latent_actions
-    from hoapexp.plots.timeline import plot_timeline
+    from hoapexp.plots.timeline import matched_names, plot_timeline
 
+    others = []
+    if "before_merge" in metrics:  # with labels: the segments before merging and the peers, matched too
+        others.append(("before merging", before, matched_names(metrics["before_merge"])))
+        others += [(name, segs, matched_names(metrics["baselines"][name])) for name, segs in peers.items()]
     plot_timeline(after, out / "timeline.png", rec.rate_hz, labels=rec.labels, label_names=rec.label_names,
-                  action_names=action_labels, kinds=kinds, windows=rec.windows)
+                  action_names=action_labels, kinds=kinds, windows=rec.windows, others=others)
     if Z.shape[1] >= 3:
         plot_latent_actions(Z[:, :3], after, out / "latent_actions.png", labels=rec.labels,
                             label_names=rec.label_names, action_names=action_labels)
