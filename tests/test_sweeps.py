@@ -23,18 +23,43 @@ def _jobs(sweep: Path) -> list[Path]:
     return sorted(p.parent.parent for p in sweep.glob("*/.hydra/config.yaml"))
 
 
+def _loops(path: Path) -> Path:
+    t = np.arange(3000) / 100.0
+    ph = 2 * np.pi * t
+    np.savetxt(path, np.stack([np.sin(ph), np.cos(ph), np.sin(2 * ph)], 1), delimiter=",", header="a,b,c",
+               comments="")
+    return path
+
+
 @pytest.mark.slow
-def test_a_two_job_sweep_through_a_local_ray(tmp_path):
+def test_a_two_job_sweep_of_a_preset_through_a_local_ray(tmp_path):
     pytest.importorskip("hydra_plugins.hydra_ray_launcher")
     sweep = tmp_path / "sweep"
-    r = _cli("--multirun", "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2",
-             "+hydra.launcher.ray.init.include_dashboard=false", "seed=1,2", f"hydra.sweep.dir={sweep}",
-             cwd=tmp_path)
+    r = _cli("+experiment=segment_mocap", f"data.path={_loops(tmp_path / 'loops.csv')}", "data.rate_hz=100",
+             "progress=false", "figures=false", "--multirun", "hydra/launcher=ray",
+             "+hydra.launcher.ray.init.num_cpus=2", "+hydra.launcher.ray.init.include_dashboard=false",
+             "seed=1,2", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     jobs = _jobs(sweep)
-    assert len(jobs) == 2 and all((j / "robot_info.json").is_file() for j in jobs)
+    assert len(jobs) == 2 and all((j / "segments.csv").is_file() for j in jobs)
     seeds = {yaml.safe_load((j / ".hydra" / "config.yaml").read_text())["seed"] for j in jobs}
     assert seeds == {1, 2}
+
+
+@pytest.mark.parametrize("preset", ["soccer_seg", "segment_mocap", "segment_file", "walk_opt"])
+def test_every_presets_launcher_gives_way_to_another(tmp_path, preset):
+    """The presets run two joblib jobs at a time; hydra/launcher=... replaces that launcher whole."""
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    for launcher, target in (("", "JoblibLauncher"), ("hydra/launcher=ray", "RayLauncher"),
+                             ("hydra/launcher=basic", "BasicLauncher")):
+        args = [f"+experiment={preset}", "data.path=x.csv", *([launcher] if launcher else []), "--cfg",
+                "hydra", "--package", "hydra.launcher"]
+        if preset in ("soccer_seg", "walk_opt"):
+            args.remove("data.path=x.csv")
+        r = _cli(*args, cwd=tmp_path)
+        assert r.returncode == 0, (launcher, r.stderr[-1500:])
+        assert target in r.stdout, (launcher, r.stdout)
+        assert ("n_jobs: 2" in r.stdout) == (launcher == "")
 
 
 def test_the_slurm_preset_and_its_local_executor(tmp_path):
@@ -67,11 +92,7 @@ def test_optuna_tunes_the_segmenter_on_a_labelled_recording(tmp_path, shared_dir
 
 
 def test_a_failed_job_leaves_the_others_whole(tmp_path):
-    t = np.arange(3000) / 100.0
-    ph = 2 * np.pi * t
-    good = tmp_path / "good.csv"
-    np.savetxt(good, np.stack([np.sin(ph), np.cos(ph), np.sin(2 * ph)], 1), delimiter=",", header="a,b,c",
-               comments="")
+    good = _loops(tmp_path / "good.csv")
     sweep = tmp_path / "sweep"
     r = _cli("+experiment=segment_mocap", "data.rate_hz=100", "progress=false", "figures=false",
              f"hydra.sweep.dir={sweep}", "--multirun", f"data.path={good},{tmp_path / 'missing.csv'}",

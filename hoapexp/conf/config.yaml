@@ -75,7 +75,7 @@ hydra:
         hoapexp +experiment=soccer_seg --multirun segmenter.merge_ratio=1.5,2,3
         hoapexp +experiment=soccer_seg --cfg job     (print the composed config)
 
-      Sweeps: --multirun with hydra/launcher=joblib (default), ray (local, or hydra.launcher.ray.init.address=...)
+      Sweeps: --multirun with hydra/launcher=local (joblib, 2 jobs; the presets'), ray (local, or hydra.launcher.ray.init.address=...)
       or slurm (submitit); a failed job writes error.txt and the others go on.
 
       Results land in outputs/<job>/<date_time>/ (segments.csv, metrics.json, figures).

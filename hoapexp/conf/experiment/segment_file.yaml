@@ -8,11 +8,9 @@ defaults:
   - override /preprocess: robot
   - override /reducer: nlpca
   - override /segmenter: curves
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 task: segment
 hydra:
   job:
     name: segment_file
-  launcher:
-    n_jobs: 2

@@ -11,7 +11,7 @@ defaults:
   - override /preprocess: mocap
   - override /reducer: pca
   - override /segmenter: curves
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 task: segment
 segmenter:
@@ -20,5 +20,3 @@ segmenter:
 hydra:
   job:
     name: segment_mocap
-  launcher:
-    n_jobs: 2

@@ -10,11 +10,9 @@ defaults:
   - override /reducer: nlpca
   - override /preprocess: robot
   - override /segmenter: curves
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 task: segment
 hydra:
   job:
     name: soccer_seg
-  launcher:
-    n_jobs: 2

@@ -14,7 +14,7 @@ defaults:
   - override /segmenter: cnlpca
   - override /sensorimotor: rbf
   - override /optimiser: phase
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 task: regen
 baselines: []
@@ -32,5 +32,3 @@ regen:
 hydra:
   job:
     name: walk_opt_paper
-  launcher:
-    n_jobs: 2
