@@ -63,6 +63,10 @@ def _one_line_warning(message, category, filename, lineno, line=None) -> str:
 
 def main() -> None:
     warnings.formatwarning = _one_line_warning
+    if sys.argv[1:2] == ["cache"]:  # hoapexp cache list|clear [DIR]: the stage cache, no Hydra
+        from hoapexp.cache import cache_command
+
+        sys.exit(cache_command(sys.argv[2:]))
     sys.argv[1:] = hoist_multirun(sys.argv[1:])
     try:
         check_install()

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from hoapexp.cache import run_log
 from hoapexp.config_check import check_config
 from hoapexp.errors import ConfigError
 
@@ -21,6 +22,7 @@ log = logging.getLogger("hoapexp")
 def run(cfg: DictConfig, out_dir: str | Path) -> dict:
     """Check the config (before any work), then run ``cfg.task``; return its results (also in out_dir)."""
     check_config(cfg)
+    run_log(reset=True)  # the stages this run computes or reuses, for its metrics.json
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     task = cfg.task

@@ -30,6 +30,10 @@ video: false
 baselines: [barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd]
 # cut tolerance of the evaluation, seconds
 tolerance_s: 0.5
+# the cache of the expensive stages (the session, the reduction, the segmentation), shared by runs and sweep
+# jobs: null: $HOAPEXP_CACHE or ~/.cache/hoapexp; a shared folder on a cluster; "" turns it off.
+# python -m hoapexp cache list | cache clear
+cache_dir: null
 # what a run returns to a sweeper (hydra/sweeper=optuna): a number of its metrics.json as a dotted path,
 # e.g. after_merge.f1_window or optimisers.phase.score; null: nothing
 objective: null

@@ -2,8 +2,9 @@
 in MuJoCo, recorded like the robot's own log, with the ground-truth behaviour of every sample.
 
 Generation is deterministic (MuJoCo is; the sensor noise comes from ``seed``) and cached on disk under a
-hash of the full configuration, the robot's model files and :data:`CACHE_VERSION`, so a sweep never
-simulates the same session twice. Cache writes are atomic (:meth:`Recording.save`).
+hash of the full configuration, the robot's model files, the MuJoCo version and the source of the code that
+makes a session (:data:`SESSION_CODE`: a changed line of the gait generator is a new session), so a sweep
+never simulates the same session twice. Cache writes are atomic (:meth:`Recording.save`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hoapexp.cache import cache_root, code_hash, record
 from hoapexp.data.recording import Recording
 from hoapexp.errors import ConfigError, DataError, is_number, require
 from hoapexp.gait.footsteps import StepParams
@@ -30,16 +32,11 @@ log = logging.getLogger(__name__)
 
 #: the papers' session, in their order (the two walks share one label)
 DEFAULT_BEHAVIOURS = ("walk", "turn_right", "turn_left", "walk", "side_step_right", "side_step_left", "kick")
-#: bump when the generator or simulator change what a configuration produces (invalidates old caches)
-CACHE_VERSION = 1
+#: the modules whose source makes a session: their hash is part of the cache key
+SESSION_CODE = ("hoapexp.gait", "hoapexp.sim.simulator", "hoapexp.robot", "hoapexp.data.soccer",
+                "hoapexp.data.recording")
 NOISE_CHANNELS = ("q", "gyro", "acc", "foot_force", "base_pos")
 CONTROL_DT = 1e-3
-
-
-def default_cache_dir() -> Path:
-    """``$HOAPEXP_CACHE`` or ``~/.cache/hoapexp``."""
-    env = os.environ.get("HOAPEXP_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "hoapexp"
 
 
 class SoccerSession:
@@ -54,7 +51,8 @@ class SoccerSession:
         noise_std: Gaussian sensor noise, one std for q, gyro and acc, or a dict per channel
             (keys from ``q, gyro, acc, foot_force, base_pos``).
         seed: seed of the sensor noise.
-        cache_dir: where sessions are cached; default :func:`default_cache_dir`; ``""`` disables caching.
+        cache_dir: where sessions are cached; default :func:`hoapexp.cache.default_cache_dir`; ``""``
+            disables caching.
         progress: show a progress bar while simulating.
         step_length, lateral_step, yaw_per_step, step_period, double_support_ratio, lift, knee_bend,
         arm_swing, kick_foot, kick_reach: gait parameters (see :class:`StepParams`, :class:`KickParams`).
@@ -209,7 +207,7 @@ class SoccerSession:
             "kick_foot": self.kick_foot,
             "kick_reach": float(self.kick_reach),
             "allow_fall": bool(self.allow_fall),
-            "cache_version": CACHE_VERSION,
+            "code": code_hash(*SESSION_CODE),
         }
 
     def cache_key(self) -> str:
@@ -227,8 +225,8 @@ class SoccerSession:
     def cache_path(self) -> Path | None:
         if self.cache_dir == "":
             return None
-        root = Path(self.cache_dir) if self.cache_dir is not None else default_cache_dir()
-        return root / f"soccer-{self.cache_key()}.npz"
+        root = cache_root(self.cache_dir)
+        return None if root is None else root / f"soccer-{self.cache_key()}.npz"
 
     # ------------------------------------------------------------------ data
     def load(self) -> Recording:
@@ -259,6 +257,7 @@ class SoccerSession:
                 self.from_cache_, self.fell_ = True, bool(z.min() < 0.7 * z[0])
                 self.wall_time_ = time.perf_counter() - t0
                 log.info("soccer session from cache %s (%d samples)", path, rec.n_samples)
+                record("session", path.stem, "reused", self.wall_time_)
                 return rec
             except DataError as e:  # a damaged cache file is regenerated, not trusted
                 log.warning("ignoring unreadable cache %s: %s", path, e)
@@ -267,6 +266,7 @@ class SoccerSession:
         if path is not None:
             rec.save(path)
         self.wall_time_ = time.perf_counter() - t0
+        record("session", path.stem if path else "", "computed" if path else "uncached", self.wall_time_)
         log.info(
             "soccer session simulated in %.1f s (%d samples)%s",
             self.wall_time_,

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from hoapexp.cache import run_log
 from hoapexp.config_check import instantiate_checked
 from hoapexp.errors import ConfigError, DataError, is_number
 from hoapexp.io import versions, write_json
@@ -374,5 +375,6 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     # regen.speedup_latent)
     metrics["optimiser_config"] = {k: OmegaConf.to_container(v, resolve=True) for k, v in opt_nodes.items()}
     metrics["versions"] = versions()
+    metrics["stages"] = run_log()
     write_json(out / "metrics.json", metrics)
     return metrics

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from hoapexp.cache import code_hash, key_of, recording_key, run_log, stage
 from hoapexp.config_check import instantiate_checked
 from hoapexp.data.recording import Recording
 from hoapexp.io import save_npz, versions, write_csv, write_json
@@ -77,6 +78,12 @@ def baseline_node(cfg: DictConfig, name: str) -> DictConfig:
     return root.node
 
 
+def _plain(node) -> dict:
+    """A config group as a plain dict, its ``progress`` left out (it changes no result)."""
+    d = OmegaConf.to_container(node, resolve=True)
+    return {k: v for k, v in d.items() if k != "progress"} if isinstance(d, dict) else d
+
+
 def run_segment(cfg: DictConfig, out: Path) -> dict:
     from hoapexp.data.checks import check_segmentable
     from hoapexp.segment.base import check_segments
@@ -89,19 +96,35 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     if hasattr(seg, "min_samples"):  # a recording too short to segment stops here, named, before any work
         check_segmentable(rec, seg.min_samples())
 
-    t0 = time.perf_counter()
-    reducer = make_component("reducer", cfg.reducer, **runtime)
-    reducer.fit(X)
-    Z = np.asarray(reducer.transform(X), float)
-    t_reduce = time.perf_counter() - t0
+    # the reduction and the segmentation are stages of the cache (hoapexp.cache): keyed by the recording's
+    # content, their own config and the source of the code they run, so a sweep computes each once
+    cache_dir = cfg.get("cache_dir")
+    node = {k: _plain(cfg[k]) for k in ("preprocess", "reducer", "segmenter")}
+    import torch
+
+    red_key = key_of("reduce", recording_key(rec), node["preprocess"], pre.channels_, node["reducer"],
+                     int(cfg.seed), torch.__version__, np.__version__, code_hash("hoapexp.reduce"))
+
+    def fit_reducer():
+        t0 = time.perf_counter()
+        red = make_component("reducer", cfg.reducer, **runtime)
+        red.fit(X)
+        return red, np.asarray(red.transform(X), float), time.perf_counter() - t0
+
+    reducer, Z, t_reduce = stage("reduce", red_key, fit_reducer, cache_dir)
     recon_rms = joint_space_rmse(pre, reducer, X) if pre.invertible else None
     rms = f", joint-space reconstruction RMS {recon_rms:.4f} {pre.unit_}" if recon_rms is not None else ""
     log.info("reducer %s: %d -> %d dims in %.1f s%s", type(reducer).__name__, X.shape[1], Z.shape[1],
              t_reduce, rms)
 
-    t0 = time.perf_counter()
-    seg.fit(Z)
-    t_segment = time.perf_counter() - t0
+    def fit_segmenter():
+        t0 = time.perf_counter()
+        seg.fit(Z)
+        return seg, time.perf_counter() - t0
+
+    seg_key = key_of("segment", red_key, node["segmenter"], rec.rate_hz, int(cfg.seed),
+                     code_hash("hoapexp.segment"))
+    seg, t_segment = stage("segment", seg_key, fit_segmenter, cache_dir)
     after = list(seg.segments_)
     before = list(getattr(seg, "segments_before_merge_", after))
     check_segments(after, len(Z))
@@ -163,6 +186,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     if cfg.figures:
         _figures(metrics, out, Z, rec, after, action_labels, kinds, before, peers)
     metrics["versions"] = versions()
+    metrics["stages"] = run_log()
     write_json(out / "metrics.json", metrics)
     return metrics
 

@@ -1,5 +1,5 @@
-# The simulated soccer session: the papers' seven behaviours, gait generator -> MuJoCo, cached by config
-# (cache_dir null: $HOAPEXP_CACHE or ~/.cache/hoapexp; "" turns the cache off).
+# The simulated soccer session: the papers' seven behaviours, gait generator -> MuJoCo, cached by config and
+# code (in the run's cache_dir).
 _target_: hoapexp.data.soccer.SoccerSession
 robot: hoap2
 behaviours: [walk, turn_right, turn_left, walk, side_step_right, side_step_left, kick]
@@ -7,7 +7,7 @@ steps_per_behaviour: 16
 rate_hz: 100.0
 noise_std: 0.0
 seed: ${seed}
-cache_dir: null
+cache_dir: ${cache_dir}
 progress: ${progress}
 step_length: 0.03
 lateral_step: 0.025
