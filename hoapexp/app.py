@@ -15,6 +15,7 @@ from omegaconf import DictConfig
 from hoapexp.cache import run_log
 from hoapexp.config_check import check_config
 from hoapexp.errors import ConfigError
+from hoapexp.tasks.registry import get_task
 
 log = logging.getLogger("hoapexp")
 
@@ -28,15 +29,7 @@ def run(cfg: DictConfig, out_dir: str | Path) -> dict:
     task = cfg.task
     threads = int(cfg.get("threads", 1))
     with limited_threads(threads):
-        if task == "info":
-            from hoapexp.tasks.info import run_info as fn
-        elif task == "data":
-            from hoapexp.tasks.data import run_data as fn
-        elif task == "segment":
-            from hoapexp.tasks.segment import run_segment as fn
-        else:
-            from hoapexp.tasks.regen import run_regen as fn
-        result = fn(cfg, out)
+        result = get_task(task).runner()(cfg, out)
     log.info("results in %s", out.resolve())
     return result
 

@@ -163,3 +163,22 @@ def load_models(path: str | os.PathLike) -> Models:
         segs = [Segment(int(a), int(b), int(c)) for a, b, c in z["segments"]]
         labels = {int(k): str(v) for k, v in zip(z["action_label_ids"], z["action_label_names"], strict=True)}
         return Models(pipe, actions, segs, labels, float(z["rate_hz"]), str(z["source"]))
+
+
+def refit_output(pipeline: Pipeline, z: np.ndarray, q_cmd: np.ndarray, ridge: float = 1e-6) -> Pipeline:
+    """The pipeline with its decoder's (linear) output layer refitted by ridge least squares so that the
+    latent points ``z`` (N, 3) decode into ``q_cmd`` (N, D)."""
+    *hidden, (W, b, act) = pipeline.decoder
+    if act != "linear":
+        raise DataError("models.npz", "the reducer's decoder does not end in a linear layer")
+    z, q_cmd = np.asarray(z, float), np.asarray(q_cmd, float)
+    if z.ndim != 2 or q_cmd.shape != (len(z), len(pipeline.channels)) or len(z) < 10:
+        raise DataError("recording", f"z {z.shape} and q_cmd {q_cmd.shape} must be (N >= 10, 3), (N, "
+                        f"{len(pipeline.channels)}) to refit the decoder")
+    H = mlp_forward(hidden, z) if hidden else z
+    Y = (q_cmd - pipeline.mean) / pipeline.std
+    hm, ym = H.mean(0), Y.mean(0)
+    A = (H - hm).T @ (H - hm) + ridge * len(H) * np.eye(H.shape[1])
+    W2 = np.linalg.solve(A, (H - hm).T @ (Y - ym)).T
+    return Pipeline(list(pipeline.channels), pipeline.mean, pipeline.std, pipeline.encoder,
+                    [*hidden, (W2, ym - W2 @ hm, "linear")])

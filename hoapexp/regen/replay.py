@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoapexp.errors import DataError
-from hoapexp.models_io import Layers, MLPPhaseModel, Pipeline, mlp_forward
+from hoapexp.models_io import Layers, MLPPhaseModel, Pipeline, mlp_forward, refit_output
 from hoapexp.segment.base import Segment
 
 
@@ -207,25 +207,6 @@ def command_decoder(pipeline: Pipeline, q: np.ndarray, q_cmd: np.ndarray, ridge:
         raise DataError("recording", f"q {q.shape} and q_cmd {q_cmd.shape} must be (N >= 10, "
                         f"{len(pipeline.channels)}) for the command decoder")
     return refit_output(pipeline, pipeline.encode(q), q_cmd, ridge)
-
-
-def refit_output(pipeline: Pipeline, z: np.ndarray, q_cmd: np.ndarray, ridge: float = 1e-6) -> Pipeline:
-    """The pipeline with its decoder's (linear) output layer refitted by ridge least squares so that the
-    latent points ``z`` (N, 3) decode into ``q_cmd`` (N, D)."""
-    *hidden, (W, b, act) = pipeline.decoder
-    if act != "linear":
-        raise DataError("models.npz", "the reducer's decoder does not end in a linear layer")
-    z, q_cmd = np.asarray(z, float), np.asarray(q_cmd, float)
-    if z.ndim != 2 or q_cmd.shape != (len(z), len(pipeline.channels)) or len(z) < 10:
-        raise DataError("recording", f"z {z.shape} and q_cmd {q_cmd.shape} must be (N >= 10, 3), (N, "
-                        f"{len(pipeline.channels)}) to refit the decoder")
-    H = mlp_forward(hidden, z) if hidden else z
-    Y = (q_cmd - pipeline.mean) / pipeline.std
-    hm, ym = H.mean(0), Y.mean(0)
-    A = (H - hm).T @ (H - hm) + ridge * len(H) * np.eye(H.shape[1])
-    W2 = np.linalg.solve(A, (H - hm).T @ (Y - ym)).T
-    return Pipeline(list(pipeline.channels), pipeline.mean, pipeline.std, pipeline.encoder,
-                    [*hidden, (W2, ym - W2 @ hm, "linear")])
 
 
 def mlp(layers: Layers, x: np.ndarray) -> np.ndarray:

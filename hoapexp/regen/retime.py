@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from hoapexp.errors import DataError
-from hoapexp.models_io import MLPPhaseModel, Pipeline
+from hoapexp.models_io import MLPPhaseModel, Pipeline, refit_output
 from hoapexp.segment.base import Segment
 
 
@@ -126,7 +126,6 @@ def curve_decoder(pipeline: Pipeline, z: np.ndarray, q_cmd: np.ndarray, refine_i
     Why: the plain replay is very sensitive to small joint errors (on the soccer walk a 0.0045 rad RMS
     command error from the frame-wise command decoder left the gyro's pitch RMS at 3.5x the gait's own;
     0.0023 rad brought it to 1.4x). The encoder and the latent space are unchanged."""
-    from hoapexp.regen.replay import refit_output
 
     pipe = refit_output(pipeline, z, q_cmd)
     if refine_iters <= 0:

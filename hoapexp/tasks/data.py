@@ -7,7 +7,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from hoapexp.config_check import instantiate_checked
+from hoapexp.components import instantiate_checked
 from hoapexp.data.recording import Recording
 
 log = logging.getLogger("hoapexp")

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 from omegaconf import DictConfig
 
-from hoapexp.config_check import instantiate_checked
+from hoapexp.components import instantiate_checked
 from hoapexp.io import write_json
 from hoapexp.robot.loader import load_robot
 

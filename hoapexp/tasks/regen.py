@@ -16,7 +16,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.cache import run_log
-from hoapexp.config_check import instantiate_checked
+from hoapexp.components import instantiate_checked
 from hoapexp.errors import ConfigError, DataError, is_number
 from hoapexp.io import versions, write_json
 from hoapexp.paths import CONF_DIR

@@ -17,7 +17,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.cache import code_hash, key_of, recording_key, run_log, stage
-from hoapexp.config_check import instantiate_checked
+from hoapexp.components import instantiate_checked
 from hoapexp.data.recording import Recording
 from hoapexp.io import save_npz, versions, write_csv, write_json
 from hoapexp.paths import CONF_DIR
