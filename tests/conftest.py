@@ -27,3 +27,18 @@ def _private_cache(tmp_path_factory):
     if "HOAPEXP_CACHE" not in os.environ:
         os.environ["HOAPEXP_CACHE"] = str(tmp_path_factory.mktemp("hoapexp-cache"))
     yield
+
+
+@pytest.fixture(scope="session")
+def script():
+    """A script of the checkout loaded as a module: ``script("benchmarks/bench_recognition.py")``."""
+    import importlib.util
+
+    def load(rel: str):
+        path = REPO / rel
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod
+
+    return load

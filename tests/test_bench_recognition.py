@@ -2,21 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 
-def _bench():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_recognition.py"
-    spec = importlib.util.spec_from_file_location("bench_recognition", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_one_cmu_trial_through_every_method(shared_dir, tmp_path, capsys):
-    bench = _bench()
+def test_one_cmu_trial_through_every_method(shared_dir, tmp_path, capsys, script):
+    bench = script("benchmarks/bench_recognition.py")
     cases = [c for c in bench.real_cases(shared_dir) if c["name"] == "cmu4 86_07"]
     assert len(cases) == 1 and len(bench.sim_cases("full")) == 27 and len(bench.sim_cases("small")) == 9
     res = bench.run_case(cases[0], None)
@@ -37,7 +27,7 @@ def test_one_cmu_trial_through_every_method(shared_dir, tmp_path, capsys):
     assert (tmp_path / "recognition.png").stat().st_size > 0
 
 
-def test_no_data_is_one_line(tmp_path, capsys):
-    assert _bench().main(["--shared", str(tmp_path), "--sim", "none", "--out", str(tmp_path / "o")]) == 2
+def test_no_data_is_one_line(tmp_path, capsys, script):
+    assert script("benchmarks/bench_recognition.py").main(["--shared", str(tmp_path), "--sim", "none", "--out", str(tmp_path / "o")]) == 2
     assert "no labelled recordings" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

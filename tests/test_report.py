@@ -2,17 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
-
-
-def _report():
-    path = Path(__file__).resolve().parents[1] / "experiments" / "report.py"
-    spec = importlib.util.spec_from_file_location("report", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _walk(m: dict) -> dict:
@@ -26,8 +16,8 @@ def _seg(p_before: float) -> dict:
             "versions": {"hoapexp": "0.1.0"}}
 
 
-def test_the_report_sets_every_paper_number_beside_ours(tmp_path, capsys):
-    rep = _report()
+def test_the_report_sets_every_paper_number_beside_ours(tmp_path, capsys, script):
+    rep = script("experiments/report.py")
     walk, seg, recog = tmp_path / "walk_opt", tmp_path / "soccer_seg", tmp_path / "recognition"
     (walk / "segmentation").mkdir(parents=True)
     seg.mkdir()
@@ -65,7 +55,7 @@ def test_the_report_sets_every_paper_number_beside_ours(tmp_path, capsys):
     assert "written:" in capsys.readouterr().out
 
 
-def test_nothing_to_report_is_one_line(tmp_path, capsys):
-    assert _report().main(["--out", str(tmp_path), "--no-run"]) == 2
+def test_nothing_to_report_is_one_line(tmp_path, capsys, script):
+    assert script("experiments/report.py").main(["--out", str(tmp_path), "--no-run"]) == 2
     assert "no walk_opt or soccer_seg run" in capsys.readouterr().err
     assert not (tmp_path / "report.md").exists()
