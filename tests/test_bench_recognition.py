@@ -28,6 +28,7 @@ def test_one_cmu_trial_through_every_method(shared_dir, tmp_path, capsys, script
 
 
 def test_no_data_is_one_line(tmp_path, capsys, script):
-    assert script("benchmarks/bench_recognition.py").main(["--shared", str(tmp_path), "--sim", "none", "--out", str(tmp_path / "o")]) == 2
+    bench = script("benchmarks/bench_recognition.py")
+    assert bench.main(["--shared", str(tmp_path), "--sim", "none", "--out", str(tmp_path / "o")]) == 2
     assert "no labelled recordings" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
