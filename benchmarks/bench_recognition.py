@@ -119,7 +119,7 @@ def _segment(cfg, rec):
 
 
 def _score(segments, rec) -> dict:
-    from hoapexp.evaluate.metrics import evaluate_segmentation
+    from hoapexp.evaluate.metrics import evaluate_segmentation, frame_actions
 
     ev = evaluate_segmentation(segments, rec.labels, rec.label_names, rec.rate_hz, 0.5, windows=rec.windows)
     keep = ("precision", "recall", "precision_window", "recall_window", "f1_window", "frame_accuracy", "ari",
@@ -128,9 +128,7 @@ def _score(segments, rec) -> dict:
     out["P"], out["R"], out["F1"] = ev["precision_window"], ev["recall_window"], ev["f1_window"]
     # repeats merged: every labelled behaviour whose stretches all fall mostly in one action
     runs = rec.segments_from_labels()
-    act = np.full(len(rec.labels), -1)
-    for s in segments:
-        act[s.start:s.end] = s.action
+    act = frame_actions(segments, len(rec.labels))
     by_label: dict[int, set] = {}
     for a, b, lab in runs:
         if lab >= 0:

@@ -183,7 +183,8 @@ def test_behaviour_margins_from_segment_distances():
 
 
 def test_the_timeline_has_a_row_for_each_segmentation(tmp_path):
-    from hoapexp.plots.timeline import matched_names, plot_timeline
+    from hoapexp.evaluate.metrics import matched_names
+    from hoapexp.plots.timeline import plot_timeline
 
     after = _segs([0, 40, 70, 110, 130], [0, 1, 0, 2])
     before = _segs([0, 20, 40, 70, 110, 130], [0, 1, 2, 3, 4])

@@ -252,6 +252,12 @@ def evaluate_segmentation(segments: Sequence[Segment], labels: np.ndarray, label
     return out
 
 
+def matched_names(ev: dict) -> dict[int, str]:
+    """Action id -> the behaviour it was matched to (Hungarian), from an evaluation dict."""
+    pairs = zip(ev["action_ids"], ev["hungarian"], strict=True)
+    return {int(a): ev["label_names"][h] for a, h in pairs if h is not None and h >= 0}
+
+
 def _ari(segments: Sequence[Segment], lab: np.ndarray) -> float:
     from sklearn.metrics import adjusted_rand_score
 

@@ -21,12 +21,6 @@ def _runs(lab: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(a), int(b), int(lab[a])) for a, b in zip(np.r_[0, cut], np.r_[cut, len(lab)], strict=True)]
 
 
-def matched_names(ev: dict) -> dict[int, str]:
-    """Action id -> the behaviour it was matched to (Hungarian), from an evaluation dict."""
-    pairs = zip(ev["action_ids"], ev["hungarian"], strict=True)
-    return {int(a): ev["label_names"][h] for a, h in pairs if h is not None and h >= 0}
-
-
 def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
                   labels: np.ndarray | None = None, label_names: Sequence[str] | None = None,
                   action_names: dict[int, str] | None = None, kinds: Sequence[str] | None = None,

@@ -19,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 from hoapexp.cache import code_hash, key_of, recording_key, run_log, stage
 from hoapexp.components import instantiate_checked
 from hoapexp.data.recording import Recording
+from hoapexp.evaluate.metrics import behaviour_margins, evaluate_segmentation, frame_actions, matched_names
 from hoapexp.io import save_npz, versions, write_csv, write_json
 from hoapexp.paths import CONF_DIR
 from hoapexp.reduce.report import joint_space_rmse
@@ -62,13 +63,6 @@ def segments_rows(segments: list[Segment], kinds: list[str] | None = None,
     names = names or {}
     return [(s.start, s.end, s.action, kinds[s.action] if kinds and s.action < len(kinds) else "",
              names.get(s.action, "")) for s in segments]
-
-
-def frame_actions(segments: list[Segment], n: int) -> np.ndarray:
-    out = np.full(n, -1, dtype=np.int64)
-    for s in segments:
-        out[s.start:s.end] = s.action
-    return out
 
 
 def baseline_node(cfg: DictConfig, name: str) -> DictConfig:
@@ -147,8 +141,6 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     action_labels: dict[int, str] = {}
     peers: dict[str, list[Segment]] = {}
     if rec.labels is not None:
-        from hoapexp.evaluate.metrics import behaviour_margins, evaluate_segmentation
-
         ev = {"tolerance_s": float(cfg.tolerance_s), "rate_hz": rec.rate_hz, "windows": rec.windows}
         models = list(getattr(seg, "actions_", []))
         metrics["after_merge"] = evaluate_segmentation(after, rec.labels, rec.label_names, Z=Z,
@@ -169,9 +161,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
             metrics["baselines"][name] = res
             peers[name] = list(b.segments_)
         _log_table(metrics)
-        am = metrics["after_merge"]
-        pairs = zip(am["action_ids"], am["hungarian"], strict=True)
-        action_labels = {int(a): am["label_names"][h] for a, h in pairs if h >= 0}
+        action_labels = matched_names(metrics["after_merge"])
 
     header = ["start", "end", "action", "kind", "behaviour"]
     write_csv(out / "segments_before_merge.csv", header, segments_rows(before))
@@ -195,7 +185,7 @@ def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: lis
              action_labels: dict[int, str], kinds: list[str] | None, before: list[Segment],
              peers: dict[str, list[Segment]]) -> None:
     from hoapexp.plots.latent import plot_latent_actions
-    from hoapexp.plots.timeline import matched_names, plot_timeline
+    from hoapexp.plots.timeline import plot_timeline
 
     others = []
     if "before_merge" in metrics:  # with labels: the segments before merging and the peers, matched too
