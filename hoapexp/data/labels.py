@@ -35,17 +35,22 @@ def parse_label_column(src: str, cells: list[str]) -> tuple[np.ndarray, list[str
     return lab, names
 
 
-def read_labels_csv(path: str, n_samples: int) -> tuple[np.ndarray, list[str]]:
-    """A ``start,end,label`` CSV -> (T,) int labels (-1 unlabelled) and names in order of first appearance."""
+def _read_rows(path: str, what: str) -> tuple[str, list[list[str]], list[str]]:
+    """(file as found, its non-blank rows, its header lower-cased) of a ``what`` CSV (labels, windows)."""
     p = Path(str(path)).expanduser().absolute()
     src = str(p)
     if not p.is_file():
-        raise DataError(src, "labels file not found")
+        raise DataError(src, f"{what} file not found")
     with open(p, newline="", errors="replace") as f:
         rows = [r for r in csv.reader(f) if any(c.strip() for c in r)]
     if not rows:
-        raise DataError(src, "the labels file is empty")
-    header = [h.strip().lower() for h in rows[0]]
+        raise DataError(src, f"the {what} file is empty")
+    return src, rows, [h.strip().lower() for h in rows[0]]
+
+
+def read_labels_csv(path: str, n_samples: int) -> tuple[np.ndarray, list[str]]:
+    """A ``start,end,label`` CSV -> (T,) int labels (-1 unlabelled) and names in order of first appearance."""
+    src, rows, header = _read_rows(path, "labels")
     if header[:3] != ["start", "end", "label"]:
         raise DataError(src, f"header is {','.join(rows[0])}", "expected 'start,end,label'")
     lab = np.full(n_samples, -1, np.int64)
@@ -81,15 +86,7 @@ def read_windows_csv(path: str, trial: str, n_samples: int) -> list[tuple[int, i
     ``label``); with a ``trial`` column only the rows of ``trial`` count. A row whose cut is the recording's
     last frame or beyond marks its end, not a cut, and is left out.
     """
-    p = Path(str(path)).expanduser().absolute()
-    src = str(p)
-    if not p.is_file():
-        raise DataError(src, "windows file not found")
-    with open(p, newline="", errors="replace") as f:
-        rows = [r for r in csv.reader(f) if any(c.strip() for c in r)]
-    if not rows:
-        raise DataError(src, "the windows file is empty")
-    header = [h.strip().lower() for h in rows[0]]
+    src, rows, header = _read_rows(path, "windows")
     need = ["window_start", "cut", "window_end"]
     if not set(need) <= set(header):
         raise DataError(src, f"header is {','.join(rows[0])}",
