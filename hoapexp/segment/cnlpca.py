@@ -78,6 +78,29 @@ def _loss_grad(flat, xt, layout, wd: float, tanh, sqrt, cat, closed: bool = True
     return loss, cat([t.reshape(-1) for t in grads])
 
 
+def _principal_encoder(xn: np.ndarray, h: int, g: float, rng: np.random.Generator
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Principal axes U (d, d) and their spreads sd (d,) of normalised data xn (N, d), largest first, and
+    a first layer W1 (h, d) whose first units read the principal scores with gain g (the rest random)."""
+    d = xn.shape[1]
+    cov = np.cov(xn.T).reshape(d, d) if len(xn) > 1 else np.eye(d)
+    ev, U = np.linalg.eigh(cov)
+    order = np.argsort(ev)[::-1]
+    ev, U = np.maximum(ev[order], 1e-12), U[:, order]
+    sd = np.sqrt(ev)
+    W1 = rng.normal(0.0, 0.1, (h, d))
+    W1[: min(h, d)] = (g * U.T / sd[:, None])[: min(h, d)]
+    return U, sd, W1
+
+
+def _flat_start(parts, rng: np.random.Generator, jitter: float) -> np.ndarray:
+    """The layers as one flat start vector, jittered relative to each weight (restarts differ)."""
+    flat = np.concatenate([a.ravel() for a in parts])
+    if jitter > 0:
+        flat = flat + rng.normal(0.0, jitter, flat.shape) * np.maximum(np.abs(flat), 0.3)
+    return flat
+
+
 class CNLPCA:
     """Circular NLPCA network for one closed curve in 3-D.
 
@@ -155,13 +178,7 @@ class CNLPCA:
         """Start on the ellipse of the first two principal axes: theta ~ angle in the PC plane."""
         h, d = self.hidden, xn.shape[1]
         g = 0.5  # gain: tanh units start in their near-linear range
-        cov = np.cov(xn.T).reshape(d, d) if len(xn) > 1 else np.eye(d)
-        ev, U = np.linalg.eigh(cov)
-        order = np.argsort(ev)[::-1]
-        ev, U = np.maximum(ev[order], 1e-12), U[:, order]
-        sd = np.sqrt(ev)
-        W1 = rng.normal(0.0, 0.1, (h, d))
-        W1[: min(h, d)] = (g * U.T / sd[:, None])[: min(h, d)]
+        U, sd, W1 = _principal_encoder(xn, h, g, rng)
         b1 = np.zeros(h)
         W2 = np.zeros((2, h))
         # p (sine) on the second axis, q (cosine) on the first: theta = atan2(p, q) is the PC-plane angle
@@ -178,10 +195,7 @@ class CNLPCA:
         if h > 1 and d > 1:
             W4[:, 1] = U[:, 1] * np.sqrt(2.0) * sd[1] / g
         b4 = np.zeros(d)
-        flat = np.concatenate([a.ravel() for a in (W1, b1, W2, b2, W3, b3, W4, b4)])
-        if jitter > 0:
-            flat = flat + rng.normal(0.0, jitter, flat.shape) * np.maximum(np.abs(flat), 0.3)
-        return flat
+        return _flat_start((W1, b1, W2, b2, W3, b3, W4, b4), rng, jitter)
 
     # ------------------------------------------------------------------ fitting
     def _minimise(self, flat0: np.ndarray, xn_t, max_iter: int) -> tuple[np.ndarray, float, int]:

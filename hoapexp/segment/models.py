@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from hoapexp.errors import DataError
-from hoapexp.segment.cnlpca import CNLPCA, _check_z
+from hoapexp.segment.cnlpca import CNLPCA, _check_z, _flat_start, _principal_encoder
 
 KINDS = ("cycle", "stroke", "still")
 
@@ -48,13 +48,7 @@ class OpenCurve(CNLPCA):
         """Start on the first principal axis: s ~ the first principal score."""
         h, d = self.hidden, xn.shape[1]
         g = 0.5
-        cov = np.cov(xn.T).reshape(d, d) if len(xn) > 1 else np.eye(d)
-        ev, U = np.linalg.eigh(cov)
-        order = np.argsort(ev)[::-1]
-        ev, U = np.maximum(ev[order], 1e-12), U[:, order]
-        sd = np.sqrt(ev)
-        W1 = rng.normal(0.0, 0.1, (h, d))
-        W1[: min(h, d)] = (g * U.T / sd[:, None])[: min(h, d)]
+        U, sd, W1 = _principal_encoder(xn, h, g, rng)
         b1 = np.zeros(h)
         W2 = np.zeros((1, h))
         W2[0, 0] = 1.0 / g
@@ -65,10 +59,7 @@ class OpenCurve(CNLPCA):
         W4 = rng.normal(0.0, 0.1, (d, h))
         W4[:, 0] = U[:, 0] * sd[0] / g
         b4 = np.zeros(d)
-        flat = np.concatenate([a.ravel() for a in (W1, b1, W2, b2, W3, b3, W4, b4)])
-        if jitter > 0:
-            flat = flat + rng.normal(0.0, jitter, flat.shape) * np.maximum(np.abs(flat), 0.3)
-        return flat
+        return _flat_start((W1, b1, W2, b2, W3, b3, W4, b4), rng, jitter)
 
     def fit(self, Z: np.ndarray, warm_start: bool = False, max_iter: int | None = None) -> OpenCurve:
         super().fit(Z, warm_start=warm_start, max_iter=max_iter)
