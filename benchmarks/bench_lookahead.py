@@ -6,7 +6,7 @@
                                                           # the plain replay only: which speeds walk
 
 The learned controllers of walk_opt predict the gyro with the RBF model F. Here F is replaced by the
-simulator itself (:class:`hoapexp.regen.lookahead.SimulatorLookahead`: every candidate phase step is
+simulator itself (:class:`hoapexp.regen.control.lookahead.SimulatorLookahead`: every candidate phase step is
 simulated ahead on a copy of the MuJoCo state), which separates the two things that limit the learned
 result: the objective and the interval (which this measures) and F's fidelity (which it removes). Rows:
 
@@ -14,7 +14,8 @@ result: the objective and the interval (which this measures) and F's fidelity (w
 - horizon 1: the papers' one-step objective, Gamma of the next reading only, with an exact prediction;
 - horizon H: the sum of Gamma over the next H control steps (the later steps at the nominal rate); with
   ``--lambda-steps NX NY NZ`` each weight counts on the first so many of them only (e.g. 10 10 5: the yaw
-  rate over the first 5), as ``optimiser.lambda_steps``;
+  rate over the first 5), as the ``steps`` of the optimisers' gyro term (``regen.cost.phase.gyro.steps``,
+  :class:`hoapexp.regen.objective.Predicted`);
 - with ``--tube r``: the same with the latent point also moved off the curve (the latent3d optimiser's
   freedom), a coarse search over 7 offsets per phase candidate.
 
@@ -47,14 +48,15 @@ def load_replay(run: Path):
     """The walk_opt replay of a run folder (its config and its segmentation), built as the task builds it."""
     from omegaconf import OmegaConf
 
-    from hoapexp.tasks.regen import action_replay, regen_settings
+    from hoapexp.regen.study.settings import settings
+    from hoapexp.tasks.regen import action_replay
 
     cfg_file = run / ".hydra" / "config.yaml"
     if not cfg_file.is_file():
         sys.exit(f"error: {cfg_file} not found: pass --run a folder written by +experiment=walk_opt")
     cfg = OmegaConf.load(cfg_file)
-    s = regen_settings(cfg)
-    folder = Path(s["segmentation_run"]) if s["segmentation_run"] else run / "segmentation"
+    s = settings(cfg)
+    folder = Path(s.segmentation_run) if s.segmentation_run else run / "segmentation"
     _, _, sim, replay = action_replay(cfg, s, folder)
     return sim, replay, s, cfg
 
@@ -70,14 +72,16 @@ def main(argv=None) -> int:
     ap.add_argument("--hi", type=float, default=1.2, help="largest candidate step / nominal step")
     ap.add_argument("--lambdas", type=float, nargs=3, default=[1.0, 1.0, 1.0])
     ap.add_argument("--lambda-steps", type=int, nargs=3, default=None, metavar=("NX", "NY", "NZ"),
-                    help="per weight, the first so many steps of the horizon it counts on (optimiser."
-                         "lambda_steps; default: all), e.g. 10 10 5 with --horizons 10")
+                    help="per weight, the first so many steps of the horizon it counts on (the gyro term's "
+                         "steps, regen.cost.phase.gyro.steps; default: all), e.g. 10 10 5 with --horizons 10")
     ap.add_argument("--speedups", type=float, nargs="*", default=[3.0])
     ap.add_argument("--tube", type=float, default=0.0,
                     help="also move the latent point off the curve, up to this radius (0: phase only)")
     ap.add_argument("--lag-cost", type=float, default=0.0,
-                    help="the phase optimiser's regen.lag_cost on the lookahead rows (default 0)")
-    ap.add_argument("--lag-steps", type=float, default=10.0, help="its regen.lag_steps (default 10)")
+                    help="the weight of the phase optimiser's lag term (regen.cost.phase.lag.weight) on the "
+                         "lookahead rows (default 0)")
+    ap.add_argument("--lag-steps", type=float, default=10.0,
+                    help="its steps (regen.cost.phase.lag.steps, default 10)")
     ap.add_argument("--model-check", action="store_true", help="compare F's ranking of the candidates")
     ap.add_argument("--check-only", action="store_true",
                     help="the model check alone (at each of --horizons), without the lookahead rows")
@@ -87,11 +91,11 @@ def main(argv=None) -> int:
     from omegaconf import OmegaConf
 
     from hoapexp.errors import ConfigError
-    from hoapexp.regen.optim_phase import check_lambda_steps
+    from hoapexp.regen.objective.terms import check_steps
 
-    for h in a.horizons:  # before any work, with the optimiser's own check
+    for h in a.horizons:  # before any work, with the objective's own check
         try:
-            check_lambda_steps(a.lambda_steps, 3, h)
+            check_steps(a.lambda_steps, 3, h, key="lambda_steps")
         except ConfigError as exc:
             ap.error(f"--lambda-steps with --horizons {h}: {exc}")
 
@@ -109,20 +113,21 @@ def _run(a) -> int:
     import numpy as np
     from tabulate import tabulate
 
-    from hoapexp.regen.execute import ConstantRate, run_policy
-    from hoapexp.regen.lookahead import SimulatorLookahead
-    from hoapexp.regen.walk_metrics import walk_metrics
+    from hoapexp.regen.control.execute import run_policy
+    from hoapexp.regen.control.explore import ConstantRate
+    from hoapexp.regen.control.lookahead import SimulatorLookahead
+    from hoapexp.regen.study.metrics import walk_metrics
 
     sim, replay, s, _ = load_replay(a.run)
     if a.check_only:
         for H in a.horizons:
             print(model_check(a.run, sim, replay, s, H, a))
         return 0
-    dt = float(s["control_dt"])
+    dt = float(s.control_dt)
     rows = []
     for speed in dict.fromkeys([1.0, *a.speedups]):  # 1x first, once
         step = replay.phase_rate * dt * speed
-        kw = dict(control_dt=dt, blend_s=float(s["blend_s"]))
+        kw = dict(control_dt=dt, blend_s=float(s.blend_s))
         base = walk_metrics(sim, run_policy(sim, replay, ConstantRate(step), a.duration, "baseline", **kw))
         gb = np.array(base["gyro_rms"])
 
@@ -182,7 +187,7 @@ def rollout_check(F, pairs: list, H: int) -> str:
             f"{np.round(zero, 3).tolist()}; phase-locked mean {np.round(locked, 3).tolist()}")
 
 
-def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
+def model_check(run_dir: Path, sim, replay, s, H: int, a) -> str:
     """F's ranking of the lookahead's candidates against the exact one, on a plain replay."""
     import inspect
 
@@ -192,10 +197,11 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     from scipy.stats import spearmanr
 
     from hoapexp.config_check import instantiate_checked
-    from hoapexp.regen.execute import Policy, Run, run_policy
-    from hoapexp.regen.lookahead import SimulatorLookahead
-    from hoapexp.regen.loop import training_pairs
-    from hoapexp.regen.optim_phase import PhaseOptimiser
+    from hoapexp.regen.control.execute import Policy, Run, run_policy
+    from hoapexp.regen.control.lookahead import SimulatorLookahead
+    from hoapexp.regen.objective.terms import Predicted
+    from hoapexp.regen.optimise.phase import PhaseOptimiser
+    from hoapexp.regen.study.loop import training_pairs
 
     cfg = OmegaConf.load(run_dir / ".hydra" / "config.yaml")
     # the keys of the folder's F, and the parameters of its class (a folder made before an option existed)
@@ -217,12 +223,12 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
     sensors = F.sensors
     lines = [rollout_check(F, training_pairs(data, "theta", sensors), H)] if len(data) > 1 else []
     F.fit(training_pairs(data, "theta", sensors))
-    dt = float(s["control_dt"])
+    dt = float(s.control_dt)
     step = replay.phase_rate * dt
     look = SimulatorLookahead(sim, replay, step, a.lo, a.hi, a.candidates, H, a.lambdas, dt,
                               lambda_steps=a.lambda_steps)
-    opt = PhaseOptimiser(eps_theta=1.0, lambdas=tuple(a.lambdas), horizon=H, solver="grid",
-                         lambda_steps=a.lambda_steps)
+    opt = PhaseOptimiser(eps_theta=1.0, horizon=H, solver="grid",
+                         terms=[Predicted("gyro", tuple(a.lambdas), steps=a.lambda_steps)])
     opt.setup(F, rollout_step=step)
     out = []
     skip = min(50, int(a.duration / dt) // 2)  # the first half second is the start from the blend
@@ -249,7 +255,7 @@ def model_check(run_dir: Path, sim, replay, s: dict, H: int, a) -> str:
             self.hist = [theta] + self.hist[:-1]
             return theta, None, {}
 
-    run_policy(sim, replay, Probe(), a.duration, "model_check", control_dt=dt, blend_s=float(s["blend_s"]))
+    run_policy(sim, replay, Probe(), a.duration, "model_check", control_dt=dt, blend_s=float(s.blend_s))
     if not out:
         lines.append(f"model check, H={H}: no probe steps in {a.duration:g} s (walk longer)")
         return "\n".join(lines)

@@ -3,7 +3,7 @@
     python benchmarks/bench_optim.py [--steps 300] [--eps 0.3] [--no-compile] [--only phase|latent|horizon]
     python benchmarks/bench_optim.py --only horizon [--horizon 10]
 
-On a TimeDelayRBF trained on the synthetic systems of ``hoapexp.regen.synthetic`` it runs the same steps
+On a TimeDelayRBF trained on the synthetic systems of ``hoapexp.regen.model.synthetic`` it runs the same steps
 (histories from a held-out run) through each solver setting and, in the same loop, a dense-grid search
 (2000 phases) as the reference. Printed per setting: build time, median and 95th percentile step time,
 the dense search's median time on the same steps (ratio), the largest objective gap to the dense grid
@@ -27,10 +27,11 @@ import time
 import numpy as np
 from tabulate import tabulate
 
-from hoapexp.regen.optim_latent import Latent3DOptimiser
-from hoapexp.regen.optim_phase import PhaseOptimiser
-from hoapexp.regen.rbf import TimeDelayRBF
-from hoapexp.regen.synthetic import latent_curve, latent_problem, latent_runs, phase_runs
+from hoapexp.regen.model.rbf import TimeDelayRBF
+from hoapexp.regen.model.synthetic import latent_curve, latent_problem, latent_runs, phase_runs
+from hoapexp.regen.objective.terms import Predicted
+from hoapexp.regen.optimise.latent import Latent3DOptimiser
+from hoapexp.regen.optimise.phase import PhaseOptimiser
 
 PHASE_SETTINGS = [
     ("sqpmethod qrqp L-BFGS", dict(solver="sqpmethod")),
@@ -160,7 +161,7 @@ HORIZON_MODELS = {
 
 
 def bench_horizon(steps: int, horizon: int, compile: bool, form: str = "rbf") -> list[list]:
-    from hoapexp.regen.synthetic import tilt_phase_runs
+    from hoapexp.regen.model.synthetic import tilt_phase_runs
 
     runs = tilt_phase_runs(n_runs=5, T=max(400, steps + 5), eps_theta=0.3, seed=0)
     model = TimeDelayRBF(seed=0, sensors=["gyro", "tilt"], **HORIZON_MODELS[form]).fit(runs[:4])
@@ -168,9 +169,10 @@ def bench_horizon(steps: int, horizon: int, compile: bool, form: str = "rbf") ->
     o = model.order
     cases = [(np.concatenate([x[t - i] for i in range(o)]), np.array([th[t - 1 - i] for i in range(o - 1)]))
              for t in range(o, o + steps)]
+    gamma = [Predicted("gyro", (1.0, 2.0, 4.0))]  # on the predicted gyro only, the tilt unweighted
     return _run_settings(
         HORIZON_SETTINGS, compile, 8,
-        build=lambda kw: PhaseOptimiser(eps_theta=0.3, lambdas=(1.0, 2.0, 4.0), horizon=horizon,
+        build=lambda kw: PhaseOptimiser(eps_theta=0.3, terms=gamma, horizon=horizon,
                                         dense_grid=200, **kw).setup(model, rollout_step=0.15),
         cases=cases,
         step=lambda opt, c: opt.step(*c)[1],

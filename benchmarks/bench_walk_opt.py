@@ -190,7 +190,7 @@ def _walk(path: Path) -> tuple[np.ndarray, np.ndarray, float]:
     samples walk_metrics' gyro RMS is taken over."""
     from types import SimpleNamespace
 
-    from hoapexp.regen.walk_metrics import walking_window
+    from hoapexp.regen.study.metrics import walking_window
 
     z = np.load(path, allow_pickle=False)
     extras = {"walking": z["walking"], "fell": bool(z["fell"]), "fall_time": float(z["fall_time"])}

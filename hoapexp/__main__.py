@@ -18,6 +18,9 @@ from hoapexp.app import objective_value, run
 from hoapexp.config_check import precheck_command_line
 from hoapexp.errors import HoapexpError
 from hoapexp.paths import CONF_DIR, check_install
+from hoapexp.regen.study.settings import register
+
+register()  # the typed schema of the regen block, before Hydra composes
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")

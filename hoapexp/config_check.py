@@ -104,6 +104,9 @@ def compose(overrides: list[str]) -> DictConfig:
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    from hoapexp.regen.study.settings import register
+
+    register()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(version_base="1.3", config_dir=str(CONF_DIR), job_name="hoapexp"):
@@ -133,6 +136,13 @@ def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError
                 "no such key; "
             return ConfigError(key, ov.split("=", 1)[-1], hint + "keys here: " + ", ".join(allowed)
                                + f" (use +{key}=... to add a new key on purpose)")
+    # a value of the wrong type for the typed regen schema: the key and OmegaConf's reason
+    if "Error merging override" in msg:
+        key_line = msg.split("Error merging override", 1)[1].strip()
+        cause = str(exc.__cause__ or "").strip().splitlines()
+        why = cause[0] if cause else "a value of the key's type"
+        key, _, value = key_line.partition("=")
+        return ConfigError(key.lstrip("+~"), value, why)
     return ConfigError("command line", " ".join(overrides), msg)
 
 

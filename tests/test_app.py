@@ -63,25 +63,33 @@ def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():
     phase optimiser to its 10-step objective."""
     paper, opt = (compose([f"+experiment={e}"]) for e in ("walk_opt_paper", "walk_opt"))
     assert (paper.optimiser.horizon, list(paper.sensorimotor.sensors)) == (1, ["gyro"])
-    assert (opt.optimiser.horizon, list(opt.optimiser.lambda_steps)) == (10, [10, 10, 5])
-    assert opt.regen.explore_hold_steps == 1 and opt.regen.latent_explore_hold_steps == 10
+    assert (opt.optimiser.horizon, list(opt.regen.cost.phase.gyro.steps)) == (10, [10, 10, 5])
+    assert opt.regen.explore.hold_steps == 1 and opt.regen.explore.latent_hold_steps == 10
+    assert "lag" in opt.regen.cost.phase and "lag" not in paper.regen.cost.phase
     assert opt.regen.frames and not paper.regen.frames  # paper 1 Fig 11
     assert opt.data == paper.data and opt.segmenter == paper.segmenter
 
 
 def test_a_mapping_given_a_key_it_lacks_says_how_to_add_one():
-    """regen.speedup_phase is a mapping of optimiser settings: a dict with a key it lacks is refused by
-    Hydra's struct mode; the error says how to add the key (not "no such key" of the mapping itself)."""
+    """regen.speedup.phase is a mapping of optimiser settings, empty by default: a key given without + is
+    refused by Hydra; the error says how to add the key (not "no such key" of the mapping itself)."""
     with pytest.raises(ConfigError) as e:
-        precheck_command_line(["+experiment=walk_opt_paper", "regen.speedup_phase={horizon:30}"])
+        precheck_command_line(["+experiment=walk_opt_paper", "regen.speedup.phase={horizon:30}"])
     msg = str(e.value)
-    assert "regen.speedup_phase" in msg and "a mapping" in msg and "no such key" not in msg
-    assert "+regen.speedup_phase.NAME=VALUE" in msg and "++regen.speedup_phase={...}" in msg
-    with pytest.raises(ConfigError, match="with the keys horizon, lambda_steps, lambdas, rollout_rate"):
-        precheck_command_line(["+experiment=walk_opt", "regen.speedup_phase={tol:0.001}"])
+    assert "regen.speedup.phase" in msg and "a mapping" in msg and "no such key" not in msg
+    assert "+regen.speedup.phase.NAME=VALUE" in msg and "++regen.speedup.phase={...}" in msg
+    with pytest.raises(ConfigError, match="with the keys horizon, rollout_rate"):
+        precheck_command_line(["+experiment=walk_opt", "regen.speedup.phase={tol:0.001}"])
     # the two ways it names work
-    for ov in ("+regen.speedup_phase.horizon=30", "++regen.speedup_phase={horizon:30}"):
-        assert compose(["+experiment=walk_opt_paper", ov]).regen.speedup_phase.horizon == 30
+    for ov in ("+regen.speedup.phase.horizon=30", "++regen.speedup.phase={horizon:30}"):
+        assert compose(["+experiment=walk_opt_paper", ov]).regen.speedup.phase.horizon == 30
+
+
+def test_a_value_of_the_wrong_type_names_the_key():
+    """The regen block is a typed schema: a value of the wrong type stops at composition, naming the key."""
+    for ov, why in (("regen.explore.runs=abc", "Integer"), ("regen.frames=maybe", "bool")):
+        with pytest.raises(ConfigError, match=f"'{ov.split('=')[0]}'.*{why}"):
+            precheck_command_line(["+experiment=walk_opt_paper", ov])
 
 
 def test_negative_rate_stops_before_work():
@@ -99,9 +107,9 @@ def test_bad_value_in_a_sweep_is_caught_before_launch():
 @pytest.mark.parametrize(
     "override,key",
     [
-        ("regen.explore_hold_steps=0", "regen.explore_hold_steps"),
-        ("regen.rate_cost=-1", "regen.rate_cost"),
-        ("regen.latent_eps_theta=9", "regen.latent_eps_theta"),
+        ("regen.explore.hold_steps=0", "regen.explore.hold_steps"),
+        ("regen.cost.phase.gyro.weights=[1.0,-1.0,1.0]", "regen.cost.phase.gyro.weights"),
+        ("+regen.latent.eps_theta=9", "regen.latent.eps_theta"),
         ("optimiser.horizon=0", "optimiser.horizon"),
         ("+regen.bogus=1", "regen.bogus"),
     ],

@@ -58,3 +58,24 @@ def test_no_import_circle():
 
 def test_the_cycle_finder_finds_one():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == [["a", "b", "c", "a"]]
+
+
+def test_regeneration_functions_are_short_and_simple():
+    """No function of ``hoapexp/regen`` longer than 60 lines; ruff's C901 (complexity over 10) clean in
+    ``hoapexp/regen`` and ``hoapexp/tasks``."""
+    import shutil
+    import subprocess
+
+    long = []
+    for path in sorted((PKG / "regen").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            n = getattr(node, "end_lineno", 0) - getattr(node, "lineno", 0) + 1
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and n > 60:
+                long.append(f"{path.relative_to(PKG)}:{node.name} ({n} lines)")
+    assert long == []
+    ruff = shutil.which("ruff")
+    if ruff is None:  # the dev extra installs it
+        return
+    r = subprocess.run([ruff, "check", "--select", "C901", "--no-cache", str(PKG / "regen"),
+                        str(PKG / "tasks")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from hoapexp.errors import DataError
-from hoapexp.regen.nlpca_casadi import (
+from hoapexp.regen.model.nlpca import (
     curve_casadi,
     curve_numpy,
     mlp_casadi,

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlpca_casadi import curve_numpy, mlp_numpy
-from hoapexp.regen.optim_latent import Latent3DOptimiser
-from hoapexp.regen.optim_phase import PhaseOptimiser
-from hoapexp.regen.rbf import TimeDelayRBF
-from hoapexp.regen.synthetic import latent_curve, latent_problem, latent_runs, phase_runs
+from hoapexp.regen.model.nlpca import curve_numpy, mlp_numpy
+from hoapexp.regen.model.rbf import TimeDelayRBF
+from hoapexp.regen.model.synthetic import latent_curve, latent_problem, latent_runs, phase_runs
+from hoapexp.regen.objective.terms import Lag, Predicted, Rate, RateChange
+from hoapexp.regen.optimise.latent import Latent3DOptimiser
+from hoapexp.regen.optimise.phase import PhaseOptimiser
 
 
 class NaNGradRBF(TimeDelayRBF):
@@ -70,11 +71,12 @@ def test_bad_eps_theta_raises_config_error(bad):
 
 
 def test_other_bad_settings_raise():
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError, match="config 'solver'"):
         PhaseOptimiser(solver="newton")
-    with pytest.raises(ConfigError):
-        PhaseOptimiser(lambdas=(1.0, -1.0, 1.0))
-    with pytest.raises(ConfigError):
+    # a negative weight of the objective stops at the term's construction, before any optimiser takes it
+    with pytest.raises(ConfigError, match="config 'weights'"):
+        Predicted("gyro", (1.0, -1.0, 1.0))
+    with pytest.raises(ConfigError, match="config 'tube_radius'"):
         Latent3DOptimiser(tube_radius=-0.1)
 
 
@@ -291,7 +293,7 @@ def test_the_compile_folder_goes_when_the_process_ends(tmp_path):
     import sys
 
     code = ("import casadi\n"
-            "from hoapexp.regen.nlp_options import compiling, jit_options, _jit_dir\n"
+            "from hoapexp.regen.optimise.nlp import compiling, jit_options, _jit_dir\n"
             "x = casadi.SX.sym('x')\n"
             "with compiling(True):\n"
             "    f = casadi.Function('f', [x], [x ** 2], jit_options(True))\n"
@@ -308,14 +310,14 @@ def test_the_compile_folder_goes_when_the_process_ends(tmp_path):
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
 def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkeypatch):
     """The horizon objective of an RBF-ARX F is dense MX products, through CasADi's BLAS plugin where it has
-    one (hoapexp.regen.nlp_options.blas_plugin): compiled, the generated code calls dgemm_ and must link
+    one (hoapexp.regen.optimise.nlp.blas_plugin): compiled, the generated code calls dgemm_ and must link
     CasADi's OpenBLAS (an unresolved symbol would kill the process at load). Same values, same answers."""
-    from hoapexp.regen.synthetic import servo_phase_runs
+    from hoapexp.regen.model.synthetic import servo_phase_runs
 
     monkeypatch.chdir(tmp_path)
     runs = servo_phase_runs(n_runs=3, T=300, seed=1)
     model = TimeDelayRBF(order=3, n_centres=8, form="rbf_arx", ridge=1e-3, seed=0).fit(runs)
-    kw = dict(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=5)
+    kw = dict(eps_theta=0.2, terms=[Predicted("gyro", (1.0, 2.0, 4.0))], horizon=5)
     plain = PhaseOptimiser(**kw).setup(model, rollout_step=0.05)
     jit = PhaseOptimiser(**kw, compile=True).setup(model, rollout_step=0.05)
     g, th = runs[0]
@@ -333,8 +335,8 @@ def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkey
 def test_blas_products_equal_the_reference_kernel(monkeypatch):
     """F's dense MX form with CasADi's BLAS products (the default where CasADi has the plugin) gives the
     reference kernel's numbers to rounding, in both forms; without the plugin it falls back."""
-    from hoapexp.regen import nlp_options
-    from hoapexp.regen.synthetic import servo_phase_runs
+    from hoapexp.regen.model.synthetic import servo_phase_runs
+    from hoapexp.regen.optimise import nlp as nlp_options
 
     runs = servo_phase_runs(n_runs=2, T=200, seed=2)
     rng = np.random.default_rng(0)
@@ -352,17 +354,18 @@ def test_blas_products_equal_the_reference_kernel(monkeypatch):
 
 
 def test_phase_horizon_weights_count_on_their_own_steps():
-    """lambda_steps (6, 3, 1) with horizon 6: roll over all six predicted readings, pitch over the first
-    three, yaw over the first only, in the dense rollout (the grid's and the NLP's) and the scalar SX one
-    alike; the NLP's answer is the interval's best; bad values are named."""
+    """A Predicted term's steps (6, 3, 1) with horizon 6: roll over all six predicted readings, pitch over
+    the first three, yaw over the first only, in the dense rollout (the grid's and the NLP's) and the scalar
+    SX one alike; the NLP's answer is the interval's best; bad values are named."""
     runs = phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
     model = TimeDelayRBF(order=2, seed=0).fit(runs)
     H, step, lam, n = 6, 0.05, np.array([1.0, 2.0, 0.5]), (6, 3, 1)
-    opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H, lambda_steps=list(n)).setup(
-        model, rollout_step=step)
-    scalar = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H, lambda_steps=n,
+    opt = PhaseOptimiser(eps_theta=0.2, terms=[Predicted("gyro", tuple(lam), steps=list(n))], horizon=H)
+    opt.setup(model, rollout_step=step)
+    scalar = PhaseOptimiser(eps_theta=0.2, terms=[Predicted("gyro", tuple(lam), steps=n)], horizon=H,
                             dense_rollout=False, solver="grid").setup(model, rollout_step=step)
-    plain = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H).setup(model, rollout_step=step)
+    plain = PhaseOptimiser(eps_theta=0.2, terms=[Predicted("gyro", tuple(lam))], horizon=H).setup(
+        model, rollout_step=step)
     g, th = runs[0]
     for t in (20, 150, 260):
         gh, thh = np.concatenate([g[t], g[t - 1]]), np.array([th[t - 1]])
@@ -384,9 +387,11 @@ def test_phase_horizon_weights_count_on_their_own_steps():
         assert not np.allclose(want, full)
         _, info = opt.step(gh, thh)
         assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
+    # the steps are checked against the optimiser's horizon when it is set up with the term
     for bad in ([6, 3], [6, 3, 7], [6, 3, 0], [6, 3, 1.5], [6, 3, True], "6"):
-        with pytest.raises(ConfigError, match="lambda_steps"):
-            PhaseOptimiser(lambdas=tuple(lam), horizon=H, lambda_steps=bad)
+        with pytest.raises(ConfigError, match="config 'steps'"):
+            PhaseOptimiser(terms=[Predicted("gyro", tuple(lam), steps=bad)], horizon=H).setup(
+                model, rollout_step=step)
 
 
 @pytest.mark.parametrize("order,shift,rich", [(2, 0.0, False), (3, 0.04, False), (2, 0.02, True)])
@@ -395,8 +400,8 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
     predictions fed back as the newest gyro, or with rich=True the newest whole sensory state [gyro,
     tilt], Gamma on its gyro part), the model's past phases carrying history_shift; and the answer is
     still the interval's best."""
-    from hoapexp.regen.policies import ShiftedPhaseModel
-    from hoapexp.regen.synthetic import tilt_phase_runs
+    from hoapexp.regen.control.optimised import ShiftedPhaseModel
+    from hoapexp.regen.model.synthetic import tilt_phase_runs
 
     if rich:
         runs = tilt_phase_runs(n_runs=4, T=300, eps_theta=0.3, seed=1)
@@ -406,9 +411,10 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
         model = TimeDelayRBF(order=order, seed=0).fit(runs)
     ns = model.state_dim
     H, step, lam = 6, 0.05, np.array([1.0, 2.0, 0.5])
-    opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H)
+    opt = PhaseOptimiser(eps_theta=0.2, terms=[Predicted("gyro", tuple(lam))], horizon=H)
     opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
-    scalar = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H, dense_rollout=False, solver="grid")
+    scalar = PhaseOptimiser(eps_theta=0.2, terms=[Predicted("gyro", tuple(lam))], horizon=H,
+                            dense_rollout=False, solver="grid")
     scalar.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
     rng = np.random.default_rng(3)
     g, th = runs[0]
@@ -436,18 +442,18 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
         theta, info = opt.step(gh, thh)
         _, f_dense = opt.dense_search(gh, thh)
         assert info["objective"] <= f_dense * (1 + 1e-6) + 1e-14
-    with pytest.raises(ConfigError, match="rollout_step"):
+    with pytest.raises(ConfigError, match="config 'horizon'.*rollout_step"):
         PhaseOptimiser(horizon=3).setup(model)
-    with pytest.raises(ConfigError, match="horizon"):
+    with pytest.raises(ConfigError, match="config 'horizon'"):
         PhaseOptimiser(horizon=0)
-    with pytest.raises(ConfigError, match="dense_rollout"):
+    with pytest.raises(ConfigError, match="config 'dense_rollout'"):
         PhaseOptimiser(dense_rollout="yes")
 
 
 def test_held_rate_rollout_keeps_the_candidates_own_step():
     """rollout_rate="held": the horizon's later steps advance by theta_t - theta_{t-1} (the true step, the
     history shift counted back in), not by the nominal step."""
-    from hoapexp.regen.policies import ShiftedPhaseModel
+    from hoapexp.regen.control.optimised import ShiftedPhaseModel
 
     order, shift, H, nominal = 3, 0.03, 5, 0.05
     runs = phase_runs(n_runs=3, T=300, eps_theta=0.3, seed=4)
@@ -475,7 +481,7 @@ def test_held_rate_rollout_keeps_the_candidates_own_step():
     assert not np.allclose(nominal_opt.objective(gh, thh, cand), want, rtol=1e-6)  # a different objective
     theta, info = opt.step(gh, thh)
     assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
-    with pytest.raises(ConfigError, match="rollout_rate"):
+    with pytest.raises(ConfigError, match="config 'rollout_rate'"):
         PhaseOptimiser(rollout_rate="fast")
 
 
@@ -502,8 +508,8 @@ def test_latent_with_a_sensory_state_scores_the_predicted_gyro():
 def test_phase_horizon_objective_of_an_ensemble_averages_the_members_rollouts():
     """ensemble=3: F is the members' mean (its CasADi twin too), and the horizon objective is the mean of
     each member's own rolled-out cost, not the cost of the mean's rollout."""
-    from hoapexp.regen.policies import ShiftedPhaseModel
-    from hoapexp.regen.synthetic import tilt_phase_runs
+    from hoapexp.regen.control.optimised import ShiftedPhaseModel
+    from hoapexp.regen.model.synthetic import tilt_phase_runs
 
     runs = tilt_phase_runs(n_runs=3, T=250, eps_theta=0.3, seed=2)
     model = TimeDelayRBF(order=2, n_centres=30, seed=0, sensors=["gyro", "tilt"], ensemble=3).fit(runs)
@@ -514,7 +520,7 @@ def test_phase_horizon_objective_of_an_ensemble_averages_the_members_rollouts():
     np.testing.assert_allclose(model.predict(g0, u0), want, atol=1e-12)
     np.testing.assert_allclose(np.asarray(model.to_casadi()(g0, u0)).ravel(), want, atol=1e-10)
     H, step, lam, shift = 4, 0.05, np.array([1.0, 2.0, 4.0]), 0.02
-    opt = PhaseOptimiser(eps_theta=0.2, lambdas=tuple(lam), horizon=H)
+    opt = PhaseOptimiser(eps_theta=0.2, terms=[Predicted("gyro", tuple(lam))], horizon=H)
     opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
     x, th = runs[1]
     for t in (40, 120):
@@ -548,18 +554,21 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
     derivatives, plus CasADi's for the rate and lag costs. It equals central differences of the objective
     the grid and the dense check score; and the grid (a batched rollout of each ensemble member) counts
     the rate and lag costs once, as the NLP does (it once counted them per member, on top)."""
-    from hoapexp.regen.policies import ShiftedPhaseModel
-    from hoapexp.regen.rate_cost import RatePhaseOptimiser
+    from hoapexp.regen.control.optimised import ShiftedPhaseModel
 
     runs = phase_runs(n_runs=3, T=250, eps_theta=0.3, seed=6)
     model = TimeDelayRBF(order=3, n_centres=20, seed=0, form="rbf_arx", ensemble=ensemble).fit(runs)
     shift, step = 0.02, 0.05
-    opt = RatePhaseOptimiser(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=4, rollout_rate=rate,
-                             lambda_rate=0.5, step_nominal=step, delta=shift, lambda_lag=2.0, lag_scale=0.1,
-                             lambda_change=1.5)
+    gamma = Predicted("gyro", (1.0, 2.0, 4.0))
+    # the lag that costs the weight: 2 nominal steps = 0.1 rad
+    terms = [gamma, Rate(0.5), Lag(2.0, steps=2.0), RateChange(1.5)]
+    opt = PhaseOptimiser(eps_theta=0.2, terms=terms, horizon=4, rollout_rate=rate)
     opt.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
-    plain = PhaseOptimiser(eps_theta=0.2, lambdas=(1.0, 2.0, 4.0), horizon=4, rollout_rate=rate)
+    # order 3: the last step comes from the phase history; the reference is the step's one value
+    assert opt.reads == ("reference",) and opt.n_extra == 1
+    plain = PhaseOptimiser(eps_theta=0.2, terms=[gamma], horizon=4, rollout_rate=rate)
     plain.setup(ShiftedPhaseModel(model, shift), rollout_step=step, history_shift=shift)
+    assert plain.reads == () and plain.n_extra == 0
     jac = opt.nlp_.get_function("nlp_jac_fg")
     g, th = runs[1]
     for t in (60, 170):
@@ -589,21 +598,66 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
         assert info["objective"] <= opt.dense_search(gh, thh, extra)[1] * (1 + 1e-6) + 1e-14
 
 
-def test_rate_change_cost_needs_two_past_phases():
-    from hoapexp.regen.rate_cost import RatePhaseOptimiser
-
-    with pytest.raises(ConfigError, match="rate_change_cost"):
-        RatePhaseOptimiser(eps_theta=0.2, lambda_change=-1.0)
+def test_rate_change_cost_takes_the_last_step_from_extra_without_two_past_phases():
+    """RateChange needs the last phase step theta_{t-1} - theta_{t-2}: the phase optimiser reads it from its
+    theta history where F's order (>= 3) keeps theta_{t-2}, else (and the latent optimiser always) as the
+    step's "prev_step" value, after the lag's "reference". Bad settings stop at construction or setup."""
+    with pytest.raises(ConfigError, match="config 'weight'"):
+        RateChange(-1.0)
     runs = phase_runs(n_runs=2, T=200, seed=2)
     model = TimeDelayRBF(order=2, n_centres=20, seed=0).fit(runs)
-    with pytest.raises(ConfigError, match="order < 3"):
-        RatePhaseOptimiser(eps_theta=0.2, lambda_change=1.0).setup(model)
+    gamma, step = Predicted("gyro", (1.0, 2.0, 4.0)), 0.05
+    with pytest.raises(ConfigError, match="rollout_step"):  # a phase term has no scale without it
+        PhaseOptimiser(eps_theta=0.2, terms=[gamma, RateChange(1.0)]).setup(model)
+    plain = PhaseOptimiser(eps_theta=0.2, terms=[gamma]).setup(model, rollout_step=step)
+    change = PhaseOptimiser(eps_theta=0.2, terms=[gamma, RateChange(1.5)]).setup(model, rollout_step=step)
+    both = PhaseOptimiser(eps_theta=0.2, terms=[gamma, RateChange(1.5), Lag(2.0, steps=4.0)]).setup(
+        model, rollout_step=step)
+    assert change.reads == ("prev_step",) and change.n_extra == 1
+    assert both.reads == ("reference", "prev_step") and both.n_extra == 2
+    g, th = runs[0]
+    t = 80
+    gh, thh = np.concatenate([g[t], g[t - 1]]), np.array([th[t - 1]])
+    cand = thh[0] + 0.2 * np.array([0.1, 0.5, 1.0])
+    prev, ref = 0.06, thh[0] + 0.08
+    base = plain.objective(gh, thh, cand)
+    want = base + 1.5 * ((cand - thh[0] - prev) / step) ** 2
+    np.testing.assert_allclose(change.objective(gh, thh, cand, [prev]), want, rtol=1e-10)
+    np.testing.assert_allclose(both.objective(gh, thh, cand, [ref, prev]),
+                               want + 2.0 * ((ref - cand) / (4.0 * step)) ** 2, rtol=1e-10)
+    theta, info = change.step(gh, thh, [prev])
+    assert info["success"]
+    assert info["objective"] <= change.dense_search(gh, thh, [prev])[1] * (1 + 1e-6) + 1e-14
+    with pytest.raises(DataError, match="extra"):
+        change.step(gh, thh)
+    # order 3: theta_{t-2} is in the history, so no per-step value
+    model3 = TimeDelayRBF(order=3, n_centres=20, seed=0).fit(runs)
+    opt3 = PhaseOptimiser(eps_theta=0.2, terms=[gamma, RateChange(1.5)]).setup(model3, rollout_step=step)
+    assert opt3.reads == () and opt3.n_extra == 0
+    # the latent optimiser keeps no phase history: "prev_step" comes per step, whatever F's order
+    curve = latent_curve(0)
+    lruns, lth = latent_runs(curve, n_runs=2, T=200, seed=2)
+    lmodel = TimeDelayRBF(input="z", order=3, n_centres=20, seed=0).fit(lruns)
+    lplain = Latent3DOptimiser(eps_theta=0.3, terms=[gamma]).setup(
+        lmodel, curve, *latent_problem(curve), rollout_step=step)
+    lopt = Latent3DOptimiser(eps_theta=0.3, terms=[gamma, RateChange(1.5)]).setup(
+        lmodel, curve, *latent_problem(curve), rollout_step=step)
+    assert lopt.reads == ("prev_step",) and lopt.n_extra == 1
+    gl, zl = lruns[0]
+    gh, zh = np.concatenate([gl[t], gl[t - 1], gl[t - 2]]), np.concatenate([zl[t - 1], zl[t - 2]])
+    xs = np.array([0.2, -0.1, 0.3, 0.4])
+    got = float(lopt.eval_(xs, lopt._params(gh, zh, lth[0][t - 1], [prev]))[0])
+    want = float(lplain.eval_(xs, lplain._params(gh, zh, lth[0][t - 1]))[0])
+    want += 1.5 * ((0.3 * 0.4 - prev) / step) ** 2  # the step theta_t - theta_{t-1} is eps * s
+    assert got == pytest.approx(want, rel=1e-12)
+    with pytest.raises(DataError, match="extra"):
+        lopt.step(gh, zh, lth[0][t - 1])
 
 
 def test_buffered_call_equals_the_ordinary_call():
     """BufferedCall evaluates on bound arrays: the same numbers as an ordinary call, a scalar fills an
     input, and the next call overwrites the outputs it returned."""
-    from hoapexp.regen.nlp_options import BufferedCall
+    from hoapexp.regen.optimise.nlp import BufferedCall
 
     x, p = casadi.MX.sym("x", 3), casadi.MX.sym("p")
     f = casadi.Function("f", [x, p], [x * p, casadi.sumsqr(x) + p])
@@ -621,15 +675,15 @@ def test_compile_needs_gcc(monkeypatch):
     import shutil
 
     from hoapexp.errors import ConfigError
-    from hoapexp.regen.optim_latent import Latent3DOptimiser
-    from hoapexp.regen.optim_phase import PhaseOptimiser
+    from hoapexp.regen.optimise.latent import Latent3DOptimiser
+    from hoapexp.regen.optimise.phase import PhaseOptimiser
 
     monkeypatch.setattr(shutil, "which", lambda name: None)
     for cls in (PhaseOptimiser, Latent3DOptimiser):
-        with pytest.raises(ConfigError, match="optimiser.compile.*gcc"):
+        with pytest.raises(ConfigError, match="config 'compile'.*gcc"):
             cls(compile=True)
         cls(compile=False)
-    with pytest.raises(ConfigError, match="optimiser.compile"):
+    with pytest.raises(ConfigError, match="config 'compile'"):
         PhaseOptimiser(compile="yes")
 
 
@@ -646,9 +700,9 @@ def test_latent_horizon_objective_is_the_rolled_out_model(rich):
         sensors = ["gyro", "tilt"]
     model = TimeDelayRBF(input="z", order=3, n_centres=20, seed=0, sensors=sensors).fit(runs[:2])
     ns, H, step, lam, r = model.state_dim, 4, 0.07, np.array([1.0, 2.0, 0.5]), 0.05
-    opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=r, lambdas=tuple(lam), horizon=H)
+    opt = Latent3DOptimiser(eps_theta=0.3, tube_radius=r, terms=[Predicted("gyro", tuple(lam))], horizon=H)
     opt.setup(model, curve, *latent_problem(curve), rollout_step=step)
-    one = Latent3DOptimiser(eps_theta=0.3, tube_radius=r, lambdas=tuple(lam)).setup(
+    one = Latent3DOptimiser(eps_theta=0.3, tube_radius=r, terms=[Predicted("gyro", tuple(lam))]).setup(
         model, curve, *latent_problem(curve))
     (x, zs), th = runs[2], thetas[2]
     rng = np.random.default_rng(1)
@@ -669,23 +723,26 @@ def test_latent_horizon_objective_is_the_rolled_out_model(rich):
         z, theta_t, info = opt.step(gh, zh, th[t - 1])
         assert info["success"] and info["objective"] <= opt.dense_search(gh, zh, th[t - 1])[2] * (1 + 1e-9)
         assert info["tube_distance"] <= r + 1e-6 and info["joint_violation"] <= 1e-6
-    with pytest.raises(ConfigError, match="horizon"):
+    with pytest.raises(ConfigError, match="config 'horizon'"):
         Latent3DOptimiser(horizon=0)
-    with pytest.raises(ConfigError, match="horizon"):
+    with pytest.raises(ConfigError, match="config 'horizon'"):
         Latent3DOptimiser(horizon=2).setup(model, curve, *latent_problem(curve), rollout_step=float("nan"))
 
 
 @pytest.mark.parametrize("horizon", [1, 3])
 def test_latent_lag_cost_adds_the_pull_to_the_schedule(horizon):
-    """A lag cost (regen.latent_lag_cost): Gamma + lambda_lag * ((theta_ref - theta_t) / lag_scale)^2 in the
-    NLP's objective and in the grids (the step's extra is theta_ref); without the extra the step refuses."""
+    """A Lag term (regen.cost.latent3d.lag): Gamma + weight * ((theta_ref - theta_t) / (steps *
+    rollout_step))^2 in the NLP's objective and in the grids (the step's extra is theta_ref); without the
+    extra the step refuses."""
     curve = latent_curve(0)
     runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
     model = TimeDelayRBF(input="z", n_centres=20, seed=0).fit(runs[:2])
     kw = dict(eps_theta=0.3, tube_radius=0.05, horizon=horizon)
     plain = Latent3DOptimiser(**kw).setup(model, curve, *latent_problem(curve), rollout_step=0.05)
-    lagged = Latent3DOptimiser(**kw, lambda_lag=2.0, lag_scale=0.4)
+    # 8 nominal steps of 0.05: a lag of 0.4 rad costs the weight
+    lagged = Latent3DOptimiser(**kw, terms=[Predicted("gyro", (1.0, 1.0, 1.0)), Lag(2.0, steps=8.0)])
     lagged.setup(model, curve, *latent_problem(curve), rollout_step=0.05)
+    assert lagged.reads == ("reference",) and lagged.n_extra == 1 and plain.n_extra == 0
     (x, zs), th = runs[2], thetas[2]
     t = 90
     gh, zh, ref = np.concatenate([x[t], x[t - 1]]), zs[t - 1], th[t - 1] + 0.25
@@ -713,7 +770,7 @@ def test_compiled_latent_horizon_optimiser_gives_the_same_answer(tmp_path, monke
     runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
     model = TimeDelayRBF(input="z", order=3, n_centres=12, form="rbf_arx", ridge=1e-3, seed=0).fit(runs[:2])
     kw = dict(eps_theta=0.3, tube_radius=0.05, horizon=4, hessian="limited-memory", tol=1e-6,
-              lambda_lag=1.0, lag_scale=0.5)
+              terms=[Predicted("gyro", (1.0, 1.0, 1.0)), Lag(1.0, steps=10.0)])  # 10 x 0.05: a lag of 0.5
     plain = Latent3DOptimiser(**kw).setup(model, curve, *latent_problem(curve), rollout_step=0.05)
     jit = Latent3DOptimiser(**kw, compile=True).setup(model, curve, *latent_problem(curve), rollout_step=0.05)
     assert list(tmp_path.iterdir()) == []
@@ -738,7 +795,7 @@ def test_latent_held_rollout_keeps_each_candidates_step():
     runs, thetas = latent_runs(curve, n_runs=3, T=200, seed=4)
     model = TimeDelayRBF(input="z", order=2, n_centres=20, seed=0).fit(runs[:2])
     H, r, lam, delta = 5, 0.05, np.array([1.0, 2.0, 0.5]), 0.04
-    kw = dict(eps_theta=0.3, tube_radius=r, lambdas=tuple(lam), horizon=H)
+    kw = dict(eps_theta=0.3, tube_radius=r, terms=[Predicted("gyro", tuple(lam))], horizon=H)
     held = Latent3DOptimiser(**kw, rollout_rate="held")
     held.setup(model, curve, *latent_problem(curve), rollout_step=0.07, history_shift=delta)
     nominal = Latent3DOptimiser(**kw).setup(model, curve, *latent_problem(curve), rollout_step=0.07,
@@ -762,34 +819,35 @@ def test_latent_held_rollout_keeps_each_candidates_step():
     grid = np.asarray(held.grid_fn_(p)[0]).ravel()
     on_curve = [float(held.eval_(np.array([0, 0, 0, v]), p)[0]) for v in held.grid_s_]
     np.testing.assert_allclose(grid, on_curve, rtol=1e-10)
-    with pytest.raises(ConfigError, match="rollout_rate"):
+    with pytest.raises(ConfigError, match="config 'rollout_rate'"):
         Latent3DOptimiser(rollout_rate="fast")
 
 
 @pytest.mark.parametrize("kind", ["phase", "latent3d"])
 @pytest.mark.parametrize("horizon", [1, 3])
-def test_lambdas_beyond_the_gyro_weigh_the_predicted_states_next_values(kind, horizon):
-    """With sensors [gyro, tilt] (5 values) the optimisers take up to 5 weights: Gamma is then
-    sum_i lambda_i w_i^2 over the predicted state's first len(lambdas) values (the gyro's, then the tilt's),
-    in the one-step objective, the horizon rollout and the grid alike; more weights than F predicts stop at
-    setup, fewer than three at construction."""
-    from hoapexp.regen.synthetic import tilt_phase_runs
+def test_predicted_terms_beyond_the_gyro_weigh_the_predicted_states_other_channels(kind, horizon):
+    """With sensors [gyro, tilt] (5 values) a Predicted term on the gyro and one on the tilt weigh all 5:
+    Gamma is then sum_i lambda_i w_i^2 over the predicted state's values (the gyro's, then the tilt's), in
+    the one-step objective, the horizon rollout and the grid alike; a term on a channel F does not predict
+    stops at setup, weights that do not fit their channel at construction."""
+    from hoapexp.regen.model.synthetic import tilt_phase_runs
 
     lam = np.array([1.0, 2.0, 0.5, 3.0, 0.0])
+    both = [Predicted("gyro", tuple(lam[:3])), Predicted("tilt", tuple(lam[3:]))]
     if kind == "phase":
         runs = tilt_phase_runs(n_runs=3, T=200, eps_theta=0.3, seed=1)
         model = TimeDelayRBF(order=2, seed=0, n_centres=20, sensors=["gyro", "tilt"]).fit(runs)
-        make = lambda w: PhaseOptimiser(eps_theta=0.2, lambdas=tuple(w), horizon=horizon)  # noqa: E731
+        make = lambda terms: PhaseOptimiser(eps_theta=0.2, terms=terms, horizon=horizon)  # noqa: E731
         setup = lambda o: o.setup(model, rollout_step=0.05)  # noqa: E731
     else:
         curve = latent_curve(0)
         runs, _ = latent_runs(curve, n_runs=3, T=200, seed=4)
         runs = [(np.concatenate([g, np.cumsum(0.1 * g[:, :2], axis=0)], axis=1), z) for g, z in runs]
         model = TimeDelayRBF(input="z", n_centres=20, seed=0, sensors=["gyro", "tilt"]).fit(runs)
-        make = lambda w: Latent3DOptimiser(eps_theta=0.3, lambdas=tuple(w), horizon=horizon)  # noqa: E731
+        make = lambda terms: Latent3DOptimiser(eps_theta=0.3, terms=terms, horizon=horizon)  # noqa: E731
         setup = lambda o: o.setup(model, curve, *latent_problem(curve), rollout_step=0.05)  # noqa: E731
-    opt = setup(make(lam))
-    gyro_only = setup(make(lam[:3]))
+    opt = setup(make(both))
+    gyro_only = setup(make(both[:1]))
     x, u = runs[0]
     t = 60
     gh = np.concatenate([x[t], x[t - 1]])
@@ -828,7 +886,11 @@ def test_lambdas_beyond_the_gyro_weigh_the_predicted_states_next_values(kind, ho
             w = model.predict(gh, np.concatenate([z, zh]))
             assert info["objective"] == pytest.approx(float(lam @ (w[:5] ** 2)), rel=1e-7)
         assert info["objective"] > ref["objective"]
-    with pytest.raises(ConfigError, match="optimiser.lambdas.*at most 5"):
-        setup(make([1.0] * 6))
-    with pytest.raises(ConfigError, match="optimiser.lambdas"):
-        make([1.0, 1.0])
+    # F predicts [gyro, tilt]: a weight on its angular momentum (or acceleration) has nothing to weigh
+    for channel in ("angmom", "acc"):
+        with pytest.raises(ConfigError, match="config 'channel'.*gyro, tilt"):
+            setup(make([*both, Predicted(channel, (1.0, 1.0, 1.0))]))
+    with pytest.raises(ConfigError, match="config 'weights'"):
+        Predicted("gyro", [1.0, 1.0])
+    with pytest.raises(ConfigError, match="config 'weights'"):
+        Predicted("tilt", [1.0, 1.0, 1.0])

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.rbf import TimeDelayRBF, make_histories
-from hoapexp.regen.synthetic import latent_curve, latent_runs, phase_runs
+from hoapexp.regen.model.rbf import TimeDelayRBF, make_histories
+from hoapexp.regen.model.synthetic import latent_curve, latent_runs, phase_runs
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +122,7 @@ def test_rbf_arx_follows_a_rate_with_a_phase_dependent_gain():
     """On a body whose rate follows the phase rate with a phase-dependent gain (a position-servoed walker,
     ``synthetic.servo_phase_runs``), the RBF-ARX form rolls out 10 steps far better than the plain network,
     with or without the phase steps as inputs, and with fewer units."""
-    from hoapexp.regen.synthetic import servo_phase_runs
+    from hoapexp.regen.model.synthetic import servo_phase_runs
 
     runs = servo_phase_runs(n_runs=5, T=400, seed=3)
     held = runs[4:]
@@ -206,7 +206,7 @@ def test_rollout_feeds_predictions_back(phase_data, phase_model):
 def test_sensory_state_f_rolls_out_better_where_the_gyro_hides_the_state():
     """sensors=[gyro, tilt]: F predicts the whole state (its CasADi twin too); on a system whose tilt
     the gyro alone does not show, its 10-step rollout of the gyro beats the gyro-only F's."""
-    from hoapexp.regen.synthetic import tilt_phase_runs
+    from hoapexp.regen.model.synthetic import tilt_phase_runs
 
     runs = tilt_phase_runs(n_runs=5, T=400, seed=0)
     rich = TimeDelayRBF(order=2, n_centres=60, seed=0, sensors=["gyro", "tilt"]).fit(runs[:4])
@@ -235,7 +235,7 @@ def test_bad_sensors(bad):
 
 
 def test_tilt_from_quat_and_state_layout():
-    from hoapexp.regen.sensors import sensor_state, tilt_from_quat
+    from hoapexp.regen.model.sensors import sensor_state, tilt_from_quat
 
     def quat(axis, a):
         return np.concatenate([[np.cos(a / 2)], np.sin(a / 2) * np.asarray(axis, float)])

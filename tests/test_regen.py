@@ -55,8 +55,8 @@ def seg_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def replay(seg_run):
+    from hoapexp.regen.replay.build import build_replay
     from hoapexp.sim.simulator import Simulator
-    from hoapexp.tasks.regen import build_replay
 
     folder, _, Z = seg_run
     sim = Simulator("hoap2")
@@ -77,7 +77,7 @@ def test_replay_targets_within_limits_home_elsewhere(replay):
 
 
 def test_flip_phase_reverses_the_curve(seg_run):
-    from hoapexp.regen.replay import flip_phase
+    from hoapexp.regen.replay.action import flip_phase
 
     m = load_models(seg_run[0] / "models.npz").actions[0]
     f = flip_phase(m)
@@ -88,11 +88,14 @@ def test_flip_phase_reverses_the_curve(seg_run):
 
 
 def test_plain_replay_walks_forward(replay):
-    from hoapexp.regen.loop import LoopSettings, baseline_run
-    from hoapexp.regen.walk_metrics import walk_metrics
+    from hoapexp.regen.study.loop import baseline_run
+    from hoapexp.regen.study.metrics import walk_metrics
+    from hoapexp.regen.study.plan import gait
+    from hoapexp.regen.study.settings import Regen
 
     sim, rp = replay
-    run = baseline_run(sim, rp, LoopSettings(duration_s=4.0))
+    s = Regen(duration_s=4.0)
+    run = baseline_run(sim, rp, s, gait(s, rp.phase_rate))
     m = walk_metrics(sim, run)
     assert not m["fell"]
     assert m["distance_m"] > 0.04, m
@@ -102,7 +105,7 @@ def test_plain_replay_walks_forward(replay):
 
 
 def test_command_decoder_fits_commands_better(seg_run):
-    from hoapexp.regen.replay import command_decoder
+    from hoapexp.regen.replay.action import command_decoder
 
     folder, rec, _ = seg_run
     pipe = load_models(folder / "models.npz").pipeline
@@ -117,7 +120,7 @@ def test_command_decoder_fits_commands_better(seg_run):
 
 
 def test_random_rate_steps_in_interval():
-    from hoapexp.regen.execute import RandomRate
+    from hoapexp.regen.control.explore import RandomRate
 
     p = RandomRate(0.1, seed=3, low=0.02)
     p.reset(1.0)
@@ -132,7 +135,7 @@ def test_random_latent_moves_inside_the_tube_and_keeps_the_limits():
     """RandomLatent: the phase steps as RandomRate's, each point within ``radius`` of the curve at its
     phase, the offsets spread over the ball (not all on the curve or at its edge), moving linearly from one
     draw to the next, seeded; a point whose joints would leave their limits comes closer to the curve."""
-    from hoapexp.regen.execute import RandomLatent
+    from hoapexp.regen.control.explore import RandomLatent
 
     def curve(th):
         th = np.asarray(th, float)
@@ -171,9 +174,9 @@ def test_random_latent_moves_inside_the_tube_and_keeps_the_limits():
 
 
 def test_shifted_phase_model_equals_F_with_true_history():
-    from hoapexp.regen.policies import ShiftedPhaseModel
-    from hoapexp.regen.rbf import TimeDelayRBF
-    from hoapexp.regen.synthetic import phase_runs
+    from hoapexp.regen.control.optimised import ShiftedPhaseModel
+    from hoapexp.regen.model.rbf import TimeDelayRBF
+    from hoapexp.regen.model.synthetic import phase_runs
 
     F = TimeDelayRBF(order=2, n_centres=12, seed=0).fit(phase_runs(n_runs=2, T=200, seed=0))
     S = ShiftedPhaseModel(F, 0.03).to_casadi()
@@ -194,9 +197,9 @@ def _cfg(folder, *extra):
             "progress=false",
             "regen.duration_s=2",
             "regen.iterations=1",
-            "regen.exploration_runs=1",
-            "regen.speedups=[3]",
-            "regen.speedup_duration_s=1",
+            "regen.explore.runs=1",
+            "regen.speedup.factors=[3]",
+            "regen.speedup.duration_s=1",
             "regen.check_every=25",
             "sensorimotor.n_centres=10",
             "optimiser.dense_grid=200",
@@ -207,7 +210,7 @@ def _cfg(folder, *extra):
 
 def test_walk_opt_smoke(seg_run, tmp_path):
     from hoapexp.app import run
-    from hoapexp.regen.execute import EXTRA_KEYS, Run
+    from hoapexp.regen.control.execute import EXTRA_KEYS, Run
 
     out = tmp_path / "walk"
     metrics = run(_cfg(seg_run[0]), out)
@@ -283,7 +286,7 @@ def test_bench_lookahead_on_a_walk_opt_folder(seg_run, tmp_path, capsys):
     from hoapexp.app import run
 
     out = tmp_path / "walk"
-    cfg = _cfg(seg_run[0], "regen.speedups=[]", "regen.optimisers=[phase]")
+    cfg = _cfg(seg_run[0], "regen.speedup.factors=[]", "regen.optimisers=[phase]")
     run(cfg, out)
     (out / ".hydra").mkdir()
     old = OmegaConf.to_container(cfg)
@@ -330,8 +333,8 @@ def test_bad_eps_theta(seg_run, tmp_path, eps):
 def test_bad_latent_eps(seg_run, tmp_path):
     from hoapexp.app import run
 
-    with pytest.raises(ConfigError, match="regen.latent_eps_theta"):
-        run(_cfg(seg_run[0], "regen.latent_eps_theta=10"), tmp_path / "e")
+    with pytest.raises(ConfigError, match="regen.latent.eps_theta"):
+        run(_cfg(seg_run[0], "regen.latent.eps_theta=10"), tmp_path / "e")
 
 
 def test_missing_action(seg_run, tmp_path):
@@ -351,55 +354,57 @@ def test_missing_models(tmp_path):
 
 
 # (override, the key its error names): each stops with a ConfigError before any work
+L = "hoapexp.regen.objective"
 BAD_REGEN = [
     ("regen.optimisers=[phase,bogus]", "regen.optimisers"),
     ("+regen.latent.bogus=1", "regen.latent.bogus"),
     ("+regen.wrong=1", "regen.wrong"),
-    ("regen.speedup_iterations=0", "regen.speedup_iterations"),
+    ("regen.speedup.iterations=0", "regen.speedup.iterations"),
     # above phase_floor (0.8), negative, not a number
-    ("regen.speedup_floor=0.9", "regen.speedup_floor"),
-    ("regen.speedup_floor=-0.1", "regen.speedup_floor"),
-    ("regen.speedup_floor=true", "regen.speedup_floor"),
+    ("regen.speedup.floor=0.9", "regen.speedup.floor"),
+    ("regen.speedup.floor=-0.1", "regen.speedup.floor"),
+    ("regen.speedup.floor=true", "regen.speedup.floor"),
     ("sensorimotor.sensors=[tilt]", "sensorimotor.sensors"),
     ("+regen.retime.bogus=1", "regen.retime.bogus"),
-    ("regen.retime.period_tol=2", "regen.retime"),
+    ("regen.retime.period_tol=2", "regen.retime.period_tol"),
     ("regen.retime.seed=-1", "regen.retime.seed"),
     ("regen.retime.seed=1.5", "regen.retime.seed"),
-    ("regen.rate_cost=-1", "regen.rate_cost"),
-    ("regen.rate_change_cost=-1", "regen.rate_change_cost"),
-    ("regen.rate_change_cost=abc", "regen.rate_change_cost"),
-    # walk_opt_paper's F is of order 2: the cost needs theta_{t-2}
-    ("regen.rate_change_cost=1", "regen.rate_change_cost"),
-    ("regen.lag_cost=-1", "regen.lag_cost"),
-    ("regen.lag_steps=0", "regen.lag_steps"),
-    ("regen.lag_integral_steps=-5", "regen.lag_integral_steps"),
-    ("regen.speedup_lag_cost=-2", "regen.speedup_lag_cost"),
+    # cost terms: each named by its key path
+    (f"+regen.cost.phase.rate={{_target_:{L}.Rate,weight:-1}}", "regen.cost.phase.rate.weight"),
+    (f"+regen.cost.phase.change={{_target_:{L}.RateChange,weight:-1}}", "regen.cost.phase.change.weight"),
+    (f"+regen.cost.phase.lag={{_target_:{L}.Lag,weight:-1}}", "regen.cost.phase.lag.weight"),
+    (f"+regen.cost.phase.lag={{_target_:{L}.Lag,weight:1,steps:0}}", "regen.cost.phase.lag.steps"),
+    (f"+regen.cost.phase.lag={{_target_:{L}.Lag,weight:1,integral_steps:-5}}",
+     "regen.cost.phase.lag.integral_steps"),
+    (f"+regen.cost.phase.lag={{_target_:{L}.Lag,bogus:1}}", "regen.cost.phase.lag.bogus"),
+    ("+regen.cost.phase.lag={weight:1}", "regen.cost.phase.lag._target_"),
+    ("+regen.speedup.cost.phase.gyro.weights=[1.0,-1.0,1.0]", "regen.speedup.cost.phase.gyro.weights"),
+    ("+regen.cost.bogus={}", "regen.cost.bogus"),
     ("sensorimotor.form=arx", "sensorimotor.form"),
-    ("+regen.speedup_phase.bogus=1", "regen.speedup_phase.bogus"),
-    ("+regen.speedup_phase.rollout_rate=fast", "regen.speedup_phase.rollout_rate"),
-    ("+regen.speedup_latent.bogus=1", "regen.speedup_latent.bogus"),
-    ("+regen.speedup_latent.rollout_rate=fast", "regen.speedup_latent.rollout_rate"),
-    ("+regen.speedup_latent.horizon=0", "regen.speedup_latent.horizon"),
+    ("+regen.speedup.phase.bogus=1", "regen.speedup.phase.bogus"),
+    ("+regen.speedup.phase.rollout_rate=fast", "regen.speedup.phase.rollout_rate"),
+    ("+regen.speedup.latent3d.bogus=1", "regen.speedup.latent3d.bogus"),
+    ("+regen.speedup.latent3d.rollout_rate=fast", "regen.speedup.latent3d.rollout_rate"),
+    ("+regen.speedup.latent3d.horizon=0", "regen.speedup.latent3d.horizon"),
     ("optimiser.rollout_rate=fast", "optimiser.rollout_rate"),
-    # more weights than F's state has values (sensors [gyro]: 3), before any work
-    ("optimiser.lambdas=[1.0,1.0,1.0,1.0]", "optimiser.lambdas"),
-    ("+regen.speedup_latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.speedup_latent.lambdas"),
-    # fewer than the gyro's three
-    ("optimiser.lambdas=[1.0,1.0]", "optimiser.lambdas"),
-    ("regen.explore_eps_theta=0", "regen.explore_eps_theta"),
+    # a weighted channel F does not predict (sensors [gyro]), before any work
+    (f"+regen.cost.phase.tilt={{_target_:{L}.Predicted,channel:tilt,weights:[1.0,1.0]}}",
+     "regen.cost.phase.tilt.channel"),
+    (f"+regen.speedup.cost.latent3d.tilt={{_target_:{L}.Predicted,channel:tilt,weights:[1.0,1.0]}}",
+     "regen.speedup.cost.latent3d.tilt.channel"),
+    # fewer weights than the gyro's three
+    ("regen.cost.phase.gyro.weights=[1.0,1.0]", "regen.cost.phase.gyro.weights"),
+    ("regen.explore.eps_theta=0", "regen.explore.eps_theta"),
     # a latent3d setting given in regen.latent is named there, not as optimiser.KEY
     ("+regen.latent.horizon=0", "regen.latent.horizon"),
     ("regen.latent.tube_radius=-1", "regen.latent.tube_radius"),
-    ("+regen.latent.lambdas=[1.0,1.0,1.0,1.0]", "regen.latent.lambdas"),
-    ("regen.explore_eps_theta=7", "regen.explore_eps_theta"),
-    ("regen.latent_explore_runs=-1", "regen.latent_explore_runs"),
-    ("regen.latent_explore_runs=1.5", "regen.latent_explore_runs"),
-    ("regen.latent_explore_hold_steps=0", "regen.latent_explore_hold_steps"),
-    ("regen.latent_explore_hold_steps=2.5", "regen.latent_explore_hold_steps"),
-    ("regen.latent_explore_hold_steps=true", "regen.latent_explore_hold_steps"),
+    ("regen.latent.eps_theta=9", "regen.latent.eps_theta"),
+    ("regen.explore.eps_theta=7", "regen.explore.eps_theta"),
+    ("regen.explore.latent_runs=-1", "regen.explore.latent_runs"),
+    ("regen.explore.latent_hold_steps=0", "regen.explore.latent_hold_steps"),
     # walk_opt_paper's horizon is 1; one value per weight
-    ("optimiser.lambda_steps=[1,1,2]", "optimiser.lambda_steps"),
-    ("optimiser.lambda_steps=[1,1]", "optimiser.lambda_steps"),
+    ("+regen.cost.phase.gyro.steps=[1,1,2]", "regen.cost.phase.gyro.steps"),
+    ("+regen.cost.phase.gyro.steps=[1,1]", "regen.cost.phase.gyro.steps"),
 ]
 
 
@@ -413,11 +418,11 @@ def test_bad_regen_values(seg_run, tmp_path, override, key):
 
 def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_path):
     """sensors=[gyro, tilt] and a horizon run end to end for both optimisers; at 3x the interval starts at
-    speedup_floor x the faster step and ends where the 1x one ends, scaled by 3."""
+    regen.speedup.floor x the faster step and ends where the 1x one ends, scaled by 3."""
     from hoapexp.app import run
 
     cfg = _cfg(seg_run[0], "sensorimotor.sensors=[gyro,tilt]", "optimiser.horizon=3",
-               "regen.speedup_floor=0.3", "regen.check_every=10")
+               "regen.speedup.floor=0.3", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
     it = metrics["optimisers"]["phase"]["iterations"][0]
     assert it["dense_check"]["matches_dense"] == 1.0 and len(it["model_held_out_rms"]) == 3
@@ -431,11 +436,12 @@ def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_pa
 
 def test_walk_opt_with_the_rbf_arx_form_and_a_lag_cost(seg_run, tmp_path):
     """form=rbf_arx (both optimisers: theta and z scheduling) and a lag cost run end to end; the faster
-    gaits take speedup_lag_cost; the NLP still matches its dense grid."""
+    gaits drop it (regen.speedup.cost); the NLP still matches its dense grid."""
     from hoapexp.app import run
 
     cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "sensorimotor.order=3", "optimiser.horizon=3",
-               "regen.lag_cost=1", "regen.speedup_lag_cost=0", "regen.check_every=10")
+               f"+regen.cost.phase.lag={{_target_:{L}.Lag,weight:1}}",
+               "+regen.speedup.cost.phase={lag:null}", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
     it = metrics["optimisers"]["phase"]["iterations"][0]
     assert it["dense_check"]["matches_dense"] == 1.0
@@ -446,13 +452,13 @@ def test_walk_opt_with_the_rbf_arx_form_and_a_lag_cost(seg_run, tmp_path):
 
 
 def test_walk_opt_speedup_settings_set_the_faster_gaits_optimisers(seg_run, tmp_path):
-    """regen.speedup_phase and regen.speedup_latent change the optimisers at the faster gaits only: here a
+    """regen.speedup.phase and regen.speedup.latent3d change the optimisers at the faster gaits only: here a
     longer horizon that holds each candidate's rate; metrics.json records both settings of each."""
     from hoapexp.app import run
 
     cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "optimiser.horizon=3",
-               "+regen.speedup_phase={horizon: 6, rollout_rate: held}", "+regen.latent.horizon=2",
-               "+regen.speedup_latent={horizon: 4, rollout_rate: held}", "regen.check_every=10")
+               "+regen.speedup.phase={horizon: 6, rollout_rate: held}", "+regen.latent.horizon=2",
+               "+regen.speedup.latent3d={horizon: 4, rollout_rate: held}", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
     oc = metrics["optimiser_config"]
     assert (oc["phase"]["horizon"], oc["phase"]["rollout_rate"]) == (3, "nominal")
@@ -464,13 +470,13 @@ def test_walk_opt_speedup_settings_set_the_faster_gaits_optimisers(seg_run, tmp_
 
 
 def test_explore_eps_theta_sets_iteration_0s_interval(seg_run, tmp_path):
-    """regen.explore_eps_theta: a latent-only run explores with the given eps (here the phase optimiser's
+    """regen.explore.eps_theta: a latent-only run explores with the given eps (here the phase optimiser's
     0.021, as a run of both optimisers does), not with its own 0.017; metrics.json records it."""
     from hoapexp.app import run
-    from hoapexp.regen.execute import Run
+    from hoapexp.regen.control.execute import Run
 
-    cfg = _cfg(seg_run[0], "regen.optimisers=[latent3d]", "regen.speedups=[]", "regen.check_every=0",
-               "regen.explore_eps_theta=0.021", "regen.explore_hold_steps=1")
+    cfg = _cfg(seg_run[0], "regen.optimisers=[latent3d]", "regen.speedup.factors=[]", "regen.check_every=0",
+               "regen.explore.eps_theta=0.021", "regen.explore.hold_steps=1")
     out = tmp_path / "w"
     metrics = run(cfg, out)
     assert metrics["explore_eps_theta"] == pytest.approx(0.021)
@@ -483,15 +489,16 @@ def test_explore_eps_theta_sets_iteration_0s_interval(seg_run, tmp_path):
 
 
 def test_latent_exploration_runs_go_to_the_latent_F_alone(seg_run, tmp_path):
-    """regen.latent_explore_runs: that many runs move the latent point off the curve, inside the latent
+    """regen.explore.latent_runs: that many runs move the latent point off the curve, inside the latent
     optimiser's tube (regen.latent.tube_radius) and the joint limits; they are saved and reported with the
     exploration, and only the latent optimiser's F is fitted on them (its training runs count them)."""
     from hoapexp.app import run
-    from hoapexp.regen.execute import Run
-    from hoapexp.tasks.regen import action_replay, regen_settings
+    from hoapexp.regen.control.execute import Run
+    from hoapexp.regen.study.settings import settings
+    from hoapexp.tasks.regen import action_replay
 
-    cfg = _cfg(seg_run[0], "regen.latent_explore_runs=2", "regen.latent.tube_radius=0.02",
-               "regen.speedups=[]", "regen.check_every=0")
+    cfg = _cfg(seg_run[0], "regen.explore.latent_runs=2", "regen.latent.tube_radius=0.02",
+               "regen.speedup.factors=[]", "regen.check_every=0")
     out = tmp_path / "w"
     metrics = run(cfg, out)
     names = [e["name"] for e in metrics["exploration"]]
@@ -501,7 +508,7 @@ def test_latent_exploration_runs_go_to_the_latent_F_alone(seg_run, tmp_path):
     rz = Run.load(out / "runs" / "explore_latent1.npz")
     w = rz.extras["walking"]
     th, z = rz.extras["theta"][w], rz.extras["z"][w]
-    replay = action_replay(cfg, regen_settings(cfg), seg_run[0])[3]  # as the run built it
+    replay = action_replay(cfg, settings(cfg), seg_run[0])[3]  # as the run built it
     off = np.linalg.norm(z - replay.z_of_theta(th), axis=1)
     assert off.max() <= 0.02 * (1 + 1e-9) and np.median(off) > 0.004
     lo, hi = replay.channel_limits()
@@ -511,14 +518,14 @@ def test_latent_exploration_runs_go_to_the_latent_F_alone(seg_run, tmp_path):
 
 
 def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_run, tmp_path):
-    """regen.latent_explore_hold_steps other than regen.explore_hold_steps: the latent optimiser's F is
+    """regen.explore.latent_hold_steps other than regen.explore.hold_steps: the latent optimiser's F is
     fitted on exploration runs of its own (explore_l0, ..., the same seeds, each random step held that many
     control steps), the phase optimiser's on explore0, ...; at a faster gait each optimiser explores with
     its own hold and its own interval, saved under its own name."""
     from hoapexp.app import run
-    from hoapexp.regen.execute import Run
+    from hoapexp.regen.control.execute import Run
 
-    cfg = _cfg(seg_run[0], "regen.explore_hold_steps=1", "regen.latent_explore_hold_steps=5",
+    cfg = _cfg(seg_run[0], "regen.explore.hold_steps=1", "regen.explore.latent_hold_steps=5",
                "regen.check_every=0")
     out = tmp_path / "w"
     metrics = run(cfg, out)
@@ -541,12 +548,13 @@ def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_ru
     k3 = metrics["speedups"]["x3"]
     assert k3["phase"]["eps_theta"] != pytest.approx(k3["latent3d"]["eps_theta"])
     # one setting for both: one set, as before
-    metrics = run(_cfg(seg_run[0], "regen.latent_explore_hold_steps=1", "regen.speedups=[]",
+    metrics = run(_cfg(seg_run[0], "regen.explore.latent_hold_steps=1", "regen.speedup.factors=[]",
                        "regen.check_every=0"), tmp_path / "v")
     assert [e["name"] for e in metrics["exploration"]] == ["explore0"]
     # the latent optimiser alone with its own hold: only its own set
-    metrics = run(_cfg(seg_run[0], "regen.optimisers=[latent3d]", "regen.explore_hold_steps=1",
-                       "regen.latent_explore_hold_steps=5", "regen.speedups=[]", "regen.check_every=0"),
+    metrics = run(_cfg(seg_run[0], "regen.optimisers=[latent3d]", "regen.explore.hold_steps=1",
+                       "regen.explore.latent_hold_steps=5", "regen.speedup.factors=[]",
+                       "regen.check_every=0"),
                   tmp_path / "u")
     assert [e["name"] for e in metrics["exploration"]] == ["explore_l0"]
 
@@ -566,7 +574,8 @@ def test_eps_sweep_study_of_two_walk_opt_runs(seg_run, tmp_path):
 
     finals = {}
     for i, eps in enumerate((0.015, 0.021)):
-        cfg = _cfg(seg_run[0], f"optimiser.eps_theta={eps}", "regen.speedups=[]", "regen.check_every=0")
+        cfg = _cfg(seg_run[0], f"optimiser.eps_theta={eps}", "regen.speedup.factors=[]",
+                   "regen.check_every=0")
         job = tmp_path / f"{i}_optimiser.eps_theta={eps}"
         (job / ".hydra").mkdir(parents=True)
         (job / ".hydra" / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
@@ -590,8 +599,8 @@ def test_phase_model_type():
 
 
 def test_retime_curve_steady_cycles(seg_run):
-    from hoapexp.regen.replay import measure_phase
-    from hoapexp.regen.retime import retime_curve, steady_cycles
+    from hoapexp.regen.replay.action import measure_phase
+    from hoapexp.regen.replay.retime import retime_curve, steady_cycles
     from hoapexp.segment.base import Segment
 
     folder, _, Z = seg_run
@@ -614,24 +623,25 @@ def test_retime_curve_steady_cycles(seg_run):
 def test_retime_seed_fixes_the_replay_whatever_the_runs_seed(seg_run):
     """regen.retime.seed fixes the re-timed curve, so the baseline walk, while the run's seed varies
     (null: the run's seed, which changes the curve)."""
+    from hoapexp.regen.replay.build import build_replay
+    from hoapexp.regen.study.settings import Retime
     from hoapexp.sim.simulator import Simulator
-    from hoapexp.tasks.regen import REGEN_DEFAULTS, build_replay
 
     folder, _, Z = seg_run
     m, sim = load_models(folder / "models.npz"), Simulator("hoap2")
-    rt = dict(REGEN_DEFAULTS["retime"])
-    assert rt["seed"] is None
+    rt = Retime()
+    assert rt.seed is None
     th = np.linspace(0.0, 2 * np.pi, 50)
     ref = build_replay(m, Z, 0, sim, retime=rt, seed=0).curve.z(th)
-    fixed = build_replay(m, Z, 0, sim, retime=rt | {"seed": 0}, seed=5).curve.z(th)
+    fixed = build_replay(m, Z, 0, sim, retime=Retime(seed=0), seed=5).curve.z(th)
     own = build_replay(m, Z, 0, sim, retime=rt, seed=5).curve.z(th)
     np.testing.assert_array_equal(fixed, ref)
     assert np.abs(own - ref).max() > 1e-6
 
 
 def test_curve_decoder_fits_commands_better(seg_run):
-    from hoapexp.regen.replay import command_decoder
-    from hoapexp.regen.retime import curve_decoder, retime_curve
+    from hoapexp.regen.replay.action import command_decoder
+    from hoapexp.regen.replay.retime import curve_decoder, retime_curve
     from hoapexp.segment.base import Segment
 
     folder, rec, Z = seg_run
@@ -650,43 +660,50 @@ def test_curve_decoder_fits_commands_better(seg_run):
     np.testing.assert_allclose(full.encode(rec.q[:50, cols]), pipe.encode(rec.q[:50, cols]))  # same latent
 
 
-def test_rate_phase_optimiser():
-    from hoapexp.regen.optim_phase import PhaseOptimiser
-    from hoapexp.regen.rate_cost import RatePhaseOptimiser
-    from hoapexp.regen.rbf import TimeDelayRBF
-    from hoapexp.regen.synthetic import phase_runs
+def test_rate_term():
+    """The Rate term: weight 0 is the papers' Gamma; a heavy one pins the step to the nominal one (the true
+    step, with the policy's floor as history_shift), and the NLP still matches its dense grid."""
+    from hoapexp.regen.model.rbf import TimeDelayRBF
+    from hoapexp.regen.model.synthetic import phase_runs
+    from hoapexp.regen.objective import Predicted, Rate
+    from hoapexp.regen.optimise.phase import PhaseOptimiser
 
     F = TimeDelayRBF(order=2, n_centres=12, seed=0).fit(phase_runs(n_runs=2, T=200, seed=0))
+    gyro = Predicted("gyro", (1.0, 1.0, 1.0))
     base = PhaseOptimiser(eps_theta=0.1, dense_grid=400)
     g = np.random.default_rng(1).normal(scale=0.2, size=6)
-    same = RatePhaseOptimiser.like(base, lambda_rate=0.0, step_nominal=0.05).setup(F)
+    same = PhaseOptimiser(eps_theta=0.1, dense_grid=400, terms=[gyro, Rate(0.0)]).setup(F, rollout_step=0.05)
     base.setup(F)
     assert same.step(g, [1.0])[0] == pytest.approx(base.step(g, [1.0])[0], abs=1e-12)
-    # a heavy rate cost pins the step to the nominal one; the NLP still matches its dense grid
-    pinned = RatePhaseOptimiser.like(base, lambda_rate=1e4, step_nominal=0.05, delta=0.01).setup(F)
+    pinned = PhaseOptimiser(eps_theta=0.1, dense_grid=400, terms=[gyro, Rate(1e4)]).setup(
+        F, rollout_step=0.05, history_shift=0.01)
     th, info = pinned.step(g, [1.0])
     assert th - 1.0 == pytest.approx(0.05 - 0.01, abs=2e-3)
     _, f_dense = pinned.dense_search(g, [1.0])
     assert info["objective"] <= f_dense + 1e-9
-    with pytest.raises(ConfigError, match="rate_cost"):
-        RatePhaseOptimiser(lambda_rate=-1.0)
+    with pytest.raises(ConfigError, match="weight"):
+        Rate(-1.0)
+    with pytest.raises(ConfigError, match="rollout_step"):  # a phase term needs the nominal step
+        PhaseOptimiser(terms=[gyro, Rate(1.0)]).setup(F)
 
 
 def test_lag_cost_pulls_towards_the_replays_schedule():
-    """lambda_lag ((theta_ref - theta_t) / lag_scale)^2 is added to Gamma at every phase (grid, NLP and dense
-    search alike), a heavy one makes the policy follow the plain replay's phases theta0 + (k+1) step, and
-    the reference is the step's ``extra``."""
+    """weight ((theta_ref - theta_t) / (steps x nominal step))^2 is added to Gamma at every phase (grid, NLP
+    and dense search alike), a heavy one makes the policy follow the plain replay's phases theta0 + (k+1)
+    step, and the reference is the step's ``extra``."""
     from hoapexp.errors import DataError
-    from hoapexp.regen.optim_phase import PhaseOptimiser
-    from hoapexp.regen.policies import PhasePolicy
-    from hoapexp.regen.rate_cost import RatePhaseOptimiser
-    from hoapexp.regen.rbf import TimeDelayRBF
-    from hoapexp.regen.synthetic import phase_runs
+    from hoapexp.regen.control.optimised import PhasePolicy
+    from hoapexp.regen.model.rbf import TimeDelayRBF
+    from hoapexp.regen.model.synthetic import phase_runs
+    from hoapexp.regen.objective import Lag, Predicted
+    from hoapexp.regen.optimise.phase import PhaseOptimiser
 
     F = TimeDelayRBF(order=2, n_centres=12, seed=0).fit(phase_runs(n_runs=2, T=200, seed=0))
+    gyro = Predicted("gyro", (1.0, 1.0, 1.0))
     base = PhaseOptimiser(eps_theta=0.1, dense_grid=400).setup(F)
-    lag = RatePhaseOptimiser.like(base, step_nominal=0.05, lambda_lag=0.3, lag_scale=0.2).setup(F)
-    assert lag.n_extra == 1 and base.n_extra == 0
+    lag = PhaseOptimiser(eps_theta=0.1, dense_grid=400, terms=[gyro, Lag(0.3, steps=4.0)]).setup(
+        F, rollout_step=0.05)
+    assert lag.reads == ("reference",) and lag.n_extra == 1 and base.n_extra == 0
     g = np.random.default_rng(1).normal(scale=0.2, size=6)
     th = 1.0 + np.linspace(0.001, 0.1, 7)
     want = base.objective(g, [1.0], th) + 0.3 * ((1.04 - th) / 0.2) ** 2
@@ -696,31 +713,68 @@ def test_lag_cost_pulls_towards_the_replays_schedule():
     with pytest.raises(DataError, match="extra"):
         lag.step(g, [1.0])
     # a heavy lag cost: the policy's phases are the plain replay's (the reference stays in the interval)
-    heavy = RatePhaseOptimiser.like(base, step_nominal=0.05, lambda_lag=1e4, lag_scale=0.05).setup(F)
+    heavy = PhaseOptimiser(eps_theta=0.1, dense_grid=400, terms=[gyro, Lag(1e4, steps=1.0)]).setup(
+        F, rollout_step=0.05)
     pol = PhasePolicy(heavy, reference_step=0.05)
     pol.reset(2.0)
     for k in range(5):
         theta, _, _ = pol.command(g, k)
         assert theta == pytest.approx(2.0 + (k + 1) * 0.05, abs=1e-4)
-    with pytest.raises(ConfigError, match="lag_cost"):
-        RatePhaseOptimiser(lambda_lag=-1.0)
+    with pytest.raises(ConfigError, match="weight"):
+        Lag(-1.0)
     with pytest.raises(ConfigError, match="reference_step"):
         PhasePolicy(heavy)  # no schedule to lag behind
 
 
+def test_rate_change_reads_the_last_step_from_the_history_or_the_policy():
+    """RateChange on an F of order 2 (no theta_{t-2} in its history): the policy passes the last step as the
+    per-step value ``prev_step``; on order 3 the optimiser reads it from its own history; both give
+    Gamma + weight ((step_t - step_{t-1}) / nominal)^2."""
+    from hoapexp.regen.control.optimised import PhasePolicy
+    from hoapexp.regen.model.rbf import TimeDelayRBF
+    from hoapexp.regen.model.synthetic import phase_runs
+    from hoapexp.regen.objective import Predicted, RateChange
+    from hoapexp.regen.optimise.phase import PhaseOptimiser
+
+    gyro = Predicted("gyro", (1.0, 1.0, 1.0))
+    g2 = np.random.default_rng(1).normal(scale=0.2, size=6)
+    F2 = TimeDelayRBF(order=2, n_centres=12, seed=0).fit(phase_runs(n_runs=2, T=200, seed=0))
+    two = PhaseOptimiser(eps_theta=0.1, terms=[gyro, RateChange(0.5)]).setup(F2, rollout_step=0.05)
+    assert two.reads == ("prev_step",)
+    th = 1.0 + np.linspace(0.001, 0.1, 5)
+    base = PhaseOptimiser(eps_theta=0.1).setup(F2)
+    want = base.objective(g2, [1.0], th) + 0.5 * (((th - 1.0) - 0.03) / 0.05) ** 2
+    np.testing.assert_allclose(two.objective(g2, [1.0], th, extra=[0.03]), want, rtol=1e-12, atol=1e-14)
+    pol = PhasePolicy(two, reference_step=0.05)
+    pol.reset(1.0)
+    t1 = pol.command(g2, 0)[0]
+    assert pol.last_step == pytest.approx(t1 - 1.0)
+    F3 = TimeDelayRBF(order=3, n_centres=12, seed=0).fit(phase_runs(n_runs=2, T=200, seed=0))
+    three = PhaseOptimiser(eps_theta=0.1, terms=[gyro, RateChange(0.5)]).setup(F3, rollout_step=0.05)
+    assert three.reads == ()
+    g3 = np.random.default_rng(2).normal(scale=0.2, size=9)
+    base3 = PhaseOptimiser(eps_theta=0.1).setup(F3)
+    want3 = base3.objective(g3, [1.0, 0.97], th) + 0.5 * (((th - 1.0) - 0.03) / 0.05) ** 2
+    np.testing.assert_allclose(three.objective(g3, [1.0, 0.97], th), want3, rtol=1e-12, atol=1e-14)
+
+
 def test_lag_integral_works_off_a_steady_lag():
-    """lag_integral_steps N: the reference runs ahead of the plain schedule by the summed lag / N (at most
-    lag_limit), so an optimiser that holds a steady lag with the proportional pull alone is pulled on."""
-    from hoapexp.regen.policies import PhasePolicy
+    """A lag term's integral_steps N: the reference runs ahead of the plain schedule by the summed lag / N (at
+    most the term's steps x the nominal step), so an optimiser that holds a steady lag with the proportional
+    pull alone is pulled on."""
+    from hoapexp.regen.control.optimised import PhasePolicy
+    from hoapexp.regen.objective import Lag
 
     class Slow:
         """Each step takes 0.9 of the way from theta_{t-1} to the reference (a steady lag under a pure
         proportional pull); records the references it was given."""
 
-        order_, sensors_, n_extra = 2, ("gyro",), 1
+        order_, sensors_, reads = 2, ("gyro",), ("reference",)
 
-        def __init__(self):
+        def __init__(self, integral_steps=0.0):
             self.refs = []
+            lag = Lag(1.0, steps=4.0, integral_steps=integral_steps)  # at most 4 x 0.05 = 0.2 ahead
+            self.objective_ = type("O", (), {"lag": lambda _: lag})()
 
         def step(self, g, theta_hist, extra):
             self.refs.append(extra[0])
@@ -729,8 +783,8 @@ def test_lag_integral_works_off_a_steady_lag():
     step = 0.05
     lags = {}
     for n in (0.0, 20.0):
-        opt = Slow()
-        pol = PhasePolicy(opt, reference_step=step, lag_integral_steps=n, lag_limit=0.2)
+        opt = Slow(n)
+        pol = PhasePolicy(opt, reference_step=step)
         pol.reset(1.0)
         for k in range(300):
             theta, _, _ = pol.command(np.zeros(6), k)
@@ -743,22 +797,22 @@ def test_lag_integral_works_off_a_steady_lag():
     assert lags[0.0] == pytest.approx(0.1 * step / 0.9, rel=1e-6)  # the proportional pull's steady lag
     assert abs(lags[20.0]) < 1e-3 * lags[0.0]  # worked off
     # anti-windup: an optimiser that cannot move at all drives the bias to the limit, not beyond
-    stuck = Slow()
+    stuck = Slow(5.0)
     stuck.step = lambda g, th, extra: (stuck.refs.append(extra[0]) or th[0], {"objective": 0.0})
-    pol = PhasePolicy(stuck, reference_step=step, lag_integral_steps=5.0, lag_limit=0.2)
+    pol = PhasePolicy(stuck, reference_step=step)
     pol.reset(0.0)
     for k in range(50):
         pol.command(np.zeros(6), k)
     assert max(pol.reference_bias) == pytest.approx(0.2)
-    with pytest.raises(ConfigError, match="lag_integral_steps"):
-        PhasePolicy(Slow(), reference_step=step, lag_integral_steps=-1)
+    with pytest.raises(ConfigError, match="integral_steps"):
+        Lag(1.0, integral_steps=-1)
 
 
 def test_simulator_lookahead_predicts_what_the_run_records(replay):
     """The perfect-predictor reference: its one-step prediction for the chosen candidate is the gyro the run
     then records (same state, same command ramp, deterministic MuJoCo), and it does choose."""
-    from hoapexp.regen.execute import run_policy
-    from hoapexp.regen.lookahead import SimulatorLookahead
+    from hoapexp.regen.control.execute import run_policy
+    from hoapexp.regen.control.lookahead import SimulatorLookahead
 
     sim, rp = replay
     step = rp.phase_rate * 0.01
@@ -795,8 +849,8 @@ def test_simulator_lookahead_predicts_what_the_run_records(replay):
 
 def test_simulator_lookahead_in_the_tube(replay):
     """With a tube the candidates leave the curve (|offset| <= r); the gyro predicted is still recorded."""
-    from hoapexp.regen.execute import run_policy
-    from hoapexp.regen.lookahead import SimulatorLookahead
+    from hoapexp.regen.control.execute import run_policy
+    from hoapexp.regen.control.lookahead import SimulatorLookahead
 
     sim, rp = replay
     step = rp.phase_rate * 0.01
@@ -817,9 +871,9 @@ def test_run_policy_gives_the_policy_its_sensory_state(replay):
     the run records (the state at the start of each control step); training_pairs builds the same states.
     The angmom channel is 3 x MuJoCo's subtree angular momentum at the recorded states (what the metrics'
     Pinocchio check compares), and a run without it cannot train an F that needs it."""
-    from hoapexp.regen.execute import Policy, Run, run_policy, subtree_angmom
-    from hoapexp.regen.loop import training_pairs
-    from hoapexp.regen.sensors import ANGMOM_SCALE, recording_state
+    from hoapexp.regen.control.execute import Policy, Run, run_policy, subtree_angmom
+    from hoapexp.regen.model.sensors import ANGMOM_SCALE, recording_state
+    from hoapexp.regen.study.loop import training_pairs
 
     sim, rp = replay
     sensors = ("gyro", "tilt", "acc", "angmom")

@@ -11,7 +11,7 @@ defaults:
 objective: optimisers.phase.score
 regen:
   optimisers: [phase]
-  speedups: []
+  speedup: {factors: []}
   frames: false
 hydra:
   job:
@@ -24,7 +24,7 @@ hydra:
     sampler:
       seed: 0
     params:
-      optimiser.lambdas.0: interval(2.0, 12.0)
-      optimiser.lambdas.1: interval(4.0, 16.0)
-      optimiser.lambdas.2: interval(12.0, 36.0)
-      regen.lag_cost: interval(2.0, 10.0)
+      regen.cost.phase.gyro.weights.0: interval(2.0, 12.0)
+      regen.cost.phase.gyro.weights.1: interval(4.0, 16.0)
+      regen.cost.phase.gyro.weights.2: interval(12.0, 36.0)
+      regen.cost.phase.lag.weight: interval(2.0, 10.0)

@@ -1,10 +1,7 @@
 # Per step: the 3-D latent point near the action's curve, joint limits kept (CasADi NLP).
-_target_: hoapexp.regen.optim_latent.Latent3DOptimiser
+_target_: hoapexp.regen.optimise.latent.Latent3DOptimiser
 eps_theta: 0.1
 tube_radius: 0.1
-# Gamma = sum_i lambda_i w_i^2: lx, ly, lz on the predicted gyro; more weights go on the predicted state's
-# next values, in sensorimotor.sensors' order (e.g. sensors [gyro, angmom]: six weights)
-lambdas: [1.0, 1.0, 1.0]
 solver: sqpmethod
 n_grid: 16
 dense_grid: 2000
@@ -19,5 +16,5 @@ qpsol: qpoases
 # from the curve held): 1 is the one-step objective
 horizon: 1
 # with a horizon, how the rollout's later steps advance: "nominal" (the action's own phase step) or "held"
-# (theta_t's own step kept: a long horizon sees where a rate leads; see regen.speedup_latent)
+# (theta_t's own step kept: a long horizon sees where a rate leads; see regen.speedup.latent3d)
 rollout_rate: nominal

@@ -42,7 +42,7 @@ def steady_cycles(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frames (N,), re-timed phases (N,) and the periods (C,) s of the whole cycles in the steady part of
     ``segments`` (those within ``period_tol`` of the median period); ``curve``'s phase must increase with
-    time (see :func:`hoapexp.regen.replay.make_replay`)."""
+    time (see :func:`hoapexp.regen.replay.action.make_replay`)."""
     m = int(round(margin_s * rate_hz))
     frames, phis, periods = [], [], []
     # one reference phase for every segment: each cycle then starts at the same posture (a reference per

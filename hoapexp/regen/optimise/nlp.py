@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import contextlib
-import math
 import os
-import shutil
 import sys
 
 import casadi
@@ -19,45 +17,6 @@ _QP_OPTIONS = {
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
     "qpoases": {"printLevel": "none", "error_on_fail": False},
 }
-
-
-LAMBDAS_WANT = ("three finite numbers >= 0 (lx, ly, lz, on the predicted gyro), or more: weights on the "
-                "predicted state's next values, in sensorimotor.sensors' order (e.g. [gyro, angmom])")
-
-
-def check_lambdas_fit(lambdas, ns: int, sensors) -> None:
-    """ConfigError unless there are no more ``lambdas`` than the ``ns`` values of the model's sensory state
-    (channels ``sensors``): the weights apply to the predicted state's first len(lambdas) values, the
-    gyro's three, then the next channels'. Checked where the optimiser meets its model."""
-    if len(lambdas) > ns:
-        raise ConfigError("optimiser.lambdas", list(lambdas),
-                          f"at most {ns} weights: the model predicts {ns} values ({', '.join(sensors)}); "
-                          "add the channel to sensorimotor.sensors or drop the extra weights")
-
-
-def check_common(eps_theta: float, lambdas, solver: str, n_grid: int, compile: bool = False) -> None:
-    """Raise ConfigError for settings both optimisers share (checked at construction)."""
-    if not isinstance(compile, bool):
-        raise ConfigError("optimiser.compile", compile, "true or false")
-    if compile and shutil.which("gcc") is None:
-        raise ConfigError("optimiser.compile", compile, "false here: compiling needs gcc on the PATH "
-                          "(install it, e.g. apt install gcc, or set optimiser.compile=false)")
-    try:
-        ok = math.isfinite(float(eps_theta)) and 0.0 < float(eps_theta) < 2.0 * math.pi
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise ConfigError("optimiser.eps_theta", eps_theta, "a number in the open interval (0, 2 pi)")
-    try:
-        lam = [float(v) for v in lambdas]
-    except (TypeError, ValueError):
-        lam = []
-    if len(lam) < 3 or not all(math.isfinite(v) and v >= 0 for v in lam):
-        raise ConfigError("optimiser.lambdas", lambdas, LAMBDAS_WANT)
-    if solver not in SOLVERS:
-        raise ConfigError("optimiser.solver", solver, "one of " + ", ".join(SOLVERS))
-    if not (isinstance(n_grid, int) and n_grid >= 2):
-        raise ConfigError("optimiser.n_grid", n_grid, "an integer >= 2")
 
 
 _JIT_DIR: list[str] = []
@@ -130,25 +89,9 @@ def compiling(compile: bool):
         os.chdir(cwd)
 
 
-def nlp_solver(
-    name: str,
-    nlp: dict,
-    solver: str,
-    compile: bool,
-    max_iter: int,
-    tol: float,
-    hessian: str = "limited-memory",
-    qpsol: str = "qrqp",
-    jac_fg: casadi.Function | None = None,
-) -> casadi.Function:
-    """A quiet nlpsol: sqpmethod (qrqp QP; ``hessian`` "limited-memory" BFGS or "exact" made convex by
-    eigenvalue clipping, since the objectives are not convex) or IPOPT (exact Hessian). ``jac_fg``
-    (sqpmethod only): the Function of the objective's gradient and the constraints' Jacobian that
-    sqpmethod would otherwise derive itself (see :func:`forward_jac_fg`).
-
-    CasADi 3.8's qrqp corrupted the heap (glibc ``free(): invalid next size``) on NLPs without any
-    constraint row; callers give sqpmethod at least one constraint.
-    """
+def _solver_options(solver: str, compile: bool, max_iter: int, tol: float, hessian: str, qpsol: str,
+                    jac_fg) -> dict:
+    """nlpsol's options for :func:`nlp_solver`."""
     # calc_lam_p: nlpsol's base class otherwise differentiates the Lagrangian with respect to every
     # parameter after each solve (the multipliers of p, which nothing here reads): a third of a phase step's
     # solve time, for the same answers
@@ -189,7 +132,30 @@ def nlp_solver(
             }
         )
     else:
-        raise ConfigError("optimiser.solver", solver, "sqpmethod or ipopt for an NLP")
+        raise ConfigError("solver", solver, "sqpmethod or ipopt for an NLP")
+    return opts
+
+
+def nlp_solver(
+    name: str,
+    nlp: dict,
+    solver: str,
+    compile: bool,
+    max_iter: int,
+    tol: float,
+    hessian: str = "limited-memory",
+    qpsol: str = "qrqp",
+    jac_fg: casadi.Function | None = None,
+) -> casadi.Function:
+    """A quiet nlpsol: sqpmethod (qrqp QP; ``hessian`` "limited-memory" BFGS or "exact" made convex by
+    eigenvalue clipping, since the objectives are not convex) or IPOPT (exact Hessian). ``jac_fg``
+    (sqpmethod only): the Function of the objective's gradient and the constraints' Jacobian that
+    sqpmethod would otherwise derive itself (see :func:`forward_jac_fg`).
+
+    CasADi 3.8's qrqp corrupted the heap (glibc ``free(): invalid next size``) on NLPs without any
+    constraint row; callers give sqpmethod at least one constraint.
+    """
+    opts = _solver_options(solver, compile, max_iter, tol, hessian, qpsol, jac_fg)
     quiet = _c_stdout_silenced() if solver == "sqpmethod" and qpsol == "qpoases" else contextlib.nullcontext()
     # qpOASES prints its licence banner from C at every construction; printLevel does not stop it
     with quiet, compiling(compile):

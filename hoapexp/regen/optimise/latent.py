@@ -19,11 +19,11 @@ optimiser's receding-horizon objective: z_t first, then the curve at the action'
 offset from the curve held, each prediction fed back as the newest sensory state. The rollout uses F's
 dense MX form (one batched rollout for each grid).
 
-History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
+History orderings (newest first, as in :mod:`hoapexp.regen.model.rbf`):
 
 - ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
-  sensory states, gyro first; Gamma is on the predicted gyro, or with more than three ``lambdas`` also
-  on the state's next values);
+  sensory states, gyro first; the objective's ``Predicted`` terms weigh the predicted state's
+  channels);
 - ``z_hist`` (>= 3*(order-1),) = ``[z_{t-1} (3), z_{t-2} (3), ...]``: the latent points already sent;
   F gets ``[z_t, z_hist[:3*(order-1)]]``; ``theta_prev`` = theta_{t-1}, the interval's left end.
 """
@@ -37,42 +37,35 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import (
-    QPSOLS,
-    BufferedCall,
-    check_common,
-    check_lambdas_fit,
-    compiling,
-    jit_options,
-    nlp_solver,
-    parabola,
-)
-from hoapexp.regen.nlpca_casadi import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
-from hoapexp.regen.rate_cost import lag_term
+from hoapexp.regen.model.nlpca import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
+from hoapexp.regen.optimise.core import StepOptimiser, grid_info
+from hoapexp.regen.optimise.nlp import BufferedCall, compiling, jit_options, nlp_solver, parabola
 
 log = logging.getLogger(__name__)
 _STALLS = ("Search_Direction_Becomes_Too_Small",)
 
 
-class Latent3DOptimiser:
+class Latent3DOptimiser(StepOptimiser):
     """Pick (z_t, theta_t) near the action's curve minimising the predicted gyro magnitude (with
     ``horizon`` H > 1, its sum over F rolled out H steps).
 
-    Parameters as :class:`~hoapexp.regen.optim_phase.PhaseOptimiser`, plus ``tube_radius`` (latent units)
+    Parameters as :class:`~hoapexp.regen.optimise.phase.PhaseOptimiser` (``terms`` the objective alike),
+    plus ``tube_radius`` (latent units)
     and ``feas_tol``: how far past a constraint the NLP's answer may be before it is rejected;
     ``rollout_rate`` (horizon > 1) as the phase optimiser's: the rollout's later steps advance by the
     action's own step ("nominal") or by theta_t's own step ("held", so a long horizon sees where a rate
-    leads; the faster gaits of ``walk_opt``, regen.speedup_latent). Defaults:
+    leads; the faster gaits of ``walk_opt``, regen.speedup.latent3d). Defaults:
     sqpmethod with an exact Hessian (eigenvalue-clipped) and qpOASES; with qrqp sqpmethod stalled at
     infeasible points on ~8 % of the steps, L-BFGS needs about twice the iterations and IPOPT about three
     times the time (benchmarks/bench_optim.py).
     """
 
+    kind = "latent3d"
+
     def __init__(
         self,
         eps_theta: float = 0.1,
         tube_radius: float = 0.1,
-        lambdas: tuple[float, ...] = (1.0, 1.0, 1.0),
         solver: str = "sqpmethod",
         n_grid: int = 16,
         dense_grid: int = 2000,
@@ -84,73 +77,60 @@ class Latent3DOptimiser:
         hessian: str = "exact",
         qpsol: str = "qpoases",
         horizon: int = 1,
-        lambda_lag: float = 0.0,
-        lag_scale: float = 0.5,
         rollout_rate: str = "nominal",
+        terms: list | None = None,
     ):
-        check_common(eps_theta, lambdas, solver, n_grid, compile)
+        self._init_common(eps_theta, solver, n_grid, dense_grid, compile, max_iter, tol, s_min, hessian,
+                          qpsol, horizon, rollout_rate, terms, max_horizon=200)
         if not (np.isfinite(tube_radius) and tube_radius >= 0):
-            raise ConfigError("optimiser.tube_radius", tube_radius, "a finite number >= 0")
-        if not 0.0 < s_min < 1.0 / n_grid:
-            raise ConfigError("optimiser.s_min", s_min, f"a number in (0, 1/n_grid = {1.0 / n_grid})")
-        self.eps_theta = float(eps_theta)
-        self.tube_radius = float(tube_radius)
-        self.lambdas = tuple(float(v) for v in lambdas)
-        self.solver = solver
-        self.n_grid = n_grid
-        self.dense_grid = dense_grid
-        self.compile = compile
-        self.max_iter = max_iter
-        self.tol = tol
-        self.s_min = s_min
-        self.feas_tol = feas_tol
-        if hessian not in ("exact", "limited-memory"):
-            raise ConfigError("optimiser.hessian", hessian, "'exact' or 'limited-memory' (sqpmethod)")
-        self.hessian = hessian
-        if qpsol not in QPSOLS:
-            raise ConfigError("optimiser.qpsol", qpsol, "one of " + ", ".join(QPSOLS))
-        self.qpsol = qpsol
-        if not (isinstance(horizon, int) and not isinstance(horizon, bool) and horizon >= 1):
-            raise ConfigError("optimiser.horizon", horizon, "an integer >= 1 (1: the one-step objective)")
-        self.horizon = horizon
-        if rollout_rate not in ("nominal", "held"):
-            raise ConfigError("optimiser.rollout_rate", rollout_rate, "'nominal' or 'held'")
-        self.rollout_rate = rollout_rate
-        if not (np.isfinite(lambda_lag) and lambda_lag >= 0):
-            raise ConfigError("regen.lag_cost", lambda_lag, "a number >= 0")
-        if not (np.isfinite(lag_scale) and lag_scale > 0):
-            raise ConfigError("regen.lag_steps", lag_scale, "a positive lag")
-        self.lambda_lag = float(lambda_lag)
-        self.lag_scale = float(lag_scale)
-
-    @property
-    def n_extra(self) -> int:
-        """Values ``step`` takes as ``extra``: [theta_ref_t], the plain replay's phase, with a lag cost (the
-        lag cost of :class:`~hoapexp.regen.rate_cost.RatePhaseOptimiser`, on theta_t)."""
-        return 1 if self.lambda_lag > 0 else 0
+            raise ConfigError("tube_radius", tube_radius, "a finite number >= 0")
+        self.tube_radius, self.feas_tol = float(tube_radius), feas_tol
 
     # ------------------------------------------------------------------ construction
     def setup(
         self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper,
-        rollout_step: float = 0.05, history_shift: float = 0.0,
+        rollout_step: float = float("nan"), history_shift: float = 0.0,
     ) -> Latent3DOptimiser:
         """Build the CasADi objects once.
 
         model: fitted ``TimeDelayRBF(input="z")``; curve_params: CNLPCA decoder layers, [sin, cos] -> z (3,);
         decoder_params: NLPCA decoder layers, z (3,) -> X (J,) z-scored; x_mean, x_std (J,): the z-scoring;
-        q_lower, q_upper (J,): joint limits in the joints' units (q = X * x_std + x_mean); rollout_step: with
-        ``horizon`` H > 1, the phase step of the rollout's later steps (the action's own); history_shift:
-        the policy's floor delta, theta_prev = theta_{t-1} + delta (``rollout_rate`` "held" needs the
-        true step theta_t - theta_{t-1}).
+        q_lower, q_upper (J,): joint limits in the joints' units (q = X * x_std + x_mean); rollout_step: the
+        action's own phase step (the rollout's later steps with ``horizon`` H > 1, the phase terms' scale);
+        history_shift: the policy's floor delta, theta_prev = theta_{t-1} + delta (the phase terms and
+        ``rollout_rate`` "held" need the true step theta_t - theta_{t-1}).
         """
-        if self.horizon > 1 and not (np.isfinite(rollout_step) and rollout_step > 0):
-            raise ConfigError("optimiser.horizon", self.horizon, "1, or a positive rollout_step with it")
-        self.rollout_step_ = float(rollout_step)
-        self.history_shift_ = float(history_shift)
         if getattr(model, "input", None) != "z":
-            raise ConfigError(
-                "sensorimotor.input", getattr(model, "input", None), "'z' for optimiser=latent3d"
-            )
+            raise ConfigError("sensorimotor.input", getattr(model, "input", None),
+                              "'z' for optimiser=latent3d")
+        self._setup_objective(model, rollout_step, history_shift)
+        self._check_networks(curve_params, decoder_params, x_mean, x_std, q_lower, q_upper)
+        self.n_past_ = 3 * (self.order_ - 1)
+        # decision x = [e (3), s]: z = curve(theta) + tube_radius * e with ||e|| <= 1 and
+        # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
+        # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
+        # p = [theta_{t-1}, scale, gyro_hist, z_hist, extra]
+        self.n_p_ = 2 + self.ns_ * self.order_ + self.n_past_ + self.n_extra
+        x, p, gamma, z, q = self._objective_expr(model)
+        self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
+        # the NLP's answer z alone: eval_'s z without the rollout's Gamma (horizon > 1: F over 5 steps)
+        self._z_call = BufferedCall(casadi.Function("latent_z", [x, p], [z]))
+        if self.horizon > 1:
+            self.grad_ = casadi.Function("latent_grad", [x, p], [casadi.gradient(gamma, x)])
+            self._grad_call = BufferedCall(self.grad_)
+        self._build_grids(p)
+        self.nlp_ = None
+        if self.solver != "grid":
+            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(x[:3]), q)}
+            self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
+                              self.qpsol)
+            self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
+            self.ubg_ = np.concatenate([[1.0], self.q_upper_])
+            self._new_solver()
+            self.rebuilds_ = 0
+        return self
+
+    def _check_networks(self, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper) -> None:
         self.curve_params_ = check_params(curve_params, "curve params (CNLPCA decoder)")
         self.decoder_params_ = check_params(decoder_params, "decoder params (NLPCA decoder)")
         if n_out(self.curve_params_) != 3 or n_in(self.decoder_params_) != 3:
@@ -160,28 +140,18 @@ class Latent3DOptimiser:
         for name, v in [("x_mean", x_mean), ("x_std", x_std), ("q_lower", q_lower), ("q_upper", q_upper)]:
             a = np.asarray(v, dtype=float).ravel()
             if a.shape != (J,) or not np.isfinite(a).all():
-                raise DataError(
-                    name,
-                    f"has shape {a.shape} or non-finite values, expected ({J},) finite",
-                    "pass one value per decoded joint",
-                )
+                raise DataError(name, f"has shape {a.shape} or non-finite values, expected ({J},) finite",
+                                "pass one value per decoded joint")
             arrs[name] = a
         if np.any(arrs["q_lower"] > arrs["q_upper"]):
             raise DataError("q_lower/q_upper", "some lower limits exceed their upper limits")
         self.x_mean_, self.x_std_ = arrs["x_mean"], arrs["x_std"]
         self.q_lower_, self.q_upper_ = arrs["q_lower"], arrs["q_upper"]
-        self.order_ = int(model.order)
-        self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
-        self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
-        check_lambdas_fit(self.lambdas, self.ns_, self.sensors_)
-        n_past = 3 * (self.order_ - 1)
-        self.n_past_ = n_past
 
-        # decision x = [e (3), s]: z = curve(theta) + tube_radius * e with ||e|| <= 1 and
-        # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
-        # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
-        n_g = self.ns_ * self.order_
-        self.n_p_ = 2 + n_g + n_past + self.n_extra  # p = [theta_{t-1}, scale, gyro_hist, z_hist, extra]
+    def _objective_expr(self, model):
+        """(x, p, the objective, z_t, the decoded joints q) as CasADi expressions of the decision x and the
+        step's parameters p."""
+        n_g, n_past = self.ns_ * self.order_, self.n_past_
         if self.horizon > 1:
             # horizon H > 1: F's dense MX form rolled out H steps (see _rollout), one batched rollout for
             # the grids; the scalar SX expression of the rollout was about 6x slower a step
@@ -194,18 +164,15 @@ class Latent3DOptimiser:
             e, s = x[:3], x[3]
             z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
             w = model.to_casadi()(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
-            gamma = casadi.sum1(casadi.DM(self.lambdas) * w[: len(self.lambdas)] ** 2)
-        gamma = gamma + self._lag_cost(p[0] + self.eps_theta * s, p)
+            nw = self.objective_.nw
+            gamma = casadi.sum1(casadi.DM(self.objective_.weights[0]) * w[:nw] ** 2)
+        gamma = gamma + self._phase_cost(p[0] + self.eps_theta * s, p)
         q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
-        self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
-        # the NLP's answer z alone: eval_'s z without the rollout's Gamma (horizon > 1: F over 5 steps)
-        self._z_call = BufferedCall(casadi.Function("latent_z", [x, p], [z]))
-        if self.horizon > 1:
-            self.grad_ = casadi.Function("latent_grad", [x, p], [casadi.gradient(gamma, x)])
-            self._grad_call = BufferedCall(self.grad_)
-        # on-curve grid (e = 0): Gamma and the worst joint-limit violation at z = curve(theta_k)
-        self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
-        self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
+        return x, p, gamma, z, q
+
+    def _build_grids(self, p) -> None:
+        """The on-curve grid (e = 0): the objective and the worst joint-limit violation at z = curve(theta_k);
+        the constraints' check."""
         if self.horizon == 1:
             sg = casadi.SX.sym("s")
             g_on, _, q_on = self.eval_(casadi.vertcat(0, 0, 0, sg), p)
@@ -222,18 +189,6 @@ class Latent3DOptimiser:
         # argument and result, about a quarter of a step's time (the same walks to the bit)
         self._grid_call = BufferedCall(self.grid_fn_)
         self._dense_fn = None
-        self.nlp_ = None
-        if self.solver != "grid":
-            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(e), q)}
-            self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
-                              self.qpsol)
-            self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
-            self.ubg_ = np.concatenate([[1.0], self.q_upper_])
-            self._new_solver()
-            self.rebuilds_ = 0
-        self.solve_times_: list[float] = []
-        self.fallback_steps_: list[int] = []
-        return self
 
     def _new_solver(self) -> None:
         """(Re)build the NLP solver ``nlp_`` and its buffered call."""
@@ -245,13 +200,14 @@ class Latent3DOptimiser:
         self._nlp_call.args[5][:] = self.ubg_
         # args[6], args[7]: lam_x0, lam_g0, zero as a dict-style call leaves them
 
-    def _lag_cost(self, theta, p):
-        """lambda_lag * ((theta_ref_t - theta_t) / lag_scale)^2 (:func:`~hoapexp.regen.rate_cost.lag_term`,
-        the lag cost of the phase optimiser; theta_ref_t is p's last value), for a row of candidates theta_t;
-        0 without a lag cost."""
-        if not self.n_extra:
+    def _phase_cost(self, theta, p):
+        """The objective's phase terms for a row of candidates theta_t (their per-step values at the end of
+        p; 0.0 without any)."""
+        if not self.objective_.phase_terms:
             return 0.0
-        return lag_term(self.lambda_lag, p[self.n_p_ - 1], theta, self.lag_scale)
+        step = theta - p[0] + self.history_shift_  # the true step: p[0] is theta_{t-1} + history_shift
+        c = self._candidates(theta, step, p, self.n_p_ - self.n_extra)
+        return self.objective_.phase_cost(c)
 
     def _rollout(self, e, theta, p, F, n: int):
         """(Gamma summed over F rolled out ``horizon`` steps (1, n), z_t (3, n)) for n candidates: z_t =
@@ -265,12 +221,12 @@ class Latent3DOptimiser:
         g = casadi.repmat(p[2 : 2 + n_g], 1, n)
         zp = casadi.repmat(p[2 + n_g : 2 + n_g + n_past], 1, n)
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
-        lam = casadi.DM(self.lambdas).T
-        nw = len(self.lambdas)  # the gyro's 3 values, or more of the predicted state
+        lam_of = self.objective_.rows()  # rollout step h -> its (1, nw) row of weights
+        nw = self.objective_.nw  # the gyro's 3 values, or more of the predicted state
         total, z0, th = 0.0, None, theta
         # p[0] is theta_{t-1} + history_shift
         step = theta - p[0] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
-        for _ in range(self.horizon):
+        for lam in lam_of:
             zk = curve_casadi(self.curve_params_, th) + off
             z0 = zk if z0 is None else z0
             w = F(g, casadi.vertcat(zk, zp))
@@ -287,7 +243,7 @@ class Latent3DOptimiser:
             theta = p[0] + self.eps_theta * casadi.DM(s_values).T
             F_n = self.model_.to_casadi(dense=True, batch=n)
             g, z = self._rollout(casadi.DM.zeros(3, 1), theta, p, F_n, n)
-            g = g + self._lag_cost(theta, p)
+            g = g + self._phase_cost(theta, p)
             q = mlp_casadi(self.decoder_params_, z) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
             q = q + casadi.repmat(casadi.DM(self.x_mean_), 1, n)
             over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
@@ -317,10 +273,7 @@ class Latent3DOptimiser:
                 f"has {zh.size} values, expected at least 3*(order-1) = {self.n_past_}",
                 "pass [z_t-1, z_t-2, ...] flattened",
             )
-        ex = np.zeros(0) if extra is None else np.asarray(extra, dtype=float).ravel()
-        if ex.size != self.n_extra:
-            raise DataError("extra", f"has {ex.size} values, expected {self.n_extra}",
-                            "pass [theta_ref_t] with a lag cost, nothing without")
+        ex = self._extra(extra)
         return np.concatenate([[float(theta_prev), 1.0], g, zh[: self.n_past_], ex])
 
     def _pick(self, gam: np.ndarray, viol: np.ndarray) -> int:
@@ -378,8 +331,8 @@ class Latent3DOptimiser:
 
     def step(self, gyro_hist, z_hist, theta_prev: float, extra=None) -> tuple[np.ndarray, float, dict]:
         """One control step -> (z_t (3,), theta_t, info); info as the phase optimiser's plus
-        ``tube_distance`` and ``joint_violation`` (both of the returned point). ``extra``: [theta_ref_t]
-        with a lag cost (``n_extra`` 1)."""
+        ``tube_distance`` and ``joint_violation`` (both of the returned point). ``extra``: the objective's
+        per-step values (:attr:`reads`)."""
         t0 = time.perf_counter()
         p = self._params(gyro_hist, z_hist, theta_prev, extra)
         gam, viol = (a.copy() for a in self._grid_call.call(p))
@@ -387,64 +340,54 @@ class Latent3DOptimiser:
         s_best = float(self.grid_s_[k])
         z_best = curve_numpy(self.curve_params_, p[0] + self.eps_theta * s_best)[0]
         f_best = float(gam[k])
-        info = {
-            "status": "grid",
-            "success": True,
-            "fallback_used": False,
-            "n_iter": 0,
-            "grid_objective": f_best,
-            "grid_feasible": bool(viol[k] <= self.feas_tol),
-            "source": "grid",
-        }
-        if not np.isfinite(f_best):
-            info.update(status="Gamma not finite on the grid", success=False, fallback_used=True)
-        elif self.nlp_ is not None:
-            finite = gam[np.isfinite(gam)]
-            p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
-            e0 = (0.0, 0.0, 0.0)
-            if self.horizon > 1:
-                # through the rollout Gamma is nearly linear in the offset e (curvature about 1e-4 against
-                # 0.3 in s, objective scaled to O(1)): start e on the tube's boundary against its gradient,
-                # where the linearised problem has its best point (L-BFGS: 8 -> 5 iterations a step)
-                ge = self._grad_call.call([0.0, 0.0, 0.0, s_best], p)[0][:3].copy()
-                if np.linalg.norm(ge) > 0:
-                    e0 = tuple(-ge / np.linalg.norm(ge))
-            ok, xo, f_o, z_o = self._solve(p, s_best, info, e0)
-            stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
-            stalled = info["status"].startswith(_STALLS)  # also "... but infeasible"
-            if stalled and stuck and info["grid_feasible"] and self.qpsol == "qpoases":
-                # stalled where it started (or at a point outside the tube). qpOASES hot-starts each QP
-                # from its previous one, and after a QP it failed ("Abnormal termination due to TQ
-                # factorisation") every later hot start fails ("Unable to perform homotopy as previous QP
-                # is not solved"): each later step stalled where it started. So: a new solver (about
-                # 0.1 s; a few times a walk), and this step once more from the vertex of the grid's
-                # parabola around its best point
-                self._new_solver()
-                self.rebuilds_ += 1
-                fit = parabola(self.grid_s_, gam, k)
-                last = len(self.grid_s_) - 1
-                # without a convex parabola: halfway to the neighbour (the lower one inside the grid)
-                j = 1 if k == 0 else k - 1 if k == last or gam[k - 1] < gam[k + 1] else k + 1
-                s_again = fit[0] if fit is not None else 0.5 * (s_best + float(self.grid_s_[j]))
-                first = info["status"]
-                ok2, xo2, f_o2, z_o2 = self._solve(p, s_again, info)
-                info["status"] = f"{first}; new solver, again from s={s_again:.4g}: {info['status']}"
-                if ok2 and (not ok or f_o2 < f_o):
-                    xo, f_o, z_o = xo2, f_o2, z_o2
-                ok = ok or ok2
-            info.update(success=ok, fallback_used=not ok)
-            if ok and (f_o < f_best or not info["grid_feasible"]):
-                z_best, s_best, f_best, info["source"] = z_o, float(xo[3]), f_o, "nlp"
+        info = grid_info(f_best, grid_feasible=bool(viol[k] <= self.feas_tol))
+        if np.isfinite(f_best) and self.nlp_ is not None:
+            z_best, s_best, f_best = self._refine(p, gam, k, z_best, s_best, f_best, info)
         theta = float(p[0] + self.eps_theta * s_best)
         info["tube_distance"], info["joint_violation"] = self.constraints(z_best, theta)
         info["objective"] = f_best
-        info["solve_time_s"] = time.perf_counter() - t0
-        self.solve_times_.append(info["solve_time_s"])
-        if info["fallback_used"]:
-            self.fallback_steps_.append(len(self.solve_times_) - 1)
-            log.warning(
-                "latent NLP failed at step %d (%s): using the grid's best point",
-                len(self.solve_times_) - 1,
-                info["status"],
-            )
+        self._finish(info, t0, "point")
         return z_best, theta, info
+
+    def _refine(self, p, gam, k: int, z_best, s_best: float, f_best: float, info: dict):
+        """The NLP from the grid's best point ``k`` (once more with a new solver where qpOASES stalled) ->
+        the better of it and the grid's (z, s, objective); ``info`` updated."""
+        finite = gam[np.isfinite(gam)]
+        p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
+        e0 = (0.0, 0.0, 0.0)
+        if self.horizon > 1:
+            # through the rollout Gamma is nearly linear in the offset e (curvature about 1e-4 against
+            # 0.3 in s, objective scaled to O(1)): start e on the tube's boundary against its gradient,
+            # where the linearised problem has its best point (L-BFGS: 8 -> 5 iterations a step)
+            ge = self._grad_call.call([0.0, 0.0, 0.0, s_best], p)[0][:3].copy()
+            if np.linalg.norm(ge) > 0:
+                e0 = tuple(-ge / np.linalg.norm(ge))
+        ok, xo, f_o, z_o = self._solve(p, s_best, info, e0)
+        stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
+        stalled = info["status"].startswith(_STALLS)  # also "... but infeasible"
+        if stalled and stuck and info["grid_feasible"] and self.qpsol == "qpoases":
+            ok, xo, f_o, z_o = self._again(p, gam, k, s_best, info, ok, xo, f_o, z_o)
+        info.update(success=ok, fallback_used=not ok)
+        if ok and (f_o < f_best or not info["grid_feasible"]):
+            z_best, s_best, f_best, info["source"] = z_o, float(xo[3]), f_o, "nlp"
+        return z_best, s_best, f_best
+
+    def _again(self, p, gam, k: int, s_best: float, info: dict, ok, xo, f_o, z_o):
+        """Stalled where it started (or at a point outside the tube). qpOASES hot-starts each QP from its
+        previous one, and after a QP it failed ("Abnormal termination due to TQ factorisation") every later
+        hot start fails ("Unable to perform homotopy as previous QP is not solved"): each later step stalled
+        where it started. So: a new solver (about 0.1 s; a few times a walk), and this step once more from
+        the vertex of the grid's parabola around its best point -> the better answer."""
+        self._new_solver()
+        self.rebuilds_ += 1
+        fit = parabola(self.grid_s_, gam, k)
+        last = len(self.grid_s_) - 1
+        # without a convex parabola: halfway to the neighbour (the lower one inside the grid)
+        j = 1 if k == 0 else k - 1 if k == last or gam[k - 1] < gam[k + 1] else k + 1
+        s_again = fit[0] if fit is not None else 0.5 * (s_best + float(self.grid_s_[j]))
+        first = info["status"]
+        ok2, xo2, f_o2, z_o2 = self._solve(p, s_again, info)
+        info["status"] = f"{first}; new solver, again from s={s_again:.4g}: {info['status']}"
+        if ok2 and (not ok or f_o2 < f_o):
+            xo, f_o, z_o = xo2, f_o2, z_o2
+        return ok or ok2, xo, f_o, z_o

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hoapexp.regen.execute import Run, subtree_angmom
+from hoapexp.regen.control.execute import Run, subtree_angmom
 from hoapexp.sim.simulator import Simulator
 
 

@@ -4,7 +4,8 @@ This is not one of the learned controllers and nothing in ``walk_opt`` uses it. 
 learned ones cannot: *how far can choosing the phase alone lower the gyro on this walk, if the prediction
 were exact?* Each control step, every candidate phase step ``c`` in ``n_candidates`` even values of
 [lo, hi] x the nominal step is simulated ``horizon`` control steps ahead on a scratch copy of the simulator's
-state (the same command ramp and joint-speed limit as :func:`~hoapexp.regen.execute.run_policy`, the later
+state (the same command ramp and joint-speed limit as
+:func:`~hoapexp.regen.control.execute.run_policy`, the later
 steps at the nominal rate), scored by sum_h Gamma(gyro_{t+h}) with Gamma = lx w_x^2 + ly w_y^2 + lz w_z^2,
 and the best candidate is sent. ``horizon=1`` is the papers' one-step objective (Eq 9) with F replaced by
 the simulator itself.
@@ -15,7 +16,7 @@ physics per step (5 x 10 at 10 ms: about 4 s of computing per second walked on o
 
 With ``lag_cost`` > 0 each candidate also pays ``lag_cost * ((theta_ref - theta) / (lag_steps * step))^2``,
 theta_ref the plain replay's phase at this step: the lag cost of the phase optimiser
-(:mod:`hoapexp.regen.rate_cost`), so that the two can be compared with the same objective.
+(:mod:`hoapexp.regen.objective.terms`), so that the two can be compared with the same objective.
 
 With ``tube_radius`` r > 0 it is the same reference for the 3-D latent optimiser: the candidates are also
 moved off the curve, z = curve(theta) + o, with o one of {0, +-r e_x, +-r e_y, +-r e_z} added to
@@ -31,19 +32,20 @@ import mujoco
 import numpy as np
 
 from hoapexp.errors import ConfigError
-from hoapexp.regen.execute import Policy, substep_targets
-from hoapexp.regen.optim_phase import check_lambda_steps, step_weights
+from hoapexp.regen.control.execute import Policy, substep_targets
+from hoapexp.regen.objective.terms import check_steps, step_weights
 
 
 class SimulatorLookahead(Policy):
     """Pick each step's phase by simulating the candidates ahead (see the module docstring).
 
     Parameters: ``sim`` the :class:`~hoapexp.sim.simulator.Simulator` the run executes on; ``replay`` the
-    :class:`~hoapexp.regen.replay.ActionReplay`; ``step`` the nominal phase step per control step (rad);
+    :class:`~hoapexp.regen.replay.action.ActionReplay`; ``step`` the nominal phase step per control step
+    (rad);
     ``lo``, ``hi`` the candidate steps as fractions of it; ``n_candidates``; ``horizon`` control steps;
     ``lambdas``; ``lambda_steps`` per weight the first so many steps it counts on (None: all ``horizon``,
-    as ``optimiser.lambda_steps``); ``control_dt`` and ``max_joint_speed`` as in
-    :func:`~hoapexp.regen.execute.run_policy`.
+    as a Predicted term's ``steps``); ``control_dt`` and ``max_joint_speed`` as in
+    :func:`~hoapexp.regen.control.execute.run_policy`.
     """
 
     def __init__(
@@ -91,7 +93,8 @@ class SimulatorLookahead(Policy):
         self.sim, self.replay = sim, replay
         self.step, self.horizon, self.lambdas = float(step), horizon, lam
         # each step's weights: a weight set to 0 after its lambda_steps
-        self._lam_rows = step_weights(lam, check_lambda_steps(lambda_steps, 3, horizon), horizon)
+        steps = check_steps(lambda_steps, 3, horizon, "lookahead.lambda_steps")
+        self._lam_rows = step_weights(lam, steps, horizon)
         self.candidates = np.linspace(lo, hi, n_candidates) * self.step
         self.n_sub = int(round(control_dt / sim.sim_dt))
         self.vmax = max_joint_speed * sim.sim_dt

@@ -25,8 +25,8 @@ from tqdm import tqdm
 from hoapexp.data.recording import Recording
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.io import save_npz
-from hoapexp.regen.replay import ActionReplay
-from hoapexp.regen.sensors import check_sensors, observation_state
+from hoapexp.regen.model.sensors import check_sensors, observation_state
+from hoapexp.regen.replay.action import ActionReplay
 from hoapexp.sim.simulator import Simulator
 
 #: arrays saved beside the Recording's keys in runs/*.npz
@@ -79,7 +79,7 @@ class Run:
 class Policy:
     """What picks each control step's phase. ``reset(theta0)`` once, then ``command(gyro_hist, k)``:
     gyro_hist (order, ns) sensory states, newest first -> (theta_k, z_k or None, info dict). The state's
-    channels are the policy's ``sensors`` (:mod:`hoapexp.regen.sensors`; the gyro alone, ns = 3, unless
+    channels are the policy's ``sensors`` (:mod:`hoapexp.regen.model.sensors`; the gyro alone, ns = 3, unless
     the policy's F senses more)."""
 
     order: int = 2
@@ -90,79 +90,6 @@ class Policy:
 
     def command(self, gyro_hist: np.ndarray, k: int) -> tuple[float, np.ndarray | None, dict]:
         raise NotImplementedError
-
-
-class ConstantRate(Policy):
-    """The plain replay: theta advances by ``rate * dt`` every step."""
-
-    def __init__(self, step: float):
-        if not step > 0:
-            raise ConfigError("regen.speed", step, "a positive phase step")
-        self.step = float(step)
-
-    def reset(self, theta0: float) -> None:
-        self.theta = float(theta0)
-
-    def command(self, gyro_hist, k):
-        self.theta += self.step
-        return self.theta, None, {}
-
-
-class RandomRate(Policy):
-    """Exploration: theta advances by a random step in (low, eps_theta] (uniform, seeded), a new step drawn
-    every ``hold`` control steps (1: every step; longer holds let F see what a sustained change of rate
-    does, which a receding-horizon objective asks of it)."""
-
-    def __init__(self, eps_theta: float, seed: int, low: float = 0.0, hold: int = 1):
-        # hold is checked where it comes from: LoopSettings (regen.explore_hold_steps)
-        self.eps_theta, self.seed, self.low, self.hold = float(eps_theta), int(seed), float(low), hold
-
-    def reset(self, theta0: float) -> None:
-        self.theta = float(theta0)
-        self.rng = np.random.default_rng(self.seed)
-
-    def command(self, gyro_hist, k):
-        if k % self.hold == 0:
-            # uniform on (low, eps]: 1 - U[0, 1) is in (0, 1]
-            self.step = self.low + (self.eps_theta - self.low) * (1.0 - self.rng.random())
-        self.theta += self.step
-        return self.theta, None, {}
-
-
-class RandomLatent(RandomRate):
-    """Exploration for the latent optimiser's F: the phase as :class:`RandomRate`, and the latent point off
-    the action's curve, ``z = curve(theta) + radius * e``. A new offset ``e`` is drawn uniformly in the unit
-    ball every ``hold`` control steps, and ``e`` moves linearly from the last one to it over those steps, so
-    F sees postures inside the optimiser's tube, not only on its curve. ``curve`` maps (N,) phases to (N, 3)
-    points; ``feasible(z)`` says whether a point's decoded joints are inside their limits (an offset that
-    leaves them is halved until they hold, at most 6 times, else dropped)."""
-
-    def __init__(self, eps_theta: float, seed: int, radius: float, curve, feasible, low: float = 0.0,
-                 hold: int = 1):
-        super().__init__(eps_theta, seed, low=low, hold=hold)
-        self.radius, self.curve, self.feasible = float(radius), curve, feasible
-
-    def reset(self, theta0: float) -> None:
-        super().reset(theta0)
-        self.e_from = self.e_to = np.zeros(3)
-
-    def _ball(self) -> np.ndarray:
-        v = self.rng.normal(size=3)
-        return v / max(np.linalg.norm(v), 1e-12) * self.rng.random() ** (1.0 / 3.0)
-
-    def command(self, gyro_hist, k):
-        if k % self.hold == 0:
-            self.e_from, self.e_to = self.e_to, self._ball()
-        theta, _, info = super().command(gyro_hist, k)
-        w = (k % self.hold + 1) / self.hold
-        e = (1.0 - w) * self.e_from + w * self.e_to
-        c = self.curve(np.array([theta]))[0]
-        for _ in range(6):
-            z = c + self.radius * e
-            if self.feasible(z):
-                return theta, z, info
-            e = 0.5 * e
-        return theta, c, info
 
 
 def substep_targets(
@@ -177,6 +104,49 @@ def substep_targets(
         applied = applied + np.clip(target - applied, -vmax, vmax)
         out[j] = applied
     return out
+
+
+class _Recorder:
+    """What a run records at each control step: the state at the step's start and the command sent during
+    it (the Recording's keys and the run's extras)."""
+
+    REC = ("q", "q_cmd", "gyro", "acc", "base_pos", "base_quat", "foot_force")
+
+    def __init__(self):
+        self.rec = {k: [] for k in self.REC}
+        self.ex = {k: [] for k in (*EXTRA_KEYS, *OPTIONAL_KEYS)}
+        self.status: list[str] = []
+
+    def add(self, obs, d, cmd, angmom, theta, z, walking: bool, info: dict) -> None:
+        for k, v in (("q", obs.q), ("q_cmd", cmd), ("gyro", obs.gyro), ("acc", obs.acc),
+                     ("base_pos", obs.base_pos), ("base_quat", obs.base_quat),
+                     ("foot_force", obs.foot_force)):
+            self.rec[k].append(v)
+        ex = self.ex
+        ex["qpos"].append(d.qpos.copy())
+        ex["qvel"].append(d.qvel.copy())
+        ex["angmom"].append(angmom)
+        ex["theta"].append(theta)
+        ex["z"].append(np.asarray(z, float))
+        ex["walking"].append(walking)
+        ex["solve_time_s"].append(info.get("solve_time_s", np.nan))
+        ex["fallback"].append(bool(info.get("fallback_used", False)))
+        ex["nlp_success"].append(bool(info.get("success", True)))
+        self.status.append(str(info.get("status", "")))
+
+    def run(self, sim: Simulator, name: str, dt: float) -> Run:
+        rec, T = self.rec, len(self.rec["q"])
+        recording = Recording(
+            t=np.arange(T) * dt, q=np.array(rec["q"]), joint_names=list(sim.joint_names), dt=dt,
+            q_cmd=np.array(rec["q_cmd"]).reshape(T, len(sim.joint_names)), gyro=np.array(rec["gyro"]),
+            acc=np.array(rec["acc"]), base_pos=np.array(rec["base_pos"]),
+            base_quat=np.array(rec["base_quat"]),
+            foot_force=np.array(rec["foot_force"]), source=f"regen run {name}",
+        )
+        extras = {k: np.array(v) for k, v in self.ex.items()}
+        extras["walking"] = extras["walking"].astype(bool)
+        extras.update(status=self.status, fell=bool(sim.fallen), fall_time=sim.fall_time)
+        return Run(name, recording, extras)
 
 
 def run_policy(
@@ -200,11 +170,9 @@ def run_policy(
     if not duration_s > 0:
         raise ConfigError("regen.duration_s", duration_s, "a positive number of seconds")
     n_blend = int(round(blend_s / control_dt))
-    n_walk = int(round(duration_s / control_dt))
-    T = n_blend + n_walk
+    T = n_blend + int(round(duration_s / control_dt))
     obs = sim.reset()
     d = sim.data
-    J = len(sim.joint_names)
     vmax = max_joint_speed * sim.sim_dt
     policy.reset(replay.theta0)
     z0 = replay.z_of_theta([replay.theta0])[0]
@@ -212,10 +180,7 @@ def run_policy(
     home = replay.home
     order = int(getattr(policy, "order", 2))
     sensors = check_sensors(getattr(policy, "sensors", ("gyro",)), "policy sensors")
-
-    rec = {k: [] for k in ("q", "q_cmd", "gyro", "acc", "base_pos", "base_quat", "foot_force")}
-    ex = {k: [] for k in (*EXTRA_KEYS, *OPTIONAL_KEYS)}
-    status: list[str] = []
+    out = _Recorder()
     angmom = sim.robot.angular_momentum_mj(d)  # of the state obs reads
     gyro_hist = [observation_state(obs, sensors, angmom) for _ in range(order)]  # newest first
     prev_cmd = home.copy()
@@ -232,27 +197,10 @@ def run_policy(
                 z = replay.z_of_theta([theta])[0]
             cmd = replay.targets_from_z(np.asarray(z, float)[None])[0]
         if not np.isfinite(cmd).all():
-            raise DataError(
-                name, f"non-finite joint targets at control step {k}", "check the action's models"
-            )
+            raise DataError(name, f"non-finite joint targets at control step {k}",
+                            "check the action's models")
         # the state at the start of the step, with the command sent during it
-        rec["q"].append(obs.q)
-        rec["q_cmd"].append(cmd)
-        rec["gyro"].append(obs.gyro)
-        rec["acc"].append(obs.acc)
-        rec["base_pos"].append(obs.base_pos)
-        rec["base_quat"].append(obs.base_quat)
-        rec["foot_force"].append(obs.foot_force)
-        ex["qpos"].append(d.qpos.copy())
-        ex["qvel"].append(d.qvel.copy())
-        ex["angmom"].append(angmom)
-        ex["theta"].append(theta)
-        ex["z"].append(np.asarray(z, float))
-        ex["walking"].append(k >= n_blend)
-        ex["solve_time_s"].append(info.get("solve_time_s", np.nan))
-        ex["fallback"].append(bool(info.get("fallback_used", False)))
-        ex["nlp_success"].append(bool(info.get("success", True)))
-        status.append(str(info.get("status", "")))
+        out.add(obs, d, cmd, angmom, theta, z, k >= n_blend, info)
         targets = substep_targets(prev_cmd, cmd, applied, n_sub, vmax)
         for target in targets:
             obs = sim.step(target)
@@ -260,24 +208,7 @@ def run_policy(
         prev_cmd = cmd
         angmom = sim.robot.angular_momentum_mj(d)
         gyro_hist = [observation_state(obs, sensors, angmom)] + gyro_hist[:-1]
-    dt = control_dt
-    recording = Recording(
-        t=np.arange(T) * dt,
-        q=np.array(rec["q"]),
-        joint_names=list(sim.joint_names),
-        dt=dt,
-        q_cmd=np.array(rec["q_cmd"]).reshape(T, J),
-        gyro=np.array(rec["gyro"]),
-        acc=np.array(rec["acc"]),
-        base_pos=np.array(rec["base_pos"]),
-        base_quat=np.array(rec["base_quat"]),
-        foot_force=np.array(rec["foot_force"]),
-        source=f"regen run {name}",
-    )
-    extras = {k: np.array(v) for k, v in ex.items()}
-    extras["walking"] = extras["walking"].astype(bool)
-    extras.update(status=status, fell=bool(sim.fallen), fall_time=sim.fall_time)
-    return Run(name, recording, extras)
+    return out.run(sim, name, control_dt)
 
 
 def subtree_angmom(sim: Simulator, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:

@@ -10,7 +10,7 @@ and output), so that the replay's theta always *increases* with time, as the opt
 its segments (unwrapped theta over time), in rad/s.
 
 Re-timing (``retime``, the default of task=regen): the CNLPCA phase of a real action need not advance evenly
-in time, so a constant-rate replay of it plays parts of the cycle too fast; :mod:`hoapexp.regen.retime`
+in time, so a constant-rate replay of it plays parts of the cycle too fast; :mod:`hoapexp.regen.replay.retime`
 refits the curve with a phase uniform in time on the action's steady cycles, at their phase rate.
 """
 
@@ -159,7 +159,7 @@ def make_replay(
 ) -> ActionReplay:
     """Build the replay of ``action`` from a segmentation's pipeline, phase model, latent points Z (T, 3)
     and segments. ``start``: "home" (the phase nearest the home posture) or "data" (the phase of the
-    action's first frame). ``retime``: keyword arguments of :func:`hoapexp.regen.retime.retime_curve`
+    action's first frame). ``retime``: keyword arguments of :func:`hoapexp.regen.replay.retime.retime_curve`
     (the curve re-timed and refitted on the steady cycles, the phase rate theirs), or None (the action's
     CNLPCA curve as it is, at its mean phase speed over the whole segments)."""
     segs = action_segments(segments, action)
@@ -170,7 +170,7 @@ def make_replay(
     zd = np.concatenate([Z[s.start : s.end] for s in segs])
     frames = theta_data = None
     if retime is not None:
-        from hoapexp.regen.retime import retime_curve
+        from hoapexp.regen.replay.retime import retime_curve
 
         rt = retime_curve(curve, Z, segs, rate_hz, **retime)
         curve, speed, zd, frames, theta_data = rt.curve, rt.rate, Z[rt.frames], rt.frames, rt.phi

@@ -15,7 +15,8 @@ History vectors are always ordered **newest first**, flattened sample by sample:
 
 ``u_t`` is the command sent at step t; ``gyro_{t+1}`` is the reading it produced one control step later.
 
-With ``sensors`` beyond ``[gyro]`` (see :mod:`hoapexp.regen.sensors`) "gyro" above reads "sensory state":
+With ``sensors`` beyond ``[gyro]`` (see :mod:`hoapexp.regen.model.sensors`) "gyro" above reads "sensory
+state":
 each sample is the ns = ``state_dim`` values of the channels (gyro first), the history is ns * order long
 and F predicts the whole next state, so that it can be rolled out over several steps; the objective uses
 its gyro part. ``one_step_error`` and ``train_rms_`` report the gyro part.
@@ -49,8 +50,8 @@ from sklearn.cluster import KMeans
 from sklearn.linear_model import Ridge
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import blas_plugin
-from hoapexp.regen.sensors import check_sensors, state_dim
+from hoapexp.regen.model.sensors import check_sensors, state_dim
+from hoapexp.regen.optimise.nlp import blas_plugin
 
 _INPUTS = ("theta", "z")
 _FORMS = ("rbf", "rbf_arx")
@@ -76,7 +77,7 @@ def _check_runs(runs: Sequence, order: int, input: str, ns: int = 3) -> list[tup
             raise DataError(
                 f"sensorimotor run {i}",
                 f"the sensory state has shape {g.shape}, expected (T, {ns})",
-                "build it with the model's sensors (hoapexp.regen.sensors.recording_state)",
+                "build it with the model's sensors (hoapexp.regen.model.sensors.recording_state)",
             )
         want = (g.shape[0],) if input == "theta" else (g.shape[0], 3)
         if input == "theta" and u.ndim == 2 and u.shape[1] == 1:
@@ -120,7 +121,7 @@ def make_histories(
 
 def _mm(A: np.ndarray, X):
     """The constant matrix A times X: for MX through the BLAS plugin of
-    :func:`~hoapexp.regen.nlp_options.blas_plugin` (dense products; the same numbers to rounding)."""
+    :func:`~hoapexp.regen.optimise.nlp.blas_plugin` (dense products; the same numbers to rounding)."""
     plugin = blas_plugin() if isinstance(X, casadi.MX) else None
     if plugin:
         return casadi.mtimes(casadi.MX(casadi.DM(A)), X, plugin)
@@ -158,7 +159,8 @@ class TimeDelayRBF:
     output weights), ``input`` ("theta" or "z"), ``seed`` (k-means seed), ``phase_steps`` (theta only,
     order >= 2: also give the network the phase steps theta_t - theta_{t-1}, ... as inputs of their own,
     not only as the small difference of two neighbouring (cos, sin) points; beyond the papers),
-    ``sensors`` (the channels of the sensory state, see :mod:`hoapexp.regen.sensors`; ``["gyro"]`` is the
+    ``sensors`` (the channels of the sensory state, see :mod:`hoapexp.regen.model.sensors`; ``["gyro"]`` is
+    the
     papers' F), ``ensemble`` (1: one network; N > 1: N networks fitted on bootstrap resamples of the
     samples, each with its own k-means seed; F is their mean, and a horizon objective averages the
     members' rollout costs, see :meth:`member_models`), ``form`` ("rbf": the papers' network over the

@@ -4,8 +4,8 @@ Paper 1's Eq 9 writes F over the "sensory state" s_t; both papers use only the g
 F predicts the next reading well but drifts when it is rolled out over many steps, since the gyro alone
 does not tell how far the torso is tilted, only how fast it turns. ``sensorimotor.sensors`` adds channels:
 
-- ``gyro`` (3): the IMU's angular rate, rad/s (always first; the objective Gamma is on it, and on the next
-  channels only where ``optimiser.lambdas`` has more than three weights);
+- ``gyro`` (3): the IMU's angular rate, rad/s (always first; the papers' Gamma is on it, the next channels
+  are weighed by ``Predicted`` terms of their own, :mod:`hoapexp.regen.objective`);
 - ``tilt`` (2): the torso's roll and pitch, rad (Z-Y-X Euler angles of the base orientation; on the robot
   the attitude estimate its IMU gives);
 - ``acc`` (3): the IMU's accelerometer, m/s^2, divided by 10 so that it is of the gyro's size;
@@ -16,8 +16,8 @@ does not tell how far the torso is tilted, only how fast it turns. ``sensorimoto
   (about the gyro's size): MuJoCo's subtree angular momentum of the base body, the quantity Pinocchio checks
   in ``metrics.json``. On the robot it is an estimate from what it senses: it depends on the base's angular
   rate (the gyro), the joint angles and their rates (the encoders) and the orientation, not on the base's
-  linear velocity (that term sums to zero about the centre of mass). With weights on it
-  (``optimiser.lambdas`` beyond the gyro's three) the optimiser can lower it directly.
+  linear velocity (that term sums to zero about the centre of mass). With a ``Predicted`` term
+  on it the optimiser can lower it directly.
 
 The state of one sample is the channels concatenated in that order (gyro, then the others as listed).
 """

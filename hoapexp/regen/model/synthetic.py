@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hoapexp.regen.nlpca_casadi import curve_numpy, mlp_numpy, random_mlp
+from hoapexp.regen.model.nlpca import curve_numpy, mlp_numpy, random_mlp
 
 _A = np.array([[0.80, 0.05, 0.00], [-0.05, 0.70, 0.05], [0.00, -0.05, 0.60]])
 

@@ -1,4 +1,4 @@
-"""The optimisers as control policies for :func:`hoapexp.regen.execute.run_policy`.
+"""The optimisers as control policies for :func:`hoapexp.regen.control.execute.run_policy`.
 
 Each keeps the command history its optimiser needs (newest first) and, every ``check_every`` steps, runs the
 optimiser's dense-grid search on the same histories, to check that the NLP's answer is the interval's best
@@ -13,8 +13,8 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError
-from hoapexp.regen.execute import Policy
-from hoapexp.regen.rbf import JVP_IN
+from hoapexp.regen.control.execute import Policy
+from hoapexp.regen.model.rbf import JVP_IN
 
 
 class ShiftedPhaseModel:
@@ -55,13 +55,61 @@ class ShiftedPhaseModel:
                                JVP_IN, ["gyro_next", "d_gyro_next"])
 
 
-class _Checked(Policy):
-    def __init__(self, optimiser, check_every: int = 0):
+class _Optimised(Policy):
+    """A policy around a set-up optimiser: the per-step values its objective reads
+    (:data:`hoapexp.regen.objective.terms.READS`), and every ``check_every`` steps the dense-grid check.
+
+    ``reference``: the plain replay's phase theta0 + (k + 1) x ``reference_step`` at step k (the lag term's
+    schedule; ``reference_step`` the gait's nominal phase step). A lag term with ``integral_steps`` N > 0
+    adds integral action: the reference runs ahead of the plain schedule by b_k = (sum of the lags
+    theta_ref_j - theta_j of the steps so far) / N, kept within +- the term's ``steps`` nominal steps
+    (anti-windup), so that a lag the gyro cost holds steady is worked off. ``prev_step``: the last phase
+    step theta_{k-1} - theta_{k-2} (0 at the first step)."""
+
+    def __init__(self, optimiser, check_every: int = 0, reference_step: float = 0.0):
         self.opt = optimiser
         self.order = int(optimiser.order_)
         self.sensors = tuple(optimiser.sensors_)
         self.check_every = int(check_every)
         self.checks: list[dict] = []
+        self.reference_step = float(reference_step)
+        lag = optimiser.objective_.lag()
+        if "reference" in optimiser.reads and not self.reference_step > 0:
+            raise ConfigError("reference_step", reference_step, "the nominal phase step (> 0): a lag term "
+                              "pulls towards the plain replay's schedule")
+        self.lag_integral_steps = lag.integral_steps if lag is not None else 0.0
+        self.lag_limit = lag.steps * self.reference_step if lag is not None else float("inf")
+
+    def _reset_values(self, theta0: float) -> None:
+        self.theta0 = float(theta0)
+        self.lag_sum = 0.0
+        self.last_step = 0.0
+        self.reference_bias: list[float] = []  # b_k of every step (0 without integral action)
+
+    def _values(self, k: int) -> list[float] | None:
+        """This step's ``extra`` for the optimiser (None: its objective reads nothing)."""
+        if not self.opt.reads:
+            return None
+        out = []
+        for name in self.opt.reads:
+            if name == "reference":
+                bias = 0.0
+                if self.lag_integral_steps > 0:
+                    bias = float(np.clip(self.lag_sum / self.lag_integral_steps, -self.lag_limit,
+                                         self.lag_limit))
+                self.reference_bias.append(bias)
+                out.append(self._plain(k) + bias)
+            else:  # prev_step
+                out.append(self.last_step)
+        return out
+
+    def _plain(self, k: int) -> float:
+        return self.theta0 + (k + 1) * self.reference_step
+
+    def _advance(self, k: int, theta: float, theta_prev: float) -> None:
+        if "reference" in self.opt.reads:
+            self.lag_sum += self._plain(k) - theta
+        self.last_step = theta - theta_prev
 
     def _check(self, k: int, f_opt: float, dense) -> None:
         if self.check_every > 0 and k % self.check_every == 0:
@@ -78,82 +126,52 @@ class _Checked(Policy):
             )
 
 
-class PhasePolicy(_Checked):
-    """theta_k from :class:`~hoapexp.regen.optim_phase.PhaseOptimiser` (set up on an F with input theta,
-    wrapped in :class:`ShiftedPhaseModel` with the same ``delta``). An optimiser with a lag cost
-    (``n_extra`` = 1, :mod:`hoapexp.regen.rate_cost`) gets the plain replay's phase theta0 + (k + 1) x
-    ``reference_step`` at step k.
+class PhasePolicy(_Optimised):
+    """theta_k from :class:`~hoapexp.regen.optimise.phase.PhaseOptimiser` (set up on an F with input theta,
+    wrapped in :class:`ShiftedPhaseModel` with the same ``delta``): the interval (theta_{k-1} + delta,
+    theta_{k-1} + delta + eps_theta]."""
 
-    ``lag_integral_steps`` N > 0 adds integral action to that pull: the reference runs ahead of the plain
-    schedule by b_k = (sum of the lags theta_ref_j - theta_j of the steps so far) / N, kept within
-    +-``lag_limit`` (anti-windup), so that a lag the gyro cost holds steady is worked off (a lag held for N
-    steps moves the reference by as much); 0: none."""
-
-    def __init__(self, optimiser, check_every: int = 0, delta: float = 0.0, reference_step: float = 0.0,
-                 lag_integral_steps: float = 0.0, lag_limit: float = float("inf")):
-        super().__init__(optimiser, check_every)
+    def __init__(self, optimiser, check_every: int = 0, delta: float = 0.0, reference_step: float = 0.0):
+        super().__init__(optimiser, check_every, reference_step)
         self.delta = float(delta)
-        self.reference_step = float(reference_step)
-        if getattr(optimiser, "n_extra", 0) and not self.reference_step > 0:
-            raise ConfigError("regen.lag_cost", getattr(optimiser, "lambda_lag", None),
-                              "a lag cost needs the nominal phase step (PhasePolicy(reference_step > 0))")
-        if not (np.isfinite(lag_integral_steps) and lag_integral_steps >= 0):
-            raise ConfigError("regen.lag_integral_steps", lag_integral_steps, "a number of steps >= 0")
-        if not lag_limit > 0:
-            raise ConfigError("regen.lag_steps", lag_limit, "a positive lag limit")
-        self.lag_integral_steps = float(lag_integral_steps)
-        self.lag_limit = float(lag_limit)
 
     def reset(self, theta0: float) -> None:
         self.hist = [float(theta0)] * max(1, self.order - 1)  # [theta_{k-1}, theta_{k-2}, ...]
-        self.theta0 = float(theta0)
-        self.lag_sum = 0.0
-        self.reference_bias: list[float] = []  # b_k of every step (0 without integral action)
+        self._reset_values(theta0)
 
     def command(self, gyro_hist: np.ndarray, k: int):
         g = np.asarray(gyro_hist, float).ravel()
         theta_hist = np.array(self.hist) + self.delta
-        extra = None
-        if self.opt.n_extra:
-            plain = self.theta0 + (k + 1) * self.reference_step
-            bias = 0.0
-            if self.lag_integral_steps > 0:
-                bias = float(np.clip(self.lag_sum / self.lag_integral_steps, -self.lag_limit, self.lag_limit))
-            self.reference_bias.append(bias)
-            extra = [plain + bias]
+        extra = self._values(k)
         theta, info = self.opt.step(g, theta_hist, extra)
-        if extra is not None:
-            self.lag_sum += plain - theta
+        self._advance(k, theta, self.hist[0])
         self._check(k, info["objective"], lambda: self.opt.dense_search(g, theta_hist, extra))
         self.hist = [theta] + self.hist[:-1]
         return theta, None, info
 
 
-class LatentPolicy(_Checked):
-    """(z_k, theta_k) from :class:`~hoapexp.regen.optim_latent.Latent3DOptimiser` (F with input z)."""
+class LatentPolicy(_Optimised):
+    """(z_k, theta_k) from :class:`~hoapexp.regen.optimise.latent.Latent3DOptimiser` (F with input z); the
+    phase interval as :class:`PhasePolicy`'s; ``curve`` theta -> z gives the history before the first
+    step."""
 
     def __init__(self, optimiser, curve, check_every: int = 0, delta: float = 0.0,
                  reference_step: float = 0.0):
-        super().__init__(optimiser, check_every)
-        self.delta = float(delta)  # the interval starts at theta_{k-1} + delta (F takes z, not theta)
-        self.curve = curve  # theta -> z, for the history before the first step
-        # with a lag cost (n_extra 1): the plain replay's phase theta0 + (k + 1) x reference_step at step k
-        self.reference_step = float(reference_step)
-        if getattr(optimiser, "n_extra", 0) and not self.reference_step > 0:
-            raise ConfigError("regen.lag_cost", getattr(optimiser, "lambda_lag", None),
-                              "a lag cost needs the nominal phase step (LatentPolicy(reference_step > 0))")
+        super().__init__(optimiser, check_every, reference_step)
+        self.delta = float(delta)
+        self.curve = curve
 
     def reset(self, theta0: float) -> None:
         z0 = self.curve(np.array([theta0]))[0]
-        self.theta0 = float(theta0)
         self.theta = float(theta0)
         self.zhist = [z0] * max(1, self.order - 1)
+        self._reset_values(theta0)
 
     def command(self, gyro_hist: np.ndarray, k: int):
         g = np.asarray(gyro_hist, float).ravel()
         zh = np.concatenate(self.zhist)
         theta_prev = self.theta + self.delta
-        extra = [self.theta0 + (k + 1) * self.reference_step] if getattr(self.opt, "n_extra", 0) else None
+        extra = self._values(k)
         z, theta, info = self.opt.step(g, zh, theta_prev, extra)
 
         def dense():
@@ -161,6 +179,7 @@ class LatentPolicy(_Checked):
             return th, f
 
         self._check(k, info["objective"], dense)
+        self._advance(k, float(theta), self.theta)
         self.theta = float(theta)
         self.zhist = [np.asarray(z, float)] + self.zhist[:-1]
         return theta, z, info

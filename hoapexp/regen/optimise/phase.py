@@ -1,20 +1,21 @@
 """Per-step phase optimiser (paper 1 Eqs 9-11): the best theta_t in (theta_{t-1}, theta_{t-1} + eps_theta].
 
-Gamma(theta_t) = lx w_x^2 + ly w_y^2 + lz w_z^2 of ``w = F(gyro_hist, [theta_t, theta_{t-1}, ...])``.
-Gamma is not convex in theta, so each step first evaluates Gamma on a coarse grid over the interval (one
-vectorised CasADi call, ``F.map``), then solves one small bounded NLP in the scaled variable
+Gamma(theta_t) = lx w_x^2 + ly w_y^2 + lz w_z^2 of ``w = F(gyro_hist, [theta_t, theta_{t-1}, ...])`` (the
+objective's terms, :mod:`hoapexp.regen.objective`; the papers' Gamma by default). Gamma is not convex in
+theta, so each step (the core of :mod:`hoapexp.regen.optimise.core`) first evaluates it on a coarse grid
+over the interval (one vectorised CasADi call, ``F.map``), then solves one small bounded NLP in the scaled
+variable
 ``s = (theta_t - theta_{t-1}) / eps_theta`` in [s_min, 1], started at the vertex of the parabola through
 the grid's best point and its neighbours, with the objective divided by that parabola's curvature (so
 that sqpmethod's first quasi-Newton step is about a Newton step, and ``tol`` bounds about the last step
 in s), and returns the better of the two. If the NLP fails the grid's best is returned and
 ``info['fallback_used']`` says so; ``step`` never raises on solver trouble.
 
-History orderings (newest first, as in :mod:`hoapexp.regen.rbf`):
+History orderings (newest first, as in :mod:`hoapexp.regen.model.rbf`):
 
 - ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``: the latest reading first (with more
-  ``sensors``, ns*order: whole sensory states, gyro first; Gamma is on the predicted gyro, or with more
-  than three ``lambdas`` also on the state's next values, and a horizon rollout feeds the whole predicted
-  state back);
+  ``sensors``, ns*order: whole sensory states, gyro first; the objective's ``Predicted`` terms weigh the
+  predicted state's channels, and a horizon rollout feeds the whole predicted state back);
 - ``theta_hist`` (>= max(1, order-1),) = ``[theta_{t-1}, theta_{t-2}, ...]``: the phases already sent;
   ``theta_hist[0]`` is the interval's left end; F gets ``[theta_t, theta_hist[0], ..., theta_hist[order-2]]``.
 """
@@ -28,11 +29,9 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.nlp_options import (
-    QPSOLS,
+from hoapexp.regen.optimise.core import StepOptimiser, grid_info
+from hoapexp.regen.optimise.nlp import (
     BufferedCall,
-    check_common,
-    check_lambdas_fit,
     compiling,
     forward_jac_fg,
     jit_options,
@@ -41,32 +40,6 @@ from hoapexp.regen.nlp_options import (
 )
 
 log = logging.getLogger(__name__)
-
-
-def check_lambda_steps(lambda_steps, n_weights: int, horizon: int) -> tuple[int, ...] | None:
-    """``optimiser.lambda_steps`` as a tuple (None stays None); a ConfigError unless it is one integer in
-    [1, horizon] per weight of ``optimiser.lambdas``."""
-    if lambda_steps is None:
-        return None
-    want = (f"null, or one integer in [1, the horizon, here {horizon}] per weight of the lambdas "
-            f"({n_weights}): the rollout steps each weight counts on")
-    if isinstance(lambda_steps, str) or not hasattr(lambda_steps, "__len__") \
-            or len(lambda_steps) != n_weights:
-        raise ConfigError("optimiser.lambda_steps", lambda_steps, want)
-    out = []
-    for v in lambda_steps:
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or not 1 <= v <= horizon:
-            raise ConfigError("optimiser.lambda_steps", list(lambda_steps), want)
-        out.append(int(v))
-    return tuple(out)
-
-
-def step_weights(lambdas, lambda_steps: tuple[int, ...] | None, horizon: int) -> np.ndarray:
-    """(horizon, len(lambdas)): rollout step h's weights, ``lambdas`` with weight i set to 0 from step
-    ``lambda_steps[i]`` on (None: every weight on every step)."""
-    lam = np.asarray(lambdas, float)
-    steps = np.full(len(lam), horizon) if lambda_steps is None else np.asarray(lambda_steps)
-    return np.where(np.arange(horizon)[:, None] < steps[None, :], lam[None, :], 0.0)
 
 
 def discrete_minima(values: np.ndarray, n: int) -> np.ndarray:
@@ -78,34 +51,31 @@ def discrete_minima(values: np.ndarray, n: int) -> np.ndarray:
     return idx[np.argsort(v[idx])][:n]
 
 
-class PhaseOptimiser:
-    """Pick theta_t in (theta_{t-1}, theta_{t-1} + eps_theta] minimising the predicted gyro magnitude.
+class PhaseOptimiser(StepOptimiser):
+    """Pick theta_t in (theta_{t-1}, theta_{t-1} + eps_theta] minimising the objective on F's prediction.
 
-    Parameters: ``eps_theta`` in (0, 2 pi); ``lambdas`` (lx, ly, lz) on the predicted gyro, or more values:
-    weights on the predicted state's next values (e.g. the ``angmom`` channel of
-    :mod:`hoapexp.regen.sensors`); ``solver`` "sqpmethod", "ipopt" or
-    "grid" (coarse grid only); ``n_grid``: the coarse grid is ``theta_{t-1} + eps * s`` for
-    s in {s_min, 1/n_grid, 2/n_grid, ..., 1}; ``dense_grid`` points of :meth:`dense_search` (checks only);
-    ``compile`` JIT-compiles the grid function and the NLP with gcc; ``n_starts`` NLPs, started from the
-    best discrete local minima of the grid; ``max_iter``, ``tol`` of the NLP; ``s_min`` the smallest step
-    as a fraction of eps_theta (the interval is open on the left); ``hessian`` and ``qpsol`` of sqpmethod
-    ("limited-memory" or "exact"; "qrqp" or "qpoases": qpOASES stalled on most steps of this 1-variable
-    NLP, whose optimum often sits on a bound); ``horizon`` control steps F is rolled out over (1: the
-    papers' one-step Gamma); ``dense_rollout`` (horizon > 1): build that rollout from F's dense MX form
-    (matrix products, the grids one batched rollout) rather than its scalar SX expression, about ten
-    times faster (False is kept as the reference of ``benchmarks/bench_optim.py --horizon``);
-    ``rollout_rate`` (horizon > 1): how the rollout's later steps advance, "nominal" (by ``rollout_step``,
-    the gait's own step, whatever theta_t was) or "held" (by theta_t's own step theta_t - theta_{t-1}: each
-    candidate is scored as that rate kept for the whole horizon, so a long horizon sees where a rate leads,
-    e.g. a gait too fast to walk); ``lambda_steps`` (horizon > 1): for each weight of ``lambdas``, the
-    first so many rollout steps it counts on (None: all ``horizon``), e.g. ``[10, 10, 5]``: roll and pitch
-    over 10 steps, the yaw rate over the first 5 only.
+    Parameters: ``eps_theta`` in (0, 2 pi); ``solver`` "sqpmethod", "ipopt" or "grid" (coarse grid only);
+    ``n_grid``: the coarse grid is ``theta_{t-1} + eps * s`` for s in {s_min, 1/n_grid, 2/n_grid, ..., 1};
+    ``dense_grid`` points of :meth:`dense_search` (checks only); ``compile`` JIT-compiles the grid function
+    and the NLP with gcc; ``n_starts`` NLPs, started from the best discrete local minima of the grid;
+    ``max_iter``, ``tol`` of the NLP; ``s_min`` the smallest step as a fraction of eps_theta (the interval
+    is open on the left); ``hessian`` and ``qpsol`` of sqpmethod ("limited-memory" or "exact"; "qrqp" or
+    "qpoases": qpOASES stalled on most steps of this 1-variable NLP, whose optimum often sits on a bound);
+    ``horizon`` control steps F is rolled out over (1: the papers' one-step Gamma); ``dense_rollout``
+    (horizon > 1): build that rollout from F's dense MX form (matrix products, the grids one batched
+    rollout) rather than its scalar SX expression, about ten times faster (False is kept as the reference
+    of ``benchmarks/bench_optim.py --horizon``); ``rollout_rate`` (horizon > 1): how the rollout's later
+    steps advance, "nominal" (by ``rollout_step``, the gait's own step, whatever theta_t was) or "held" (by
+    theta_t's own step theta_t - theta_{t-1}: each candidate is scored as that rate kept for the whole
+    horizon, so a long horizon sees where a rate leads, e.g. a gait too fast to walk); ``terms``: the
+    objective (:mod:`hoapexp.regen.objective`; None: the papers' Gamma, weights 1 on the predicted gyro).
     """
+
+    kind = "phase"
 
     def __init__(
         self,
         eps_theta: float = 0.1,
-        lambdas: tuple[float, ...] = (1.0, 1.0, 1.0),
         solver: str = "sqpmethod",
         n_grid: int = 16,
         dense_grid: int = 2000,
@@ -119,62 +89,31 @@ class PhaseOptimiser:
         horizon: int = 1,
         dense_rollout: bool = True,
         rollout_rate: str = "nominal",
-        lambda_steps: tuple[int, ...] | None = None,
+        terms: list | None = None,
     ):
-        check_common(eps_theta, lambdas, solver, n_grid, compile)
-        if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= 200):
-            raise ConfigError("optimiser.horizon", horizon, "an integer in [1, 200] (1: the papers' Gamma)")
-        if hessian not in ("exact", "limited-memory"):
-            raise ConfigError("optimiser.hessian", hessian, "'exact' or 'limited-memory' (sqpmethod)")
-        if qpsol not in QPSOLS:
-            raise ConfigError("optimiser.qpsol", qpsol, "one of " + ", ".join(QPSOLS))
+        self._init_common(eps_theta, solver, n_grid, dense_grid, compile, max_iter, tol, s_min, hessian,
+                          qpsol, horizon, rollout_rate, terms, max_horizon=200)
         if not (isinstance(n_starts, int) and n_starts >= 1):
-            raise ConfigError("optimiser.n_starts", n_starts, "an integer >= 1")
-        if not 0.0 < s_min < 1.0 / n_grid:
-            raise ConfigError("optimiser.s_min", s_min, f"a number in (0, 1/n_grid = {1.0 / n_grid})")
-        self.eps_theta = float(eps_theta)
-        self.lambdas = tuple(float(v) for v in lambdas)
-        self.solver = solver
-        self.n_grid = n_grid
-        self.dense_grid = dense_grid
-        self.compile = compile
-        self.n_starts = n_starts
-        self.max_iter = max_iter
-        self.tol = tol
-        self.s_min = s_min
-        self.hessian = hessian
-        self.qpsol = qpsol
-        self.horizon = horizon
+            raise ConfigError("n_starts", n_starts, "an integer >= 1")
         if not isinstance(dense_rollout, bool):
-            raise ConfigError("optimiser.dense_rollout", dense_rollout, "true or false")
-        self.dense_rollout = dense_rollout
-        if rollout_rate not in ("nominal", "held"):
-            raise ConfigError("optimiser.rollout_rate", rollout_rate, "'nominal' or 'held'")
-        self.rollout_rate = rollout_rate
-        self.lambda_steps = check_lambda_steps(lambda_steps, len(self.lambdas), horizon)
+            raise ConfigError("dense_rollout", dense_rollout, "true or false")
+        self.n_starts, self.dense_rollout = n_starts, dense_rollout
 
     # ------------------------------------------------------------------ construction
     def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0) -> PhaseOptimiser:
         """Build the CasADi objects once for a fitted ``TimeDelayRBF(input="theta")`` (or any object with
         ``order``, ``input`` and ``to_casadi()`` of the same signature). Resets the per-step records.
 
-        With ``horizon`` > 1 the objective also needs ``rollout_step``, the phase step of the steps after
-        theta_t (the gait's nominal step), and ``history_shift``: the offset the past phases given to the
-        model carry, which the model takes off again (the policy's floor delta of
-        :class:`~hoapexp.regen.policies.ShiftedPhaseModel`; 0 for a plain F)."""
+        ``rollout_step``: the gait's nominal phase step (the rollout's later steps with ``horizon`` > 1, and
+        the phase terms' scale); ``history_shift``: the offset the past phases given to the model carry,
+        which the model takes off again (the policy's floor delta of
+        :class:`~hoapexp.regen.control.optimised.ShiftedPhaseModel`; 0 for a plain F)."""
         if getattr(model, "input", None) != "theta":
-            raise ConfigError(
-                "sensorimotor.input", getattr(model, "input", None), "'theta' for optimiser=phase"
-            )
-        ok_step = rollout_step is not None and np.isfinite(rollout_step) and rollout_step > 0
-        if self.horizon > 1 and not ok_step:
-            raise ConfigError("optimiser.horizon", self.horizon, "horizon > 1 needs setup(rollout_step > 0)")
-        self.rollout_step_ = float(rollout_step or 0.0)
-        self.history_shift_ = float(history_shift)
-        self.order_ = int(model.order)
-        self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
-        self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
-        check_lambdas_fit(self.lambdas, self.ns_, self.sensors_)
+            raise ConfigError("sensorimotor.input", getattr(model, "input", None),
+                              "'theta' for optimiser=phase")
+        n_past = max(1, int(model.order) - 1)
+        # theta_{t-2} is in p where F's order keeps it: the last step needs no per-step value then
+        self._setup_objective(model, rollout_step, history_shift, ("prev_step",) if n_past >= 2 else ())
         # a rollout calls F H times: its dense MX form keeps the objective a few matrix products per call
         # (the scalar SX form inlines K * D nodes per call); one step keeps the SX form, which is faster there
         dense = self.horizon > 1 and self.dense_rollout
@@ -187,61 +126,65 @@ class PhaseOptimiser:
             self.F_ = fs if len(fs) > 1 else fs[0]
         else:
             self.F_ = model.to_casadi()
-        self.n_past_ = max(1, self.order_ - 1)
+        self.n_past_ = n_past
         self.extra_at_ = 2 + self.ns_ * self.order_ + self.n_past_  # where p's extra values start
-        n_p = self.extra_at_ + self.n_extra
         sym = casadi.MX if dense else casadi.SX
         s = sym.sym("s")
-        p = sym.sym("p", n_p)  # [theta_{t-1}, objective scale, gyro_hist, theta_hist, extra]
+        p = sym.sym("p", self.extra_at_ + self.n_extra)  # [theta'_{t-1}, scale, gyro_hist, theta_hist, extra]
         gamma = self._gamma_expr(s, p)
         self.gamma_ = casadi.Function("gamma", [s, p], [gamma])
-        # s_min starts the grid too: a minimum hugging the interval's open left end would be missed otherwise
-        self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
-        self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
         self.grid_fn_ = self._grid_function(self.grid_s_, "grid", self.compile)
         self._grid_call = BufferedCall(self.grid_fn_)
         self._dense_fn = None  # built on first dense_search: only checks and benchmarks need it
         self.nlp_ = None
         if self.solver != "grid":
-            nlp = {"x": s, "p": p, "f": gamma * p[1]}
-            jac_fg = None
-            if self._dummy_row():
-                # g = s repeats the box as a constraint: CasADi 3.8's qrqp corrupted the heap (glibc abort)
-                # on this 1-variable NLP without a constraint row; with one it ran clean under MALLOC_CHECK_
-                nlp["g"] = s
-            if self.solver == "sqpmethod":
-                df = None
-                if dense:  # the rollout's derivative written out (one product per F call), see _rollout
-                    J = [m.to_casadi_jvp() for m in self.rollout_models_]
-                    dr = self._rollout(s, p, self.F_, J if len(J) > 1 else J[0])[1]
-                    extra = self._extra_cost(s, p)
-                    d_extra = 0.0
-                    if isinstance(extra, casadi.MX):
-                        d_extra = casadi.jtimes(extra, s, casadi.MX(1), False)
-                    df = (dr + d_extra) * p[1]
-                jac_fg = forward_jac_fg(s, p, nlp["f"], nlp.get("g", sym(0, 1)), self.compile, df)
-            self.nlp_ = nlp_solver("phase_nlp", nlp, self.solver, self.compile, self.max_iter, self.tol,
-                                   self.hessian, self.qpsol, jac_fg)
-            self._nlp_call = BufferedCall(self.nlp_)
-        self.solve_times_: list[float] = []
-        self.fallback_steps_: list[int] = []
+            self._build_nlp(s, p, gamma, sym, dense)
         return self
+
+    def _build_nlp(self, s, p, gamma, sym, dense: bool) -> None:
+        nlp = {"x": s, "p": p, "f": gamma * p[1]}
+        jac_fg = None
+        if self._dummy_row():
+            # g = s repeats the box as a constraint: CasADi 3.8's qrqp corrupted the heap (glibc abort)
+            # on this 1-variable NLP without a constraint row; with one it ran clean under MALLOC_CHECK_
+            nlp["g"] = s
+        if self.solver == "sqpmethod":
+            df = None
+            if dense:  # the rollout's derivative written out (one product per F call), see _rollout
+                J = [m.to_casadi_jvp() for m in self.rollout_models_]
+                dr = self._rollout(s, p, self.F_, J if len(J) > 1 else J[0])[1]
+                extra = self._phase_cost(s, p)
+                d_extra = 0.0
+                if isinstance(extra, casadi.MX):
+                    d_extra = casadi.jtimes(extra, s, casadi.MX(1), False)
+                df = (dr + d_extra) * p[1]
+            jac_fg = forward_jac_fg(s, p, nlp["f"], nlp.get("g", sym(0, 1)), self.compile, df)
+        self.nlp_ = nlp_solver("phase_nlp", nlp, self.solver, self.compile, self.max_iter, self.tol,
+                               self.hessian, self.qpsol, jac_fg)
+        self._nlp_call = BufferedCall(self.nlp_)
 
     def _dummy_row(self) -> bool:
         return self.solver == "sqpmethod" and self.qpsol == "qrqp"
 
     def _gamma_expr(self, s, p, F=None):
-        """Gamma of F's prediction at theta_t = p[0] + eps s; with ``horizon`` H > 1 the sum of Gamma over
-        F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each predicted reading
-        fed back as the newest gyro (a receding-horizon objective; still one variable); with
-        ``rollout_rate`` "held" theta advances by theta_t's own step instead (history_shift counted back in).
-        ``s`` may be a row of N values, with ``F`` a model function taking N columns: the result is then the
-        (1, N) row. A subclass adds its own terms in :meth:`_extra_cost`."""
-        return self._rollout(s, p, F or self.F_)[0] + self._extra_cost(s, p)
+        """The objective at theta_t = p[0] + eps s: the Predicted terms on F's prediction (with ``horizon``
+        H > 1 summed over F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each
+        predicted state fed back; with ``rollout_rate`` "held" by theta_t's own step instead, history_shift
+        counted back in), plus the phase terms. ``s`` may be a row of N values, with ``F`` a model function
+        taking N columns: the result is then the (1, N) row."""
+        return self._rollout(s, p, F or self.F_)[0] + self._phase_cost(s, p)
 
-    def _extra_cost(self, s, p):
-        """Terms a subclass adds to the rollout's Gamma (functions of s and p only; none here)."""
-        return 0.0
+    def _phase_cost(self, s, p):
+        """The objective's phase terms (functions of s and p only; 0.0 without any)."""
+        if not self.objective_.phase_terms:
+            return 0.0
+        own = {}
+        if self.n_past_ >= 2:
+            i = 2 + self.ns_ * self.order_  # theta_{t-1} + delta, then theta_{t-2} + delta, in p
+            own["prev_step"] = p[i] - p[i + 1]
+        step = self.history_shift_ + self.eps_theta * s  # the true step theta_t - theta_{t-1}
+        c = self._candidates(p[0] + self.eps_theta * s, step, p, self.extra_at_, own)
+        return self.objective_.phase_cost(c)
 
     def _rollout(self, s, p, F, J=None):
         """(the rollout's Gamma, its derivative in s or None): the derivative needs ``J``, the models'
@@ -256,9 +199,9 @@ class PhaseOptimiser:
         theta = p[0] + eps * s
         gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
         past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
-        lam_of = self._step_weights()  # rollout step h (0-based) -> its (1, nw) row of weights
+        lam_of = self.objective_.rows()  # rollout step h (0-based) -> its (1, nw) row of weights
         lam = lam_of[0]
-        nw = len(self.lambdas)  # the gyro's 3 values, or more of the predicted state
+        nw = self.objective_.nw  # the gyro's 3 values, or more of the predicted state
         zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
         # tangents along s: theta_t moves by eps, the histories given in p not at all
         d_th = casadi.DM.ones(1, n) * eps
@@ -295,10 +238,6 @@ class PhaseOptimiser:
                     d_total = d_total + casadi.mtimes(lam, 2 * w[:nw, :] * dw[:nw, :])
         return total, d_total
 
-    def _step_weights(self) -> list[casadi.DM]:
-        """Each rollout step's (1, nw) row of weights (:func:`step_weights`)."""
-        return [casadi.DM(row).T for row in step_weights(self.lambdas, self.lambda_steps, self.horizon)]
-
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         n = len(s_values)
         p = casadi.MX.sym("p", self.gamma_.size1_in(1))
@@ -309,9 +248,6 @@ class PhaseOptimiser:
             vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
         with compiling(compile):
             return casadi.Function(name, [p], [vals], jit_options(compile))
-
-    # values a subclass's objective reads at the end of p, given per step as ``extra`` (see rate_cost.py)
-    n_extra = 0
 
     # ------------------------------------------------------------------ per step
     def _params(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> np.ndarray:
@@ -331,10 +267,7 @@ class PhaseOptimiser:
                 f"has {th.size} values, expected at least {self.n_past_}",
                 "pass [theta_t-1, theta_t-2, ...]",
             )
-        ex = np.zeros(0) if extra is None else np.asarray(extra, dtype=float).ravel()
-        if ex.size != self.n_extra:
-            raise DataError("extra", f"has {ex.size} values, expected {self.n_extra}",
-                            "pass what the optimiser's objective reads per step (see rate_cost.py)")
+        ex = self._extra(extra)
         # [theta_{t-1}, objective scale (set per solve), gyro_hist, theta_hist, extra]
         return np.concatenate([[th[0], 1.0], g, th[: self.n_past_], ex])
 
@@ -356,8 +289,8 @@ class PhaseOptimiser:
         return float(p[0] + self.eps_theta * self.dense_s_[k]), float(vals[k])
 
     def step(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, dict]:
-        """One control step -> (theta_t, info). ``extra``: the ``n_extra`` values a subclass's objective
-        reads (none for the papers' Gamma).
+        """One control step -> (theta_t, info). ``extra``: the objective's per-step values (:attr:`reads`;
+        none for the papers' Gamma).
 
         info: ``solve_time_s`` (grid + NLP), ``status`` (solver's return status, "grid" or the exception),
         ``success``, ``fallback_used``, ``n_iter``, ``objective`` (Gamma at theta_t), ``grid_objective``,
@@ -371,30 +304,13 @@ class PhaseOptimiser:
             best_s, best_f = 1.0, float("nan")
         else:
             best_s, best_f = float(self.grid_s_[starts[0]]), float(vals[starts[0]])
-        info = {
-            "status": "grid",
-            "success": True,
-            "fallback_used": False,
-            "n_iter": 0,
-            "grid_objective": best_f,
-            "source": "grid",
-        }
-        if len(starts) == 0:
-            info.update(status="Gamma not finite on the grid", success=False, fallback_used=True)
-        elif self.nlp_ is not None:
+        info = grid_info(best_f)
+        if len(starts) and self.nlp_ is not None:
             self._solve(p, vals, starts, best_s, best_f, info)
             best_s, best_f = info.pop("_s"), info.pop("_f")
         theta = float(p[0] + self.eps_theta * best_s)
         info["objective"] = best_f
-        info["solve_time_s"] = time.perf_counter() - t0
-        self.solve_times_.append(info["solve_time_s"])
-        if info["fallback_used"]:
-            self.fallback_steps_.append(len(self.solve_times_) - 1)
-            log.warning(
-                "phase NLP failed at step %d (%s): using the grid's best theta",
-                len(self.solve_times_) - 1,
-                info["status"],
-            )
+        self._finish(info, t0, "theta")
         return theta, info
 
     def _start(self, vals: np.ndarray, k: int, scale: float) -> tuple[float, float]:

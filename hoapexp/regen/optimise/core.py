@@ -1,0 +1,143 @@
+"""What the phase and the latent optimiser share: their settings, the objective's terms, the grid over the
+phase interval, the NLP's solver, and the per-step record (solve times, fallbacks).
+
+Each control step of either optimiser is grid -> NLP -> fallback: the objective on a coarse grid of the
+interval (one vectorised CasADi call), one small NLP started from the grid's best point, the better of the
+two returned, and the grid's best where the NLP fails (``info['fallback_used']``; a step never raises on
+solver trouble). The interval is (theta_{t-1} + floor, theta_{t-1} + floor + eps_theta]: the optimiser's
+variable is ``s`` in [s_min, 1], theta_t = theta'_{t-1} + eps_theta * s, with theta'_{t-1} = theta_{t-1} +
+floor (the policy shifts the phases it passes by the floor, see :mod:`hoapexp.regen.control.optimised`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import shutil
+import time
+
+import numpy as np
+
+from hoapexp.errors import ConfigError, DataError
+from hoapexp.regen.objective.terms import Candidates, Objective
+from hoapexp.regen.optimise.nlp import QPSOLS, SOLVERS
+
+log = logging.getLogger(__name__)
+
+
+def _check_eps(eps_theta) -> float:
+    try:
+        ok = math.isfinite(float(eps_theta)) and 0.0 < float(eps_theta) < 2.0 * math.pi
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ConfigError("eps_theta", eps_theta, "a number in the open interval (0, 2 pi)")
+    return float(eps_theta)
+
+
+def check_common(eps_theta, solver: str, n_grid: int, compile: bool, s_min: float, hessian: str, qpsol: str,
+                 horizon: int, max_horizon: int, rollout_rate: str) -> None:
+    """ConfigError (with the parameter's own name) for a bad value of a setting both optimisers have."""
+    if not isinstance(compile, bool):
+        raise ConfigError("compile", compile, "true or false")
+    if compile and shutil.which("gcc") is None:
+        raise ConfigError("compile", compile, "false here: compiling needs gcc on the PATH (install it, "
+                          "e.g. apt install gcc, or set compile=false)")
+    _check_eps(eps_theta)
+    if solver not in SOLVERS:
+        raise ConfigError("solver", solver, "one of " + ", ".join(SOLVERS))
+    if not (isinstance(n_grid, int) and n_grid >= 2):
+        raise ConfigError("n_grid", n_grid, "an integer >= 2")
+    if not 0.0 < s_min < 1.0 / n_grid:
+        raise ConfigError("s_min", s_min, f"a number in (0, 1/n_grid = {1.0 / n_grid})")
+    if hessian not in ("exact", "limited-memory"):
+        raise ConfigError("hessian", hessian, "'exact' or 'limited-memory' (sqpmethod)")
+    if qpsol not in QPSOLS:
+        raise ConfigError("qpsol", qpsol, "one of " + ", ".join(QPSOLS))
+    if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= max_horizon):
+        raise ConfigError("horizon", horizon, f"an integer in [1, {max_horizon}] (1: the one-step objective)")
+    if rollout_rate not in ("nominal", "held"):
+        raise ConfigError("rollout_rate", rollout_rate, "'nominal' or 'held'")
+
+
+class StepOptimiser:
+    """The settings and per-step bookkeeping of a grid + NLP optimiser (see the module's docstring).
+
+    ``terms``: the objective (:mod:`hoapexp.regen.objective`; None: the papers' Gamma on the predicted
+    gyro). ``setup`` of a subclass calls :meth:`_setup_objective` once it knows F."""
+
+    kind = "optimiser"
+
+    def _init_common(self, eps_theta, solver, n_grid, dense_grid, compile, max_iter, tol, s_min, hessian,
+                     qpsol, horizon, rollout_rate, terms, max_horizon: int) -> None:
+        check_common(eps_theta, solver, n_grid, compile, s_min, hessian, qpsol, horizon, max_horizon,
+                     rollout_rate)
+        self.eps_theta = float(eps_theta)
+        self.solver, self.n_grid, self.dense_grid, self.compile = solver, n_grid, dense_grid, compile
+        self.max_iter, self.tol, self.s_min = max_iter, tol, s_min
+        self.hessian, self.qpsol = hessian, qpsol
+        self.horizon, self.rollout_rate = horizon, rollout_rate
+        self.terms = None if terms is None else list(terms)
+
+    def _setup_objective(self, model, rollout_step, history_shift: float, own: tuple[str, ...] = ()) -> None:
+        """The model's state and the objective's terms against it (ConfigError where they do not fit)."""
+        ok_step = rollout_step is not None and np.isfinite(rollout_step) and rollout_step > 0
+        if self.horizon > 1 and not ok_step:
+            raise ConfigError("horizon", self.horizon, "1, or a positive rollout_step (the gait's nominal "
+                              "phase step) with it")
+        self.rollout_step_ = float(rollout_step) if ok_step else float("nan")
+        self.history_shift_ = float(history_shift)
+        self.order_ = int(model.order)
+        self.ns_ = int(getattr(model, "state_dim", 3))  # values per sensory-state sample (3: the gyro)
+        self.sensors_ = tuple(getattr(model, "sensors", ("gyro",)))
+        self.objective_ = Objective(self.terms, self.horizon, self.sensors_, own)
+        if self.objective_.phase_terms and not ok_step:
+            raise ConfigError("terms", [type(t).__name__ for t in self.objective_.phase_terms],
+                              "phase terms need setup(rollout_step > 0), the gait's nominal phase step")
+        self.grid_s_ = np.concatenate([[self.s_min], np.arange(1, self.n_grid + 1) / self.n_grid])
+        self.dense_s_ = np.arange(1, self.dense_grid + 1) / self.dense_grid
+        self.solve_times_: list[float] = []
+        self.fallback_steps_: list[int] = []
+
+    @property
+    def reads(self) -> tuple[str, ...]:
+        """The per-step values ``step`` takes as ``extra``, in this order (see
+        :data:`hoapexp.regen.objective.terms.READS`)."""
+        return self.objective_.reads if hasattr(self, "objective_") else ()
+
+    @property
+    def n_extra(self) -> int:
+        return len(self.reads)
+
+    def _candidates(self, theta, step, p, extra_at: int, own: dict | None = None) -> Candidates:
+        """The phase terms' view of candidates ``theta`` (their ``step``) with the per-step values at the end
+        of ``p`` (from ``extra_at`` on) and the optimiser's ``own``."""
+        values = dict(own or {})
+        for i, name in enumerate(self.reads):
+            values[name] = p[extra_at + i]
+        return Candidates(theta, step, self.rollout_step_, values)
+
+    def _extra(self, extra) -> np.ndarray:
+        ex = np.zeros(0) if extra is None else np.asarray(extra, dtype=float).ravel()
+        if ex.size != self.n_extra:
+            raise DataError("extra", f"has {ex.size} values, expected {self.n_extra}",
+                            "pass the objective's per-step values: " + (", ".join(self.reads) or "none"))
+        return ex
+
+    def _finish(self, info: dict, t0: float, what: str) -> None:
+        """Record the step's solve time and a fallback (with a warning naming the step)."""
+        info["solve_time_s"] = time.perf_counter() - t0
+        self.solve_times_.append(info["solve_time_s"])
+        if info["fallback_used"]:
+            self.fallback_steps_.append(len(self.solve_times_) - 1)
+            log.warning("%s NLP failed at step %d (%s): using the grid's best %s", self.kind,
+                        len(self.solve_times_) - 1, info["status"], what)
+
+
+def grid_info(best_f: float, **more) -> dict:
+    """A step's info before the NLP: the grid's answer."""
+    info = {"status": "grid", "success": True, "fallback_used": False, "n_iter": 0, "grid_objective": best_f,
+            **more, "source": "grid"}
+    if not np.isfinite(best_f):
+        info.update(status="Gamma not finite on the grid", success=False, fallback_used=True)
+    return info

@@ -1,0 +1,210 @@
+"""The walk_opt study as stages: baseline, exploration, each optimiser's learning iterations, each faster
+gait.
+
+:class:`WalkStudy` holds what every stage reads (the simulator, the replay, the settings, the optimisers'
+specs) and what they produced (the runs, by name); each stage is one method with its inputs as arguments
+and its runs and metrics as its result, saved under ``out/runs/`` as it goes. :meth:`WalkStudy.run` runs
+them in order and returns the metrics (the caller writes ``metrics.json``).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from pathlib import Path
+
+from hoapexp.regen.control.execute import Run
+from hoapexp.regen.study.loop import (
+    Gait,
+    OptimiserSpec,
+    baseline_run,
+    exploration,
+    latent_exploration,
+    learning_loop,
+)
+from hoapexp.regen.study.metrics import ratios, walk_metrics
+from hoapexp.regen.study.plan import at_speed, gait
+from hoapexp.regen.study.settings import Regen
+
+log = logging.getLogger("hoapexp")
+
+HEADER = ["run", "gyro x", "gyro y", "gyro z", "dist m", "speed m/s", "heading deg", "lateral m", "fell",
+          "L rms", "solve ms med", "solve ms p95"]
+SPEED_HEADER = ["speed", "run", "dist m", "gyro x", "gyro y", "gyro z", "fell"]
+
+
+def _summary_row(name: str, m: dict) -> list:
+    g = m["gyro_rms"]
+    return [name, g[0], g[1], g[2], m["distance_m"], m["speed_m_s"], m["heading_drift_deg"],
+            m["lateral_drift_m"], "yes" if m["fell"] else "no", m["angmom_rms"], m.get("solve_ms_median"),
+            m.get("solve_ms_p95")]
+
+
+def _lag_weight(spec: OptimiserSpec) -> float:
+    lag = [t for t in spec.terms.values() if t and str(t.get("_target_", "")).endswith(".Lag")]
+    return float(lag[0].get("weight", 0.0)) if lag else 0.0
+
+
+def _lag_integral(spec: OptimiserSpec) -> float:
+    lag = [t for t in spec.terms.values() if t and str(t.get("_target_", "")).endswith(".Lag")]
+    return float(lag[0].get("integral_steps", 0.0)) if lag else 0.0
+
+
+class WalkStudy:
+    """The study of one action: ``specs`` by kind (and ``<kind>@speedup``, see
+    :func:`hoapexp.regen.study.plan.optimiser_specs`), ``make_model(input)`` a fresh F."""
+
+    def __init__(self, sim, replay, s: Regen, specs: dict[str, OptimiserSpec],
+                 make_model: Callable[[str], object], out: Path, seed: int, progress: bool = False,
+                 figures: bool = True):
+        self.sim, self.replay, self.s, self.specs = sim, replay, s, specs
+        self.make_model, self.seed, self.progress, self.figures = make_model, int(seed), progress, figures
+        self.out = Path(out)
+        self.runs_dir = self.out / "runs"
+        self.one = gait(s, replay.phase_rate)
+        self.kinds = list(s.optimisers)
+
+    def save(self, run: Run) -> Run:
+        run.save(self.runs_dir / f"{run.name}.npz")
+        return run
+
+    def _metrics(self, run: Run) -> dict:
+        return walk_metrics(self.sim, run)
+
+    # ------------------------------------------------------------------ stages
+    def baseline(self, g: Gait, name: str = "baseline") -> tuple[Run, dict]:
+        """The plain replay at gait ``g``."""
+        run = self.save(baseline_run(self.sim, self.replay, self.s, g, name, self.progress))
+        return run, self._metrics(run)
+
+    def explore_eps(self) -> float:
+        """Iteration 0's eps_theta: regen.explore.eps_theta, else the largest of the optimisers'."""
+        eps = [self.specs[k].eps_theta for k in self.kinds]
+        return float(self.s.explore.eps_theta or (max(eps) if eps else 0.1))
+
+    def exploration(self) -> tuple[dict[int, list[Run]], list[Run]]:
+        """Iteration 0's random replays, one set per hold the optimisers' F ask for (explore0, ...; a latent
+        hold of its own: explore_l0, ...), the same seeds; and the latent F's replays off the curve ->
+        (runs by hold, latent runs)."""
+        s, eps = self.s, self.explore_eps()
+        holds = [s.explore.hold_of(k) for k in self.kinds] or [s.explore.hold_steps]
+        by_hold: dict[int, list[Run]] = {}
+        for h in dict.fromkeys([s.explore.hold_steps, *holds]):
+            if h not in holds:
+                continue
+            prefix = "explore" if h == s.explore.hold_steps else "explore_l"
+            runs = exploration(self.sim, self.replay, s, self.one, eps, h, s.explore.runs, self.seed, prefix,
+                               self.progress)
+            by_hold[h] = [self.save(r) for r in runs]
+        off_curve: list[Run] = []
+        if "latent3d" in self.kinds and s.explore.latent_runs > 0:
+            radius = float(self.specs["latent3d"].node.tube_radius)
+            runs = latent_exploration(self.sim, self.replay, s, self.one, eps, radius, self.seed + 500,
+                                      progress=self.progress)
+            off_curve = [self.save(r) for r in runs]
+        return by_hold, off_curve
+
+    def learn(self, spec: OptimiserSpec, g: Gait, data: list[Run], iterations: int, prefix: str
+              ) -> list[dict]:
+        """``iterations`` learning iterations of one optimiser at gait ``g`` on ``data`` (extended)."""
+        return learning_loop(self.sim, self.replay, spec, g, self.make_model, data, self.s, iterations,
+                             prefix, on_run=self.save, progress=self.progress)
+
+    def faster(self, k: float, final_data: dict[str, list[Run]]) -> tuple[dict, list[list]]:
+        """Gait ``k`` x: its plain replay, then per optimiser one exploration run in its interval and the
+        learning iterations on its 1x data plus that run -> (metrics entry, table rows)."""
+        g = gait(self.s, self.replay.phase_rate, k)
+        sb, mb = self.baseline(g, f"baseline_x{k:g}")
+        entry = {"baseline": mb}
+        rows = [[f"x{k:g}", "baseline", mb["distance_m"], *mb["gyro_rms"], "yes" if mb["fell"] else "no"]]
+        for kind in self.kinds:
+            spec = at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one, g, self.s)
+            data = list(final_data[kind])
+            ex = exploration(self.sim, self.replay, self.s, g, spec.eps_theta, self.s.explore.hold_of(kind),
+                             1, self.seed + 1000, f"explore_x{k:g}_{kind}_", self.progress)
+            data += [self.save(ex[0])]
+            res = self.learn(spec, g, data, self.s.speedup.iterations, f"{kind}_x{k:g}")
+            ms = [self._metrics(r["run"]) for r in res]
+            m = ms[-1]
+            per_it = [{key: mi[key] for key in ("distance_m", "fell", "gyro_rms")} for mi in ms]
+            entry[kind] = {**m, "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor, "iterations": per_it,
+                           "lag_cost": _lag_weight(spec)}
+            rows.append([f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"])
+        return entry, rows
+
+    # ------------------------------------------------------------------ the whole study
+    def optimiser_entry(self, kind: str, res: list[dict], base: dict) -> tuple[dict, list[list]]:
+        """metrics.json's entry of one optimiser's learning iterations at 1x, and its table rows."""
+        its, rows = [], []
+        for r in res:
+            m = self._metrics(r["run"])
+            its.append({"iteration": len(its) + 1, **m, **ratios(m, base), "model_train_rms": r["train_rms"],
+                        "model_held_out_rms": r["held_out_rms"], "dense_check": r["check"],
+                        "n_train_runs": r["n_train_runs"]})
+            rows.append(_summary_row(r["run"].name, m))
+        fin = its[-1]
+        # a sweeper's objective (objective=optimisers.<kind>.score): the mean gyro ratio of the final walk
+        # where it keeps the replay's distance and stays up; none (a failed trial) otherwise
+        kept = not fin["fell"] and fin["distance_ratio"] >= 1.0
+        spec = self.specs[kind]
+        entry = {"eps_theta": spec.eps_theta, "iterations": its, "final": fin,
+                 "score": float(sum(fin["gyro_rms_ratio"]) / 3) if kept else None,
+                 "lag_cost": _lag_weight(spec), "lag_integral_steps": _lag_integral(spec)}
+        return entry, rows
+
+    def run(self) -> dict:
+        from tabulate import tabulate
+
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        base, mb = self.baseline(self.one)
+        metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {},
+                         "explore_eps_theta": self.explore_eps()}
+        by_hold, off_curve = self.exploration()
+        for r in [*[r for runs in by_hold.values() for r in runs], *off_curve]:
+            metrics["exploration"].append({"name": r.name, **self._metrics(r)})
+        rows = [_summary_row("baseline", mb)]
+        final_data, best = {}, {}
+        for kind in self.kinds:
+            data = [base, *by_hold[self.s.explore.hold_of(kind)], *(off_curve if kind == "latent3d" else [])]
+            res = self.learn(self.specs[kind], self.one, data, self.s.iterations, kind)
+            metrics["optimisers"][kind], more = self.optimiser_entry(kind, res, mb)
+            rows += more
+            final_data[kind], best[kind] = data, res[-1]["run"]
+        log.info("\n%s", tabulate(rows, headers=HEADER, floatfmt=".3f"))
+        metrics["table"] = {"header": HEADER, "rows": rows}
+        speed_rows = []
+        for k in self.s.speedup.factors:
+            metrics["speedups"][f"x{float(k):g}"], more = self.faster(float(k), final_data)
+            speed_rows += more
+        if speed_rows:
+            log.info("faster gaits:\n%s", tabulate(speed_rows, headers=SPEED_HEADER, floatfmt=".3f"))
+        metrics["dynamics_check"] = _dynamics(metrics)
+        if self.figures:
+            _figures(self.out, self.sim, self.replay, base, best, self.s)
+        return metrics
+
+
+def _dynamics(metrics: dict) -> dict:
+    ms = [metrics["baseline"], *metrics["exploration"]]
+    for v in metrics["optimisers"].values():
+        ms += v["iterations"]
+    return {
+        "angmom_max_rel_diff": float(max(m["angmom_max_rel_diff"] for m in ms)),
+        "angmom_max_abs_diff": float(max(m["angmom_max_abs_diff"] for m in ms)),
+        "n_runs": len(ms),
+    }
+
+
+def _figures(out: Path, sim, replay, base: Run, best: dict[str, Run], s: Regen) -> None:
+    from hoapexp.plots.regen import plot_frames, plot_gyro, plot_phase_curve
+
+    if not best:
+        return
+    plot_gyro(base, best, out / "gyro_traces.png")
+    for kind, run in best.items():
+        plot_phase_curve(replay, run, out / f"phase_curve_{kind}.png", title=f"{kind}: visited points")
+    if s.frames:
+        try:
+            plot_frames(sim.robot.spec.name, base, best, out / "frames.png", n=int(s.n_frames))
+        except Exception as exc:  # noqa: BLE001 - frames are optional; a GL failure must not lose the run
+            log.warning("frames not rendered: %s", str(exc).splitlines()[0])
