@@ -57,7 +57,7 @@ def load_replay(run: Path):
     cfg = OmegaConf.load(cfg_file)
     s = settings(cfg)
     folder = Path(s.segmentation_run) if s.segmentation_run else run / "segmentation"
-    _, _, sim, replay = action_replay(cfg, s, folder)
+    _, _, sim, replay, _ = action_replay(cfg, s, folder)
     return sim, replay, s, cfg
 
 

@@ -74,6 +74,7 @@ def report(m: dict) -> str:
         held = [[round(x, 3) for x in it["model_held_out_rms"]] for it in v["iterations"]]
         lines.append(f"  per iteration: gyro ratios (x, y, z) {hist}; F held-out one-step RMS {held}")
     rate1 = b.get("phase_rate_rad_s")
+    lines += speed_lines(m)
     for k, e in m.get("speedups", {}).items():
         parts = []
         walks = {}
@@ -97,6 +98,45 @@ def report(m: dict) -> str:
         f"({d['n_runs']} runs)"
     )
     return "\n".join(lines)
+
+
+def speed_targets(m: dict) -> dict[str, dict[str, bool]]:
+    """The faster gaits' targets, judged by walking speed (m/s along the heading up to any fall) against the
+    1x replay's: at factor 3 at least 2x it and no fall; at a smaller factor k at least 0.9 k; at every
+    factor faster than the fastest plain replay of the run that stays up. By speed key, by optimiser."""
+    v1 = m["baseline"]["speed_m_s"]
+    plain = [v1] + [e["baseline"]["speed_m_s"] for e in m.get("speedups", {}).values()
+                    if not e["baseline"]["fell"]]
+    fastest = max(plain)
+    out = {}
+    for key, e in m.get("speedups", {}).items():
+        k = float(key[1:])
+        need = 2.0 if k >= 3 else 0.9 * k
+        out[key] = {name: (not f["fell"]) and f["speed_m_s"] >= need * v1 and f["speed_m_s"] > fastest
+                    for name, f in e.items() if name != "baseline"}
+    return out
+
+
+def speed_lines(m: dict) -> list[str]:
+    """One line per faster gait: each walk's speed as a ratio to the 1x replay's, and the targets."""
+    v1 = m["baseline"]["speed_m_s"]
+    if not m.get("speedups") or not v1 > 0:
+        return []
+    targets = speed_targets(m)
+    plain = [(1.0, "x1")] + [(e["baseline"]["speed_m_s"] / v1, key) for key, e in m["speedups"].items()
+                             if not e["baseline"]["fell"]]
+    best, at = max(plain)
+    lines = [f"walking speed: the 1x replay {v1:.4f} m/s; the fastest plain replay that stays up {best:.2f}x "
+             f"(at {at})"]
+    for key, e in m["speedups"].items():
+        k = float(key[1:])
+        need = 2.0 if k >= 3 else 0.9 * k
+        parts = [f"{name} {f['speed_m_s'] / v1:.2f}x{' (fell)' if f['fell'] else ''}"
+                 for name, f in e.items()]
+        marks = "  ".join(f"{_mark(ok)} {name} >= {need:.2f}x, > {best:.2f}x, up"
+                          for name, ok in targets[key].items())
+        lines.append(f"  {key}: " + ", ".join(parts) + "   " + marks)
+    return lines
 
 
 def targets_1x(f: dict, b: dict) -> dict[str, bool]:

@@ -1,5 +1,6 @@
 """A content-addressed cache of the expensive stages (the simulated session, the reduction, the
-segmentation), shared by every run and every sweep job that points at the same folder.
+segmentation, the regeneration's replay, plain and exploration runs), shared by every run and every sweep
+job that points at the same folder.
 
 A stage's key is the hash of its own config, its inputs' keys and the source of the code it runs (the files
 of the modules it names: :func:`code_hash`), never a number bumped by hand: a changed line of the gait
@@ -71,6 +72,15 @@ def key_of(*parts: Any) -> str:
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
+def files_key(*paths: str | os.PathLike) -> str:
+    """Hex digest of the bytes of files (a segmentation's models.npz, a robot's model files)."""
+    h = hashlib.sha256()
+    for p in paths:
+        h.update(Path(p).name.encode())
+        h.update(Path(p).read_bytes())
+    return h.hexdigest()[:20]
+
+
 def recording_key(rec) -> str:
     """Hex digest of a Recording's content (samples, channels, labels, rate): the key of what it feeds."""
     import numpy as np
@@ -112,21 +122,24 @@ def run_log(reset: bool = False) -> list[dict]:
     return out
 
 
-def stage(name: str, key: str, compute: Callable[[], Any], cache_dir: str | os.PathLike | None = None) -> Any:
+def stage(name: str, key: str, compute: Callable[[], Any], cache_dir: str | os.PathLike | None = None,
+          label: str | None = None) -> Any:
     """``compute()``'s value, from the cache when an entry ``name``/``key`` exists, else computed and stored
-    (pickled). With the cache off (``cache_dir=""``) it is computed every time."""
+    (pickled). With the cache off (``cache_dir=""``) it is computed every time. ``label``: the stage's name
+    in the run's log (default ``name``), e.g. the run a ``walk_run`` entry holds."""
     t0 = time.perf_counter()
     root = cache_root(cache_dir)
+    label = label or name
     if root is None:
         value = compute()
-        record(name, key, "uncached", time.perf_counter() - t0)
+        record(label, key, "uncached", time.perf_counter() - t0)
         return value
     entry = root / "stages" / name / f"{key}.pkl"
     with locked(entry.with_suffix(".lock")):
         if entry.is_file():
             try:
                 value = pickle.loads(entry.read_bytes())
-                record(name, key, "reused", time.perf_counter() - t0)
+                record(label, key, "reused", time.perf_counter() - t0)
                 return value
             except Exception as exc:  # noqa: BLE001 - a damaged entry is recomputed, not trusted
                 log.warning("ignoring an unreadable cache entry %s: %s", entry, exc)
@@ -134,7 +147,7 @@ def stage(name: str, key: str, compute: Callable[[], Any], cache_dir: str | os.P
         tmp = entry.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_bytes(pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
         os.replace(tmp, entry)
-    record(name, key, "computed", time.perf_counter() - t0)
+    record(label, key, "computed", time.perf_counter() - t0)
     return value
 
 

@@ -18,7 +18,7 @@ from hoapexp.paths import CONF_DIR
 from hoapexp.tasks.registry import TASKS, get_task  # noqa: F401 - TASKS re-exported
 
 #: component groups, instantiated by the runner
-GROUPS = ("robot", "data", "preprocess", "reducer", "segmenter", "sensorimotor", "optimiser")
+GROUPS = ("robot", "data", "preprocess", "reducer", "segmenter", "sensorimotor", "optimiser", "stabiliser")
 #: flags of Hydra's command line that take no check
 _HYDRA_FLAGS = {"--multirun", "-m", "--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i",
                 "--resolve", "--version", "--package", "-p", "--config-dir", "-cd", "--config-name", "-cn",

@@ -1011,3 +1011,74 @@ def test_bench_walk_opt_runs_table(tmp_path, capsys):
     assert f"versions not recorded: {tmp_path / 'a'}" in out
     with pytest.raises(SystemExit, match="metrics.json not found"):
         bench.main(["--runs", str(tmp_path / "nothing")])
+
+
+def test_a_second_identical_run_reuses_the_replay_and_the_runs_without_F(seg_run, tmp_path):
+    """The replay and the runs that need no learned F (the plain replays, the exploration) are stages of the
+    cache: a second identical run reuses each (metrics.json's stages say so) and drives the same walks; a
+    run of another eps_theta reuses the replay and the plain replay, not the exploration in its interval."""
+    from hoapexp.app import run
+    from hoapexp.regen.control.execute import Run
+
+    base = ("regen.optimisers=[phase]", "regen.speedup.factors=[2]", "regen.check_every=0",
+            f"cache_dir={tmp_path / 'cache'}")
+
+    def stages(m):
+        return {e["stage"]: e["status"] for e in m["stages"] if e["stage"].startswith("walk_")}
+
+    first = stages(run(_cfg(seg_run[0], *base), tmp_path / "a"))
+    names = {"walk_replay", "walk_run baseline", "walk_run explore0", "walk_run baseline_x2",
+             "walk_run explore_x2_phase_0"}
+    assert first == dict.fromkeys(names, "computed")
+    assert stages(run(_cfg(seg_run[0], *base), tmp_path / "b")) == dict.fromkeys(names, "reused")
+    for name in ("explore0", "phase_iter1", "phase_x2_iter1"):
+        a, b = (Run.load(tmp_path / d / "runs" / f"{name}.npz") for d in ("a", "b"))
+        assert np.array_equal(a.recording.gyro, b.recording.gyro) and np.array_equal(a.extras["theta"],
+                                                                                     b.extras["theta"])
+    other = stages(run(_cfg(seg_run[0], *base, "optimiser.eps_theta=0.03"), tmp_path / "c"))
+    assert other["walk_replay"] == other["walk_run baseline"] == other["walk_run baseline_x2"] == "reused"
+    assert other["walk_run explore0"] == other["walk_run explore_x2_phase_0"] == "computed"
+
+
+def test_gyro_feedback_offsets_the_chosen_joints():
+    from hoapexp.regen.control.stabiliser import GyroFeedback, NoFeedback
+
+    names = ["a", "b", "c", "d"]
+    fb = GyroFeedback({"b": {"axis": "roll", "gain": 0.5}, "d": {"axis": "yaw", "gain": -2.0}}).bind(names)
+    np.testing.assert_allclose(fb.offset([0.2, 9.0, 0.1]), [0.0, 0.1, 0.0, -0.2])
+    assert fb.active and not NoFeedback().active
+    with pytest.raises(ConfigError, match="gains.e"):
+        GyroFeedback({"e": {"axis": "roll", "gain": 1.0}}).bind(names)
+    with pytest.raises(ConfigError, match="gains.b"):
+        GyroFeedback({"b": {"axis": "sideways", "gain": 1.0}})
+    with pytest.raises(ConfigError, match="gains"):
+        GyroFeedback({})
+
+
+def test_walk_opt_with_the_stabiliser_as_a_peer_and_under_the_optimisers(seg_run, tmp_path):
+    """stabiliser=gyro_feedback: the study runs the stabilised replay beside the optimisers, at 1x and at
+    each faster gait, every walk judged by its speed against the 1x replay's; with
+    regen.stabilise_optimisers the optimisers' walks and their F's exploration carry it too."""
+    from hoapexp.app import run
+    from hoapexp.regen.control.execute import Run
+
+    opts = ("stabiliser=gyro_feedback", "regen.optimisers=[phase]", "regen.check_every=0")
+    m = run(_cfg(seg_run[0], *opts), tmp_path / "peer")
+    st = m["stabilised"]
+    assert len(st["gyro_rms_ratio"]) == 3 and not st["under_optimisers"]
+    assert st["stabiliser"]["lleg_joint_6"] == [0, 0.07]
+    x3 = m["speedups"]["x3"]
+    assert set(x3) == {"baseline", "stabilised", "phase"}
+    for f in x3.values():
+        assert f["speed_ratio"] == pytest.approx(f["speed_m_s"] / m["baseline"]["speed_m_s"])
+    plain = Run.load(tmp_path / "peer" / "runs" / "baseline.npz")
+    fed = Run.load(tmp_path / "peer" / "runs" / "stabilised.npz")
+    assert not np.array_equal(plain.recording.q_cmd, fed.recording.q_cmd)
+    np.testing.assert_array_equal(plain.extras["theta"], fed.extras["theta"])  # the same schedule
+    under = run(_cfg(seg_run[0], *opts, "regen.stabilise_optimisers=true"), tmp_path / "under")
+    assert under["stabilised"]["under_optimisers"]
+    a, b = (Run.load(tmp_path / d / "runs" / "explore0.npz") for d in ("peer", "under"))
+    np.testing.assert_array_equal(a.extras["theta"], b.extras["theta"])
+    assert not np.array_equal(a.recording.q_cmd, b.recording.q_cmd)
+    with pytest.raises(ConfigError, match="regen.stabilise_optimisers"):
+        run(_cfg(seg_run[0], "regen.stabilise_optimisers=true"), tmp_path / "none")

@@ -11,6 +11,7 @@ defaults:
   - segmenter: cnlpca
   - sensorimotor: rbf
   - optimiser: phase
+  - stabiliser: none
   - regen_schema
   - cost: paper
   - _self_
@@ -75,6 +76,7 @@ hydra:
         sensorimotor  rbf (time-delay RBF model F as a casadi.Function)
         optimiser     phase (theta per step), latent3d (a 3-D latent point per step)
         cost          paper (Gamma on the predicted gyro), walk (the walk_opt preset's terms)
+        stabiliser    none, gyro_feedback (gyro feedback on the leg servos: a peer of the optimisers)
 
       Examples:
         hoapexp +experiment=soccer_seg hydra.run.dir=out/seg

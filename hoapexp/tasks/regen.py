@@ -15,7 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.cache import run_log
 from hoapexp.components import instantiate_checked
-from hoapexp.errors import DataError
+from hoapexp.errors import ConfigError, DataError
 from hoapexp.io import versions, write_json
 
 log = logging.getLogger("hoapexp")
@@ -29,6 +29,10 @@ def check_regen(cfg: DictConfig):
     from hoapexp.regen.study.settings import settings
 
     s = settings(cfg)
+    stab = instantiate_checked("stabiliser", cfg.stabiliser)
+    if s.stabilise_optimisers and not getattr(stab, "active", False):
+        raise ConfigError("regen.stabilise_optimisers", True, "false, or a stabiliser to carry "
+                          "(stabiliser=gyro_feedback)")
     return s, check_specs(cfg, s)
 
 
@@ -52,16 +56,43 @@ def _segmentation(cfg: DictConfig, run, out: Path) -> Path:
 
 
 def action_replay(cfg: DictConfig, s, folder: Path):
-    """The chosen action of a segmentation ``folder``, its simulator and its replay -> (models, action, sim,
-    replay)."""
+    """The chosen action of a segmentation ``folder``, its simulator and its replay (a stage of the cache,
+    ``walk_replay``: the re-timed curve's fit and the command decoder's) -> (models, action, sim, replay,
+    the replay's key)."""
+    from hoapexp.cache import stage
     from hoapexp.regen.replay.build import load_action
     from hoapexp.sim.simulator import Simulator
     from hoapexp.tasks.data import load_recording
 
     sim = Simulator(cfg.robot.name if "name" in cfg.robot else "hoap2")
-    models, action, replay = load_action(folder, s.action, sim, s.retime, int(cfg.seed), s.command_decoder,
-                                         lambda: load_recording(cfg))
-    return models, action, sim, replay
+    rec = load_recording(cfg) if s.command_decoder else None
+    key = replay_key(cfg, s, folder, sim, rec)
+
+    def compute():
+        return load_action(folder, s.action, sim, s.retime, int(cfg.seed), s.command_decoder, lambda: rec)
+
+    models, action, replay = stage("walk_replay", key, compute, cfg.get("cache_dir"))
+    return models, action, sim, replay, key
+
+
+def replay_key(cfg: DictConfig, s, folder: Path, sim, rec) -> str:
+    """The replay's key: the segmentation's files, the recording the decoder is fitted on, the replay's
+    settings, the robot's files, the code and the versions it depends on."""
+    import dataclasses
+
+    import mujoco
+    import numpy as np
+    import torch
+
+    from hoapexp.cache import code_hash, files_key, key_of, recording_key
+
+    spec = sim.robot.spec
+    return key_of("walk_replay", files_key(folder / "models.npz", folder / "latent.npz"),
+                  None if rec is None else recording_key(rec), s.action, dataclasses.asdict(s.retime),
+                  s.retime.seed_of(int(cfg.seed)), s.command_decoder,
+                  files_key(spec.model_file, spec.scene_file),
+                  code_hash("hoapexp.regen.replay", "hoapexp.models_io", "hoapexp.robot", "hoapexp.sim"),
+                  mujoco.__version__, torch.__version__, np.__version__)
 
 
 def run_regen(cfg: DictConfig, out: Path) -> dict:
@@ -72,15 +103,17 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     if s.segmentation_run is not None:
         _segmentation(cfg, s.segmentation_run, out)  # checks the folder before anything heavy
     folder = _segmentation(cfg, s.segmentation_run, out)
-    models, action, sim, replay = action_replay(cfg, s, folder)
+    models, action, sim, replay, key = action_replay(cfg, s, folder)
     log.info("regen: action %d (%s), phase rate %.3f rad/s, start phase %.3f", action,
              models.action_labels.get(action, "unlabelled"), replay.phase_rate, replay.theta0)
 
     def make_model(inp: str):
         return instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
 
+    stabiliser = instantiate_checked("stabiliser", cfg.stabiliser).bind(replay.joint_names)
     study = WalkStudy(sim, replay, s, specs, make_model, out, int(cfg.seed), bool(cfg.progress),
-                      bool(cfg.get("figures", True)))
+                      bool(cfg.get("figures", True)), replay_key=key, cache_dir=cfg.get("cache_dir"),
+                      stabiliser=stabiliser)
     metrics = study.run()
     metrics["action"] = {
         "id": action,

@@ -149,6 +149,17 @@ class _Recorder:
         return Run(name, recording, extras)
 
 
+def _command(replay: ActionReplay, policy: Policy, gyro_hist: list, k: int, obs, stabiliser):
+    """Walking step ``k``'s servo targets -> (targets, theta, z, the policy's info)."""
+    theta, z, info = policy.command(np.array(gyro_hist), k)
+    if z is None:
+        z = replay.z_of_theta([theta])[0]
+    cmd = replay.targets_from_z(np.asarray(z, float)[None])[0]
+    if stabiliser is not None:
+        cmd = np.clip(cmd + stabiliser.offset(obs.gyro), replay.q_lower, replay.q_upper)
+    return cmd, theta, z, info
+
+
 def run_policy(
     sim: Simulator,
     replay: ActionReplay,
@@ -159,10 +170,13 @@ def run_policy(
     blend_s: float = 1.0,
     max_joint_speed: float = 5.0,
     progress: bool = False,
+    stabiliser=None,
 ) -> Run:
     """Execute ``policy`` for ``duration_s`` of walking (after a ``blend_s`` blend from home); a Run.
 
-    A fall does not stop the run (the simulator flags it); metrics cut at the fall time.
+    A fall does not stop the run (the simulator flags it); metrics cut at the fall time. ``stabiliser``: a
+    feedback on the servo targets while walking (:mod:`hoapexp.regen.control.stabiliser`, bound to the
+    robot's joints), added to each step's command (within the joint ranges); None: none.
     """
     n_sub = int(round(control_dt / sim.sim_dt))
     if n_sub < 1 or abs(n_sub * sim.sim_dt - control_dt) > 1e-9:
@@ -186,16 +200,11 @@ def run_policy(
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
     for k in tqdm(range(T), disable=not progress, desc=name, unit="step", mininterval=2.0):
-        info: dict = {}
         if k < n_blend:
             w = 0.5 - 0.5 * np.cos(np.pi * (k + 1) / n_blend)
-            cmd = (1 - w) * home + w * q_first
-            theta, z = replay.theta0, z0
+            cmd, theta, z, info = (1 - w) * home + w * q_first, replay.theta0, z0, {}
         else:
-            theta, z, info = policy.command(np.array(gyro_hist), k - n_blend)
-            if z is None:
-                z = replay.z_of_theta([theta])[0]
-            cmd = replay.targets_from_z(np.asarray(z, float)[None])[0]
+            cmd, theta, z, info = _command(replay, policy, gyro_hist, k - n_blend, obs, stabiliser)
         if not np.isfinite(cmd).all():
             raise DataError(name, f"non-finite joint targets at control step {k}",
                             "check the action's models")

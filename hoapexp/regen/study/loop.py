@@ -14,6 +14,7 @@ and its cost terms.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -91,46 +92,48 @@ def training_pairs(
     return out
 
 
-def execute(sim, replay: ActionReplay, policy, name: str, s: Regen, duration_s: float, progress: bool) -> Run:
+def execute(sim, replay: ActionReplay, policy, name: str, s: Regen, duration_s: float, progress: bool,
+            stabiliser=None) -> Run:
     return run_policy(sim, replay, policy, duration_s, name, control_dt=s.control_dt, blend_s=s.blend_s,
-                      max_joint_speed=s.max_joint_speed, progress=progress)
+                      max_joint_speed=s.max_joint_speed, progress=progress, stabiliser=stabiliser)
 
 
 def baseline_run(sim, replay: ActionReplay, s: Regen, gait: Gait, name: str = "baseline",
-                 progress: bool = False) -> Run:
-    """The plain replay at the gait's nominal step."""
-    return execute(sim, replay, ConstantRate(gait.step), name, s, gait.duration_s, progress)
+                 progress: bool = False, stabiliser=None) -> Run:
+    """The plain replay at the gait's nominal step (with ``stabiliser``: the stabilised replay)."""
+    return execute(sim, replay, ConstantRate(gait.step), name, s, gait.duration_s, progress, stabiliser)
+
+
+def explore_run(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, hold: int, seed: int,
+                name: str, progress: bool = False, stabiliser=None) -> Run:
+    """One replay with random phase steps in (floor, floor + eps_theta], each held ``hold`` control steps."""
+    policy = RandomRate(eps_theta + gait.floor, seed, low=gait.floor, hold=hold)
+    return execute(sim, replay, policy, name, s, s.explore.duration_s or gait.duration_s, progress,
+                   stabiliser)
 
 
 def exploration(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, hold: int, runs: int,
                 seed: int, prefix: str = "explore", progress: bool = False) -> list[Run]:
-    """``runs`` replays with random phase steps in (floor, floor + eps_theta], each held ``hold`` control
-    steps, seeds seed + i."""
-    return [
-        execute(sim, replay, RandomRate(eps_theta + gait.floor, seed + i, low=gait.floor, hold=hold),
-                f"{prefix}{i}", s, s.explore.duration_s or gait.duration_s, progress)
-        for i in range(runs)
-    ]
+    """``runs`` replays of :func:`explore_run`, seeds seed + i, named prefix + i."""
+    return [explore_run(sim, replay, s, gait, eps_theta, hold, seed + i, f"{prefix}{i}", progress)
+            for i in range(runs)]
 
 
-def latent_exploration(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, radius: float,
-                       seed: int, prefix: str = "explore_latent", progress: bool = False) -> list[Run]:
-    """``regen.explore.latent_runs`` replays with random phase steps in (floor, floor + eps_theta] and random
-    offsets from the curve of at most ``radius`` (the latent optimiser's tube), seeds seed + i, each latent
-    point's decoded joints inside their limits."""
+def latent_explore_run(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, radius: float,
+                       seed: int, name: str, progress: bool = False, stabiliser=None) -> Run:
+    """One replay with random phase steps in (floor, floor + eps_theta] and random offsets from the curve of
+    at most ``radius`` (the latent optimiser's tube), each latent point's decoded joints inside their
+    limits."""
     lo, hi = replay.channel_limits()
 
     def feasible(z: np.ndarray) -> bool:
         q = replay.pipeline.decode(np.asarray(z, float)[None])[0]
         return bool(np.all(q >= lo) and np.all(q <= hi))
 
-    hold = s.explore.hold_steps
-    return [
-        execute(sim, replay, RandomLatent(eps_theta + gait.floor, seed + i, radius, replay.z_of_theta,
-                                          feasible, low=gait.floor, hold=hold),
-                f"{prefix}{i}", s, s.explore.duration_s or gait.duration_s, progress)
-        for i in range(s.explore.latent_runs)
-    ]
+    policy = RandomLatent(eps_theta + gait.floor, seed, radius, replay.z_of_theta, feasible, low=gait.floor,
+                          hold=s.explore.hold_steps)
+    return execute(sim, replay, policy, name, s, s.explore.duration_s or gait.duration_s, progress,
+                   stabiliser)
 
 
 def make_policy(kind: str, optimiser, model, replay: ActionReplay, gait: Gait, check_every: int):
@@ -159,21 +162,26 @@ def learning_loop(
     prefix: str,
     on_run: Callable[[Run], None] | None = None,
     progress: bool = False,
+    stabiliser=None,
 ) -> list[dict]:
     """``iterations`` of fit -> optimise -> add for one optimiser at one gait.
 
     ``data`` (the runs F is fitted on) is extended in place. Returns one dict per iteration: ``run``,
     ``model`` (the F that drove it), ``train_rms`` and ``held_out_rms`` (3,) of F's one-step prediction,
-    ``check`` (the dense-grid comparison), ``n_train_runs``.
+    ``check`` (the dense-grid comparison), ``n_train_runs``. ``stabiliser``: the feedback the optimised
+    walks carry (None: none).
     """
     inp = INPUT_OF[spec.kind]
     out = []
     for it in range(1, iterations + 1):
+        t0 = time.perf_counter()
         model = make_model(inp)
         sensors = tuple(getattr(model, "sensors", ("gyro",)))
         model.fit(training_pairs(data, inp, sensors))
         policy = make_policy(spec.kind, spec.build(), model, replay, gait, s.check_every)
-        run = execute(sim, replay, policy, f"{prefix}_iter{it}", s, gait.duration_s, progress)
+        log.info("%s iteration %d: F fitted on %d runs and the optimiser set up in %.1f s; its walk starts",
+                 prefix, it, len(data), time.perf_counter() - t0)
+        run = execute(sim, replay, policy, f"{prefix}_iter{it}", s, gait.duration_s, progress, stabiliser)
         held = training_pairs([run], inp, sensors)
         held_rms = model.one_step_error(held).tolist() if held else [float("nan")] * 3
         res = {"run": run, "model": model, "train_rms": np.asarray(model.train_rms_).tolist(),

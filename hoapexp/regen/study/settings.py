@@ -177,6 +177,9 @@ class Regen:
     # decode latent points into the servo commands that produced the measured postures (ridge fit on the
     # action's frames of the recording, when it has q_cmd), not into the measured angles, which lag them
     command_decoder: bool = True
+    # the optimisers' walks (and their F's exploration) carry the stabiliser group's feedback, so that F
+    # learns the stabilised loop (false: the stabilised replay is only a peer; it needs stabiliser=...)
+    stabilise_optimisers: bool = False
     retime: Retime = field(default_factory=Retime)
     explore: Explore = field(default_factory=Explore)
     speedup: Speedup = field(default_factory=Speedup)

@@ -5,6 +5,11 @@ gait.
 specs) and what they produced (the runs, by name); each stage is one method with its inputs as arguments
 and its runs and metrics as its result, saved under ``out/runs/`` as it goes. :meth:`WalkStudy.run` runs
 them in order and returns the metrics (the caller writes ``metrics.json``).
+
+The runs that do not depend on a learned F (the plain replays, the exploration) are stages of the cache
+(:mod:`hoapexp.cache`, ``walk_run``), keyed by the replay's key, the run's policy and timing and the code
+that executes it: a sweep over the optimisers' settings, or a run started again after an interruption,
+records them once.
 """
 
 from __future__ import annotations
@@ -13,13 +18,14 @@ import logging
 from collections.abc import Callable
 from pathlib import Path
 
+from hoapexp.cache import code_hash, key_of, stage
 from hoapexp.regen.control.execute import Run
 from hoapexp.regen.study.loop import (
     Gait,
     OptimiserSpec,
     baseline_run,
-    exploration,
-    latent_exploration,
+    explore_run,
+    latent_explore_run,
     learning_loop,
 )
 from hoapexp.regen.study.metrics import ratios, walk_metrics
@@ -28,9 +34,13 @@ from hoapexp.regen.study.settings import Regen
 
 log = logging.getLogger("hoapexp")
 
+#: the code a plain or exploration run executes (with the robot's files, in the replay's key)
+RUN_CODE = ("hoapexp.regen.control", "hoapexp.regen.replay", "hoapexp.sim", "hoapexp.robot",
+            "hoapexp.models_io", "hoapexp.data.recording")
+
 HEADER = ["run", "gyro x", "gyro y", "gyro z", "dist m", "speed m/s", "heading deg", "lateral m", "fell",
           "L rms", "solve ms med", "solve ms p95"]
-SPEED_HEADER = ["speed", "run", "dist m", "gyro x", "gyro y", "gyro z", "fell"]
+SPEED_HEADER = ["speed", "run", "dist m", "m/s", "x 1x speed", "gyro x", "gyro y", "gyro z", "fell"]
 
 
 def _summary_row(name: str, m: dict) -> list:
@@ -56,13 +66,21 @@ class WalkStudy:
 
     def __init__(self, sim, replay, s: Regen, specs: dict[str, OptimiserSpec],
                  make_model: Callable[[str], object], out: Path, seed: int, progress: bool = False,
-                 figures: bool = True):
+                 figures: bool = True, replay_key: str | None = None, cache_dir: str | None = None,
+                 stabiliser=None):
         self.sim, self.replay, self.s, self.specs = sim, replay, s, specs
         self.make_model, self.seed, self.progress, self.figures = make_model, int(seed), progress, figures
         self.out = Path(out)
         self.runs_dir = self.out / "runs"
         self.one = gait(s, replay.phase_rate)
         self.kinds = list(s.optimisers)
+        # runs are cached only where the replay has a key (None: every run computed)
+        self.replay_key, self.cache_dir = replay_key, cache_dir
+        # the feedback stabiliser (None: none): a peer of the optimisers, and with
+        # regen.stabilise_optimisers carried by their walks and their F's exploration
+        active = stabiliser is not None and getattr(stabiliser, "active", True)
+        self.stabiliser = stabiliser if active else None
+        self.under = self.stabiliser if s.stabilise_optimisers else None
 
     def save(self, run: Run) -> Run:
         run.save(self.runs_dir / f"{run.name}.npz")
@@ -71,16 +89,38 @@ class WalkStudy:
     def _metrics(self, run: Run) -> dict:
         return walk_metrics(self.sim, run)
 
+    def _run(self, name: str, policy: dict, duration_s: float, compute: Callable[[], Run],
+             stabiliser=None) -> Run:
+        """A run that needs no learned F, from the cache (``walk_run``) where the replay has a key; saved."""
+        if self.replay_key is None:
+            return self.save(compute())
+        s = self.s
+        if stabiliser is not None:
+            policy = {**policy, "stabiliser": stabiliser.describe()}
+        key = key_of("walk_run", self.replay_key, name, policy, duration_s, s.control_dt, s.blend_s,
+                     s.max_joint_speed, code_hash(*RUN_CODE))
+        return self.save(stage("walk_run", key, compute, self.cache_dir, label=f"walk_run {name}"))
+
     # ------------------------------------------------------------------ stages
-    def baseline(self, g: Gait, name: str = "baseline") -> tuple[Run, dict]:
-        """The plain replay at gait ``g``."""
-        run = self.save(baseline_run(self.sim, self.replay, self.s, g, name, self.progress))
+    def baseline(self, g: Gait, name: str = "baseline", stabiliser=None) -> tuple[Run, dict]:
+        """The plain replay at gait ``g`` (with ``stabiliser``: the stabilised replay)."""
+        def compute() -> Run:
+            return baseline_run(self.sim, self.replay, self.s, g, name, self.progress, stabiliser)
+
+        run = self._run(name, {"constant": g.step}, g.duration_s, compute, stabiliser)
         return run, self._metrics(run)
 
     def explore_eps(self) -> float:
         """Iteration 0's eps_theta: regen.explore.eps_theta, else the largest of the optimisers'."""
         eps = [self.specs[k].eps_theta for k in self.kinds]
         return float(self.s.explore.eps_theta or (max(eps) if eps else 0.1))
+
+    def explore(self, g: Gait, eps: float, hold: int, seed: int, name: str) -> Run:
+        """One exploration run at gait ``g``: random phase steps in (floor, floor + eps], held ``hold``."""
+        policy = {"random": eps + g.floor, "low": g.floor, "hold": hold, "seed": seed}
+        return self._run(name, policy, self.s.explore.duration_s or g.duration_s,
+                         lambda: explore_run(self.sim, self.replay, self.s, g, eps, hold, seed, name,
+                                             self.progress, self.under), self.under)
 
     def exploration(self) -> tuple[dict[int, list[Run]], list[Run]]:
         """Iteration 0's random replays, one set per hold the optimisers' F ask for (explore0, ...; a latent
@@ -93,44 +133,53 @@ class WalkStudy:
             if h not in holds:
                 continue
             prefix = "explore" if h == s.explore.hold_steps else "explore_l"
-            runs = exploration(self.sim, self.replay, s, self.one, eps, h, s.explore.runs, self.seed, prefix,
-                               self.progress)
-            by_hold[h] = [self.save(r) for r in runs]
+            by_hold[h] = [self.explore(self.one, eps, h, self.seed + i, f"{prefix}{i}")
+                          for i in range(s.explore.runs)]
         off_curve: list[Run] = []
         if "latent3d" in self.kinds and s.explore.latent_runs > 0:
             radius = float(self.specs["latent3d"].node.tube_radius)
-            runs = latent_exploration(self.sim, self.replay, s, self.one, eps, radius, self.seed + 500,
-                                      progress=self.progress)
-            off_curve = [self.save(r) for r in runs]
+            for i in range(s.explore.latent_runs):
+                name, seed = f"explore_latent{i}", self.seed + 500 + i
+                policy = {"random": eps + self.one.floor, "low": self.one.floor, "hold": s.explore.hold_steps,
+                          "seed": seed, "radius": radius}
+                off_curve.append(self._run(name, policy, s.explore.duration_s or self.one.duration_s,
+                                           lambda n=name, sd=seed: latent_explore_run(
+                                               self.sim, self.replay, s, self.one, eps, radius, sd, n,
+                                               self.progress, self.under), self.under))
         return by_hold, off_curve
 
     def learn(self, spec: OptimiserSpec, g: Gait, data: list[Run], iterations: int, prefix: str
               ) -> list[dict]:
         """``iterations`` learning iterations of one optimiser at gait ``g`` on ``data`` (extended)."""
         return learning_loop(self.sim, self.replay, spec, g, self.make_model, data, self.s, iterations,
-                             prefix, on_run=self.save, progress=self.progress)
+                             prefix, on_run=self.save, progress=self.progress, stabiliser=self.under)
 
     def faster(self, k: float, final_data: dict[str, list[Run]]) -> tuple[dict, list[list]]:
         """Gait ``k`` x: its plain replay, then per optimiser one exploration run in its interval and the
-        learning iterations on its 1x data plus that run -> (metrics entry, table rows)."""
+        learning iterations on its 1x data plus that run -> (metrics entry, table rows). Each walk is judged
+        by its speed: ``speed_ratio``, its speed over the 1x replay's."""
         g = gait(self.s, self.replay.phase_rate, k)
-        sb, mb = self.baseline(g, f"baseline_x{k:g}")
-        entry = {"baseline": mb}
-        rows = [[f"x{k:g}", "baseline", mb["distance_m"], *mb["gyro_rms"], "yes" if mb["fell"] else "no"]]
+        entry = {"baseline": self._speed(self.baseline(g, f"baseline_x{k:g}")[1])}
+        if self.stabiliser is not None:
+            entry["stabilised"] = self._speed(self.baseline(g, f"stabilised_x{k:g}", self.stabiliser)[1])
         for kind in self.kinds:
             spec = at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one, g, self.s)
             data = list(final_data[kind])
-            ex = exploration(self.sim, self.replay, self.s, g, spec.eps_theta, self.s.explore.hold_of(kind),
-                             1, self.seed + 1000, f"explore_x{k:g}_{kind}_", self.progress)
-            data += [self.save(ex[0])]
+            data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), self.seed + 1000,
+                                     f"explore_x{k:g}_{kind}_0"))
             res = self.learn(spec, g, data, self.s.speedup.iterations, f"{kind}_x{k:g}")
-            ms = [self._metrics(r["run"]) for r in res]
-            m = ms[-1]
-            per_it = [{key: mi[key] for key in ("distance_m", "fell", "gyro_rms")} for mi in ms]
-            entry[kind] = {**m, "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor, "iterations": per_it,
-                           "lag_cost": _lag_weight(spec)}
-            rows.append([f"x{k:g}", kind, m["distance_m"], *m["gyro_rms"], "yes" if m["fell"] else "no"])
+            ms = [self._speed(self._metrics(r["run"])) for r in res]
+            keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
+            per_it = [{key: mi[key] for key in keys} for mi in ms]
+            entry[kind] = {**ms[-1], "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor,
+                           "iterations": per_it, "lag_cost": _lag_weight(spec)}
+        rows = [[f"x{k:g}", name, m["distance_m"], m["speed_m_s"], m["speed_ratio"], *m["gyro_rms"],
+                 "yes" if m["fell"] else "no"] for name, m in entry.items()]
         return entry, rows
+
+    def _speed(self, m: dict) -> dict:
+        """``m`` with its speed over the 1x replay's (``speed_ratio``)."""
+        return {**m, "speed_ratio": m["speed_m_s"] / self.base_speed if self.base_speed > 0 else float("nan")}
 
     # ------------------------------------------------------------------ the whole study
     def optimiser_entry(self, kind: str, res: list[dict], base: dict) -> tuple[dict, list[list]]:
@@ -152,24 +201,46 @@ class WalkStudy:
                  "lag_cost": _lag_weight(spec), "lag_integral_steps": _lag_integral(spec)}
         return entry, rows
 
+    def peer(self, mb: dict) -> tuple[Run | None, dict | None]:
+        """The stabilised replay at 1x (None without a stabiliser) and its metrics with its ratios to the
+        plain replay's."""
+        if self.stabiliser is None:
+            return None, None
+        run, m = self.baseline(self.one, "stabilised", self.stabiliser)
+        return run, {**m, **ratios(m, mb)}
+
+    def learn_1x(self, first: Run, by_hold: dict[int, list[Run]], off_curve: list[Run], mb: dict,
+                 metrics: dict) -> tuple[dict, dict, list[list]]:
+        """Each optimiser's learning iterations at 1x, F first fitted on ``first`` (the plain or, under the
+        stabiliser, the stabilised replay) and its exploration -> (training runs, final run by optimiser,
+        table rows); ``metrics["optimisers"]`` filled."""
+        final_data, best, rows = {}, {}, []
+        for kind in self.kinds:
+            data = [first, *by_hold[self.s.explore.hold_of(kind)], *(off_curve if kind == "latent3d" else [])]
+            res = self.learn(self.specs[kind], self.one, data, self.s.iterations, kind)
+            metrics["optimisers"][kind], more = self.optimiser_entry(kind, res, mb)
+            rows += more
+            final_data[kind], best[kind] = data, res[-1]["run"]
+        return final_data, best, rows
+
     def run(self) -> dict:
         from tabulate import tabulate
 
         self.runs_dir.mkdir(parents=True, exist_ok=True)
         base, mb = self.baseline(self.one)
+        self.base_speed = float(mb["speed_m_s"])
         metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {},
                          "explore_eps_theta": self.explore_eps()}
+        stab, ms = self.peer(mb)
+        if ms is not None:
+            metrics["stabilised"] = {**ms, "stabiliser": self.stabiliser.describe(),
+                                     "under_optimisers": self.under is not None}
         by_hold, off_curve = self.exploration()
         for r in [*[r for runs in by_hold.values() for r in runs], *off_curve]:
             metrics["exploration"].append({"name": r.name, **self._metrics(r)})
-        rows = [_summary_row("baseline", mb)]
-        final_data, best = {}, {}
-        for kind in self.kinds:
-            data = [base, *by_hold[self.s.explore.hold_of(kind)], *(off_curve if kind == "latent3d" else [])]
-            res = self.learn(self.specs[kind], self.one, data, self.s.iterations, kind)
-            metrics["optimisers"][kind], more = self.optimiser_entry(kind, res, mb)
-            rows += more
-            final_data[kind], best[kind] = data, res[-1]["run"]
+        first = stab if self.under is not None else base
+        final_data, best, rows = self.learn_1x(first, by_hold, off_curve, mb, metrics)
+        rows = [_summary_row("baseline", mb), *([_summary_row("stabilised", ms)] if ms else []), *rows]
         log.info("\n%s", tabulate(rows, headers=HEADER, floatfmt=".3f"))
         metrics["table"] = {"header": HEADER, "rows": rows}
         speed_rows = []

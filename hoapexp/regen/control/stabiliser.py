@@ -1,0 +1,70 @@
+"""A feedback stabiliser on the servo targets: the peer a roboticist tries first (beyond the papers).
+
+:class:`GyroFeedback` adds ``gain * gyro[axis]`` to chosen joints' targets every control step, the gyro the
+reading at the step's start: ankle roll from the roll rate, hip pitch from the pitch rate, hip yaw from the
+yaw rate, on both legs (HOAP-2's legs: ``_1`` hip yaw, ``_2`` hip roll, ``_3`` hip pitch, ``_4`` knee, ``_5``
+ankle pitch, ``_6`` ankle roll). Any run can carry it (:func:`hoapexp.regen.control.execute.run_policy`,
+``stabiliser=``); the walk study runs the stabilised plain replay as a peer of the optimisers, and with
+``regen.stabilise_optimisers`` the optimisers' runs carry it too, so that F learns the stabilised loop.
+The config group ``stabiliser`` chooses it (``none``, ``gyro_feedback``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from hoapexp.errors import ConfigError, is_number
+
+AXES = {"roll": 0, "pitch": 1, "yaw": 2}
+
+
+class GyroFeedback:
+    """Joint target offsets dq_j = gain_j * gyro[axis_j]. ``gains``: joint name -> {axis: roll | pitch |
+    yaw, gain: rad per rad/s}."""
+
+    active = True
+
+    def __init__(self, gains: dict):
+        if not isinstance(gains, Mapping) or not gains:
+            raise ConfigError("gains", gains,
+                              "a mapping of joint name -> {axis: roll|pitch|yaw, gain: number}")
+        self.gains = {}
+        for joint, g in gains.items():
+            axis = g.get("axis") if isinstance(g, Mapping) else None
+            gain = g.get("gain") if isinstance(g, Mapping) else None
+            if axis not in AXES or not (is_number(gain) and np.isfinite(gain)):
+                raise ConfigError(f"gains.{joint}", g, "{axis: roll|pitch|yaw, gain: a finite number}")
+            self.gains[str(joint)] = (AXES[axis], float(gain))
+
+    def bind(self, joint_names) -> GyroFeedback:
+        """Resolve the joints against a robot's joint order (ConfigError naming an unknown joint)."""
+        names = list(joint_names)
+        unknown = [j for j in self.gains if j not in names]
+        if unknown:
+            raise ConfigError(f"gains.{unknown[0]}", unknown[0], "a joint of the robot: " + ", ".join(names))
+        self._cols = np.array([names.index(j) for j in self.gains])
+        self._axes = np.array([a for a, _ in self.gains.values()])
+        self._k = np.array([k for _, k in self.gains.values()])
+        self._n = len(names)
+        return self
+
+    def offset(self, gyro: np.ndarray) -> np.ndarray:
+        """(J,) target offsets for the gyro reading (3,)."""
+        out = np.zeros(self._n)
+        out[self._cols] = self._k * np.asarray(gyro, float)[self._axes]
+        return out
+
+    def describe(self) -> dict:
+        """JSON-able settings (a stage key, metrics.json)."""
+        return {j: [a, k] for j, (a, k) in self.gains.items()}
+
+
+class NoFeedback:
+    """No stabiliser (``stabiliser=none``): runs carry no feedback and the study runs no stabilised peer."""
+
+    active = False
+
+    def bind(self, joint_names) -> NoFeedback:
+        return self
