@@ -193,6 +193,52 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
     return "\n".join(lines)
 
 
+def conditions_table(named: list[tuple[str, dict]]) -> str:
+    """The targets over a conditions' study (``+experiment=walk_conditions``, one run per condition): each
+    optimiser's 1x targets held on what share of the runs (phase >= 90%, latent3d >= 75%) and its mean ratio
+    per axis (<= 0.80); ahead of the stabilised replay (the best optimised walk at or below its ratio on
+    every axis, on >= 75% of the runs); at 3x the latent optimiser's speed (>= 2x, up, on >= 75%)."""
+    lines = [runs_table(named), ""]
+    need = {"phase": 0.90, "latent3d": 0.75}
+    for kind in need:
+        runs = [(n, m) for n, m in named if kind in m.get("optimisers", {})]
+        if not runs:
+            continue
+        ok = [all(targets_1x(m["optimisers"][kind]["final"], m["baseline"]).values()) for _, m in runs]
+        mean = np.mean([m["optimisers"][kind]["final"]["gyro_rms_ratio"] for _, m in runs], axis=0)
+        share = sum(ok) / len(ok)
+        lines.append(f"{_mark(share >= need[kind])} {kind}: every 1x target on {sum(ok)} of {len(ok)} runs "
+                     f"(target {need[kind]:.0%})   {_mark(bool(np.all(mean <= 0.80)))} mean ratios "
+                     f"{' / '.join(f'{v:.3f}' for v in mean)} (target <= 0.80 each)")
+    peer = [(n, m) for n, m in named if "stabilised" in m]
+    if peer:
+        ahead = []
+        for _, m in peer:
+            ref = np.asarray(m["stabilised"]["gyro_rms_ratio"])
+            ahead.append(any(bool(np.all(np.asarray(v["final"]["gyro_rms_ratio"]) <= ref))
+                             and not v["final"]["fell"] for v in m["optimisers"].values()))
+        share = sum(ahead) / len(ahead)
+        lines.append(f"{_mark(share >= 0.75)} ahead of the stabilised replay on every axis on {sum(ahead)} "
+                     f"of {len(ahead)} runs (target 75%)")
+    fast = [speed_targets(m).get("x3", {}).get("latent3d") for _, m in named]
+    fast = [f for f in fast if f is not None]
+    if fast:
+        lines.append(f"{_mark(sum(fast) / len(fast) >= 0.75)} x3: latent3d at >= 2x the 1x speed, up and "
+                     f"faster than every plain replay, on {sum(fast)} of {len(fast)} runs")
+    return "\n".join(lines)
+
+
+def condition_runs(sweep: Path) -> list[tuple[str, dict]]:
+    """(condition, metrics) of each finished job of a conditions' sweep folder (its +condition override)."""
+    out = []
+    for job in sorted((d for d in sweep.iterdir() if (d / "metrics.json").is_file()), key=lambda d: d.name):
+        ov = job / ".hydra" / "overrides.yaml"
+        text = ov.read_text() if ov.is_file() else ""
+        name = next((ln.split("=", 1)[1].strip() for ln in text.splitlines() if "condition=" in ln), job.name)
+        out.append((name, json.loads((job / "metrics.json").read_text())))
+    return out
+
+
 def _group(key_of: dict[str, object]) -> dict[object, list[str]]:
     """The run names of ``key_of`` (name -> key) grouped by key, in first-seen order."""
     groups: dict[object, list[str]] = {}
@@ -282,6 +328,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--run", type=Path, default=None, help="a walk_opt run folder (with metrics.json)")
     ap.add_argument("--runs", type=Path, nargs="+", default=None,
                     help="several run folders (seeds, say): one table of their 1x targets and mean ratios")
+    ap.add_argument("--conditions", type=Path, default=None,
+                    help="a sweep folder of +experiment=walk_conditions: the targets over its conditions")
     ap.add_argument("--bands", type=Path, default=None,
                     help="a run folder: each axis's gyro RMS by frequency band, replay against optimised")
     ap.add_argument("overrides", nargs="*", help="config overrides for a fresh run")
@@ -291,6 +339,12 @@ def main(argv: list[str] | None = None) -> int:
         if not f.is_file():
             sys.exit(f"error: {f} not found: --bands needs the folder of a finished walk_opt run")
         print(bands_table(a.bands, json.loads(f.read_text())))
+        return 0
+    if a.conditions:
+        named = condition_runs(a.conditions)
+        if not named:
+            sys.exit(f"error: no finished job (metrics.json) under {a.conditions}")
+        print(conditions_table(named))
         return 0
     if a.runs:
         named = []

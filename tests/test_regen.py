@@ -1082,3 +1082,35 @@ def test_walk_opt_with_the_stabiliser_as_a_peer_and_under_the_optimisers(seg_run
     assert not np.array_equal(a.recording.q_cmd, b.recording.q_cmd)
     with pytest.raises(ConfigError, match="regen.stabilise_optimisers"):
         run(_cfg(seg_run[0], "regen.stabilise_optimisers=true"), tmp_path / "none")
+
+
+def test_bench_walk_opt_conditions_and_speed_targets(tmp_path, capsys):
+    """--conditions: a sweep folder's jobs named by their +condition, each optimiser's 1x targets counted
+    over them, the stabilised peer and the x3 speed targets (judged by speed against the 1x replay's)."""
+    bench = _bench("bench_walk_opt")
+    base = {"gyro_rms": [0.2, 0.1, 0.1], "distance_m": 1.0, "angmom_rms": 0.04, "fell": False,
+            "speed_m_s": 0.05}
+
+    def walk(g, speed=0.05, fell=False):
+        return {"gyro_rms": g, "gyro_rms_ratio": [a / b for a, b in zip(g, base["gyro_rms"], strict=True)],
+                "distance_m": 1.01, "angmom_rms": 0.03, "fell": fell, "speed_m_s": speed}
+
+    def metrics(g, fast):
+        return {"baseline": base, "optimisers": {"latent3d": {"final": walk(g)}},
+                "stabilised": walk([0.12, 0.06, 0.05]),
+                "speedups": {"x3": {"baseline": walk([1, 1, 1], 0.07, True),
+                                    "latent3d": walk([1, 1, 1], fast)}}}
+
+    for i, (name, m) in enumerate({"seed0": metrics([0.1, 0.05, 0.04], 0.11),
+                                   "period_050": metrics([0.15, 0.09, 0.09], 0.06)}.items()):
+        job = tmp_path / str(i)
+        (job / ".hydra").mkdir(parents=True)
+        (job / ".hydra" / "overrides.yaml").write_text(f"- +condition={name}\n")
+        (job / "metrics.json").write_text(json.dumps(m))
+    assert bench.main(["--conditions", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "seed0" in out and "period_050" in out
+    assert "latent3d: every 1x target on 1 of 2 runs" in out
+    assert "ahead of the stabilised replay on every axis on 1 of 2 runs" in out
+    assert "x3: latent3d at >= 2x the 1x speed, up and faster than every plain replay, on 1 of 2 runs" in out
+    assert bench.speed_targets(metrics([0.1, 0.05, 0.04], 0.099))["x3"] == {"latent3d": False}  # 1.98x

@@ -17,10 +17,18 @@ from hoapexp.regen.replay.retime import curve_decoder
 log = logging.getLogger("hoapexp")
 
 
-def choose_action(models, requested: int | None, folder: Path) -> int:
-    """The requested action, else the one matched to "walk", else the one with the most frames."""
+def choose_action(models, requested: int | str | None, folder: Path) -> int:
+    """The requested action (an id, or the behaviour it is matched to), else the one matched to "walk", else
+    the one with the most frames."""
     present = sorted({sg.action for sg in models.segments})
     usable = [a for a in present if a < len(models.actions) and models.actions[a] is not None]
+    if isinstance(requested, str):
+        named = [a for a, name in models.action_labels.items() if name == requested and a in usable]
+        if not named:
+            raise DataError(str(folder / "models.npz"), f"has no action matched to {requested!r}",
+                            "actions here: " + ", ".join(f"{a} ({models.action_labels.get(a, '?')})"
+                                                         for a in usable))
+        return int(named[0])
     if requested is not None:
         if requested not in usable:
             raise DataError(str(folder / "models.npz"), f"has no action {requested} with a phase model",

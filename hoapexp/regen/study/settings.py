@@ -151,8 +151,9 @@ class Regen:
     # null: run the segmentation (data/reducer/segmenter) inline into <run>/segmentation; or a folder with
     # models.npz and latent.npz of a finished segmentation run
     segmentation_run: str | None = None
-    # null: the action matched to "walk" (else the one with the most frames); or an action id
-    action: int | None = None
+    # null: the action matched to "walk" (else the one with the most frames); an action id; or the behaviour
+    # an action is matched to (e.g. side_step_right)
+    action: Any = None
     # seconds of walking per run (after a blend_s blend from home)
     duration_s: float = 20.0
     blend_s: float = 1.0
@@ -201,8 +202,9 @@ class Regen:
         bad = [o for o in self.optimisers if o not in OPTIMISERS]
         if bad:
             raise ConfigError("optimisers", bad[0], "a list of: " + ", ".join(OPTIMISERS))
-        if self.action is not None and not _int(self.action):
-            raise ConfigError("action", self.action, "null (the walk) or an action id >= 0")
+        a = self.action
+        if a is not None and not (_int(a) or (isinstance(a, str) and a)):
+            raise ConfigError("action", a, "null (the walk), an action id >= 0, or a behaviour's name")
         for key in ("duration_s", "control_dt", "max_joint_speed"):
             if not (is_number(getattr(self, key)) and getattr(self, key) > 0):
                 raise ConfigError(key, getattr(self, key), "a positive number")

@@ -1,0 +1,3 @@
+# @package _global_
+# The walking action of a session stepping every 0.5 s
+data: {step_period: 0.5}
