@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 
 
-def rates(replay, n: int = 2001) -> tuple[list[str], np.ndarray]:
+def rates(replay) -> tuple[list[str], np.ndarray]:
     """(leg joint names, (n, J) the 1x servo target rates, rad/s) over one cycle of the replay's phase."""
-    th = np.linspace(0.0, 2 * np.pi, n)
-    q = replay.targets_from_theta(th)
-    dq = np.gradient(q, th, axis=0) * replay.phase_rate
+    from hoapexp.regen.replay.limits import target_rates
+
+    dq = target_rates(replay)
     legs = [i for i, name in enumerate(replay.joint_names) if "leg" in name]
     return [replay.joint_names[i] for i in legs], dq[:, legs]
 

@@ -74,6 +74,7 @@ def report(m: dict) -> str:
         held = [[round(x, 3) for x in it["model_held_out_rms"]] for it in v["iterations"]]
         lines.append(f"  per iteration: gyro ratios (x, y, z) {hist}; F held-out one-step RMS {held}")
     rate1 = b.get("phase_rate_rad_s")
+    lines += peer_lines(m)
     lines += speed_lines(m)
     for k, e in m.get("speedups", {}).items():
         parts = []
@@ -113,8 +114,25 @@ def speed_targets(m: dict) -> dict[str, dict[str, bool]]:
         k = float(key[1:])
         need = 2.0 if k >= 3 else 0.9 * k
         out[key] = {name: (not f["fell"]) and f["speed_m_s"] >= need * v1 and f["speed_m_s"] > fastest
-                    for name, f in e.items() if name != "baseline"}
+                    for name, f in e.items() if name not in ("baseline", "stabilised")}
     return out
+
+
+def peer_lines(m: dict) -> list[str]:
+    """The stabilised replay at 1x (the peer), and whether each optimiser's final walk is at or below its
+    ratio on every axis, up; nothing where the run has no stabiliser."""
+    st = m.get("stabilised")
+    if not st:
+        return []
+    ref = np.asarray(st["gyro_rms_ratio"])
+    under = " (the optimisers learn on top of it)" if st.get("under_optimisers") else ""
+    lines = [f"stabilised replay{under}: ratio x {ref[0]:.3f} y {ref[1]:.3f} z {ref[2]:.3f}; distance "
+             f"{st['distance_m']:.3f} m; fell {st['fell']}"]
+    for kind, v in m["optimisers"].items():
+        f = v["final"]
+        ok = bool(np.all(np.asarray(f["gyro_rms_ratio"]) <= ref)) and not f["fell"]
+        lines.append(f"  {_mark(ok)} {kind} at or below the stabilised replay on every axis")
+    return lines
 
 
 def speed_lines(m: dict) -> list[str]:

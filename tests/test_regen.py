@@ -1114,3 +1114,22 @@ def test_bench_walk_opt_conditions_and_speed_targets(tmp_path, capsys):
     assert "ahead of the stabilised replay on every axis on 1 of 2 runs" in out
     assert "x3: latent3d at >= 2x the 1x speed, up and faster than every plain replay, on 1 of 2 runs" in out
     assert bench.speed_targets(metrics([0.1, 0.05, 0.04], 0.099))["x3"] == {"latent3d": False}  # 1.98x
+
+
+def test_followable_speed_and_the_faster_gaits_schedule():
+    """The followable factor is the joint speed limit over the replay's peak servo target rate; a faster
+    gait's lag schedule runs at the smaller of its factor and that one (never below 1x)."""
+    from types import SimpleNamespace
+
+    from hoapexp.regen.replay.limits import followable_speed
+    from hoapexp.regen.study.plan import gait
+    from hoapexp.regen.study.settings import Regen
+
+    fake = SimpleNamespace(phase_rate=2.0, targets_from_theta=lambda th: np.stack([0.5 * np.sin(th),
+                                                                                   0.1 * np.cos(th)], 1))
+    assert followable_speed(fake, 5.0) == pytest.approx(5.0, rel=1e-5)  # peak 0.5 x 2 rad/s
+    s = Regen()
+    one, fast, slow = gait(s, 5.0), gait(s, 5.0, 3.0, followable=1.5), gait(s, 5.0, 1.2, followable=1.5)
+    assert one.schedule == one.step and fast.step == pytest.approx(3 * one.step)
+    assert fast.schedule == pytest.approx(1.5 * one.step) and slow.schedule == pytest.approx(1.2 * one.step)
+    assert gait(s, 5.0, 3.0, followable=0.8).schedule == pytest.approx(one.step)

@@ -40,12 +40,14 @@ INPUT_OF = {"phase": "theta", "latent3d": "z"}
 class Gait:
     """One speed of the action: ``speed`` x its own phase rate, ``step`` the nominal phase step per control
     step (rad), ``floor`` the phase interval's lower end above theta_{t-1} (rad), ``duration_s`` of each
-    optimised run's walk."""
+    optimised run's walk, ``schedule`` the phase step of the schedule a lag term pulls towards (``step``,
+    or at a faster gait the step of the fastest replay the joint speed limit lets the robot follow)."""
 
     speed: float
     step: float
     floor: float
     duration_s: float
+    schedule: float
 
 
 @dataclass(frozen=True)
@@ -142,12 +144,12 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, gait: Gait, c
     if kind == "phase":
         optimiser.setup(ShiftedPhaseModel(model, gait.floor), rollout_step=gait.step,
                         history_shift=gait.floor)
-        return PhasePolicy(optimiser, check_every, gait.floor, reference_step=gait.step)
+        return PhasePolicy(optimiser, check_every, gait.floor, reference_step=gait.schedule)
     lo, hi = replay.channel_limits()
     p = replay.pipeline
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi,
                     rollout_step=gait.step, history_shift=gait.floor)
-    return LatentPolicy(optimiser, replay.z_of_theta, check_every, gait.floor, reference_step=gait.step)
+    return LatentPolicy(optimiser, replay.z_of_theta, check_every, gait.floor, reference_step=gait.schedule)
 
 
 def learning_loop(

@@ -101,17 +101,21 @@ def optimiser_specs(cfg: DictConfig, s: Regen, model) -> dict[str, OptimiserSpec
     return specs
 
 
-def gait(s: Regen, phase_rate: float, speed: float = 1.0) -> Gait:
-    """The gait at ``speed`` x the action's phase rate: its nominal step and the interval's floor (at 1x
-    regen.phase_floor of the step; faster, regen.speedup.floor of the faster step, or the 1x floor scaled)."""
+def gait(s: Regen, phase_rate: float, speed: float = 1.0, followable: float = float("inf")) -> Gait:
+    """The gait at ``speed`` x the action's phase rate: its nominal step, the interval's floor (at 1x
+    regen.phase_floor of the step; faster, regen.speedup.floor of the faster step, or the 1x floor scaled)
+    and the schedule a lag term pulls towards: ``speed`` x the 1x step, or where that is beyond the
+    ``followable`` factor (:func:`hoapexp.regen.replay.limits.followable_speed`) that factor's step, at least
+    the 1x step: a lag term asks for the fastest pace the joints can follow, not for one they cannot."""
     step = phase_rate * s.control_dt
     delta = float(s.phase_floor) * step
     if speed == 1.0:
-        return Gait(1.0, step, delta, float(s.duration_s))
+        return Gait(1.0, step, delta, float(s.duration_s), step)
     sf = s.speedup.floor
     floor = delta * speed if sf is None else float(sf) * step * speed
+    schedule = step * max(1.0, min(float(speed), float(followable)))
     return Gait(float(speed), phase_rate * s.control_dt * speed, floor,
-                float(s.speedup.duration_s or s.duration_s))
+                float(s.speedup.duration_s or s.duration_s), schedule)
 
 
 def at_speed(template: OptimiserSpec, eps_1x: float, one: Gait, fast: Gait, s: Regen) -> OptimiserSpec:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from hoapexp.cache import code_hash, key_of, stage
 from hoapexp.regen.control.execute import Run
+from hoapexp.regen.replay.limits import followable_speed
 from hoapexp.regen.study.loop import (
     Gait,
     OptimiserSpec,
@@ -74,6 +75,8 @@ class WalkStudy:
         self.runs_dir = self.out / "runs"
         self.one = gait(s, replay.phase_rate)
         self.kinds = list(s.optimisers)
+        # the fastest replay of the same excursions the joint speed limit lets the robot follow
+        self.followable = followable_speed(replay, s.max_joint_speed)
         # runs are cached only where the replay has a key (None: every run computed)
         self.replay_key, self.cache_dir = replay_key, cache_dir
         # the feedback stabiliser (None: none): a peer of the optimisers, and with
@@ -158,7 +161,7 @@ class WalkStudy:
         """Gait ``k`` x: its plain replay, then per optimiser one exploration run in its interval and the
         learning iterations on its 1x data plus that run -> (metrics entry, table rows). Each walk is judged
         by its speed: ``speed_ratio``, its speed over the 1x replay's."""
-        g = gait(self.s, self.replay.phase_rate, k)
+        g = gait(self.s, self.replay.phase_rate, k, self.followable)
         entry = {"baseline": self._speed(self.baseline(g, f"baseline_x{k:g}")[1])}
         if self.stabiliser is not None:
             entry["stabilised"] = self._speed(self.baseline(g, f"stabilised_x{k:g}", self.stabiliser)[1])
@@ -172,7 +175,8 @@ class WalkStudy:
             keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
             per_it = [{key: mi[key] for key in keys} for mi in ms]
             entry[kind] = {**ms[-1], "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor,
-                           "iterations": per_it, "lag_cost": _lag_weight(spec)}
+                           "iterations": per_it, "lag_cost": _lag_weight(spec),
+                           "schedule_speed": g.schedule / self.one.step}
         rows = [[f"x{k:g}", name, m["distance_m"], m["speed_m_s"], m["speed_ratio"], *m["gyro_rms"],
                  "yes" if m["fell"] else "no"] for name, m in entry.items()]
         return entry, rows
@@ -230,7 +234,7 @@ class WalkStudy:
         base, mb = self.baseline(self.one)
         self.base_speed = float(mb["speed_m_s"])
         metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {},
-                         "explore_eps_theta": self.explore_eps()}
+                         "explore_eps_theta": self.explore_eps(), "followable_speed": self.followable}
         stab, ms = self.peer(mb)
         if ms is not None:
             metrics["stabilised"] = {**ms, "stabiliser": self.stabiliser.describe(),
