@@ -1,17 +1,20 @@
 # @package _global_
-# The walk study with the settings whose targets hold (README: Regeneration): F in the RBF-ARX form on
-# gyro, tilt and acc; the optimisers score F rolled out (10 and 5 steps) with a lag cost (cost/walk); the
-# faster gaits may slow down and score each candidate rate held over 40 (20) steps.
+# The walk study with the settings whose targets hold (docs/regeneration.md): F in the RBF-ARX form on gyro,
+# tilt and acc; the optimisers score F rolled out (10 and 5 steps) with a lag term (cost/walk) and learn on
+# top of the gyro-feedback stabiliser, whose stabilised replay is their peer; the faster gaits may slow down,
+# score each candidate rate held over 40 (20) steps, and lag behind the fastest followable schedule.
 #   python -m hoapexp +experiment=walk_opt hydra.run.dir=DIR; python benchmarks/bench_walk_opt.py --run DIR
 defaults:
   - walk_opt_paper
   - override /cost: walk
+  - override /stabiliser: gyro_feedback
   - _self_
 
 sensorimotor: {form: rbf_arx, sensors: [gyro, tilt, acc], order: 4, n_centres: 32, width_scale: 1.0, ridge: 0.01}
 optimiser: {horizon: 10, compile: true, n_grid: 8, tol: 1.0e-06}
 regen:
   frames: true
+  stabilise_optimisers: true
   latent: {tube_radius: 0.01, horizon: 5, hessian: limited-memory, tol: 1.0e-04, compile: true}
   explore: {runs: 4, hold_steps: 1, latent_hold_steps: 10}
   speedup:
@@ -19,8 +22,7 @@ regen:
     phase: {horizon: 40, rollout_rate: held}
     latent3d: {horizon: 20, rollout_rate: held}
     cost:
-      phase: {gyro: {weights: [4.0, 2.0, 12.0], steps: null}, lag: null}
-      latent3d: {lag: null}
+      phase: {gyro: {weights: [4.0, 2.0, 12.0], steps: null}}
 hydra:
   job:
     name: walk_opt
