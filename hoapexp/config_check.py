@@ -72,19 +72,17 @@ def precheck_command_line(argv: list[str]) -> None:
         prefix = {"ADD": "+", "FORCE_ADD": "++", "DEL": "~"}.get(o.type.name, "")
         if key.startswith(("hydra.", "hydra/")) or key == "hydra":  # Hydra's own (launchers, sweepers)
             continue
+        group = key.split("@")[0]
+        is_group = "." not in group and (CONF_DIR / group).is_dir()
         if o.is_sweep_override():
-            vals = list(o.sweep_string_iterator())
+            vals = _sweep_values(o, group if is_group else None)
             sweeps.append((prefix, key, vals))
             base.append(f"{prefix}{key}={vals[0]}")
         else:
             base.append(o.input_line)
         # group options: robot=..., +experiment=...
-        group = key.split("@")[0]
-        if "." not in group and (CONF_DIR / group).is_dir():
-            if o.is_sweep_override():
-                values = list(o.sweep_string_iterator())
-            else:
-                values = [o.get_value_element_as_str()]
+        if is_group:
+            values = vals if o.is_sweep_override() else [o.get_value_element_as_str()]
             allowed = group_options(group)
             for v in values:
                 if v not in allowed:
@@ -96,6 +94,22 @@ def precheck_command_line(argv: list[str]) -> None:
     for ov in combos:
         cfg = compose(ov)
         check_config(cfg)
+
+
+def _sweep_values(o, group: str | None) -> list[str]:
+    """A sweep override's values; a ``glob(...)`` of a config group: the group's options it matches."""
+    from hydra.core.override_parser.types import Glob
+
+    value = o.value()
+    if isinstance(value, Glob):
+        if group is None:
+            raise ConfigError(o.key_or_group, o.input_line, "glob(...) sweeps a config group's options")
+        vals = value.filter(group_options(group))
+        if not vals:
+            raise ConfigError(group, o.input_line,
+                              "a glob matching options of: " + ", ".join(group_options(group)))
+        return vals
+    return list(o.sweep_string_iterator())
 
 
 def compose(overrides: list[str]) -> DictConfig:

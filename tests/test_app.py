@@ -179,3 +179,11 @@ def test_the_objective_a_run_returns_to_a_sweeper():
         objective_value(metrics, "after_merge.cuts")
     with pytest.raises(ConfigError, match="objective"):
         check_config(compose(["objective=''"]))
+
+
+def test_a_glob_sweep_of_a_group_is_checked_before_launch():
+    """--multirun +condition=glob(...): every matched option is composed and checked first; a glob that
+    matches none is one line naming the group."""
+    precheck_command_line(["+experiment=walk_conditions", "--multirun", "+condition=glob(period_*)"])
+    with pytest.raises(ConfigError, match="condition.*a glob matching options of"):
+        precheck_command_line(["+experiment=walk_conditions", "--multirun", "+condition=glob(nothing*)"])

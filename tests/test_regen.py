@@ -343,6 +343,20 @@ def test_missing_action(seg_run, tmp_path):
     with pytest.raises(DataError, match="no action 5"):
         run(_cfg(seg_run[0], "regen.action=5"), tmp_path / "a")
     assert not (tmp_path / "a" / "runs").exists()
+    with pytest.raises(DataError, match="no action matched to 'kick'.*0 \\(walk\\)"):
+        run(_cfg(seg_run[0], "regen.action=kick"), tmp_path / "k")
+
+
+def test_an_action_by_its_behaviour():
+    from types import SimpleNamespace
+
+    from hoapexp.regen.replay.build import choose_action
+    from hoapexp.segment.base import Segment
+
+    models = SimpleNamespace(segments=[Segment(0, 10, 0), Segment(10, 30, 1)], actions=[object(), object()],
+                             action_labels={0: "walk", 1: "side_step_right"})
+    assert choose_action(models, "side_step_right", Path(".")) == 1
+    assert choose_action(models, None, Path(".")) == 0 and choose_action(models, 1, Path(".")) == 1
 
 
 def test_missing_models(tmp_path):

@@ -62,6 +62,7 @@ hydra:
         +experiment=segment_mocap  segment human motion capture: data.path=FILE data.rate_hz=120 [data.labels=CSV]
         +experiment=walk_opt       regenerate the walk, learn F, optimise theta (1-D) and z (3-D), faster gaits
         +experiment=walk_opt_paper the same study in the papers' setup (gyro-only F, one-step objective)
+        +experiment=walk_conditions walk_opt under the conditions of conf/condition (--multirun +condition=glob(*))
         +experiment=tune_segment   Optuna: tune the segmenter on a labelled recording (with --multirun)
         +experiment=tune_walk      Optuna: tune the phase optimiser's weights on the walk (with --multirun)
 
