@@ -89,7 +89,7 @@ def report(m: dict) -> str:
             parts.append(f"{name}: {verdict} (dist {f['distance_m']:.3f} m, fell {f['fell']}{pace}{solve})")
         lines.append(f"speed {k}: " + "; ".join(parts))
         if k == "x3" and not walks.get("baseline", True):
-            for name in (n for n in walks if n != "baseline"):
+            for name in (n for n in walks if n not in ("baseline", "stabilised")):
                 lines.append(f"  {_mark(walks[name])} x3: {name} keeps walking where the baseline fails")
     lines.append(f"made with {_versions_line(m)}")
     d = m["dynamics_check"]
