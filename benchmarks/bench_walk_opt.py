@@ -101,19 +101,29 @@ def report(m: dict) -> str:
     return "\n".join(lines)
 
 
+def _speed_need(k: float) -> float:
+    """The speed a gait at factor ``k`` must reach, over the 1x replay's: 2 at factor 3, else 0.9 k."""
+    return 2.0 if k >= 3 else 0.9 * k
+
+
+def _fastest_plain(m: dict) -> tuple[float, str]:
+    """(speed over the 1x replay's, speed key) of the fastest plain replay of the run that stays up."""
+    v1 = m["baseline"]["speed_m_s"]
+    plain = [(1.0, "x1")] + [(e["baseline"]["speed_m_s"] / v1, key)
+                             for key, e in m.get("speedups", {}).items() if not e["baseline"]["fell"]]
+    return max(plain)
+
+
 def speed_targets(m: dict) -> dict[str, dict[str, bool]]:
     """The faster gaits' targets, judged by walking speed (m/s along the heading up to any fall) against the
     1x replay's: at factor 3 at least 2x it and no fall; at a smaller factor k at least 0.9 k; at every
     factor faster than the fastest plain replay of the run that stays up. By speed key, by optimiser."""
     v1 = m["baseline"]["speed_m_s"]
-    plain = [v1] + [e["baseline"]["speed_m_s"] for e in m.get("speedups", {}).values()
-                    if not e["baseline"]["fell"]]
-    fastest = max(plain)
+    fastest = _fastest_plain(m)[0]
     out = {}
     for key, e in m.get("speedups", {}).items():
-        k = float(key[1:])
-        need = 2.0 if k >= 3 else 0.9 * k
-        out[key] = {name: (not f["fell"]) and f["speed_m_s"] >= need * v1 and f["speed_m_s"] > fastest
+        need = _speed_need(float(key[1:]))
+        out[key] = {name: (not f["fell"]) and f["speed_m_s"] / v1 >= need and f["speed_m_s"] / v1 > fastest
                     for name, f in e.items() if name not in ("baseline", "stabilised")}
     return out
 
@@ -141,14 +151,11 @@ def speed_lines(m: dict) -> list[str]:
     if not m.get("speedups") or not v1 > 0:
         return []
     targets = speed_targets(m)
-    plain = [(1.0, "x1")] + [(e["baseline"]["speed_m_s"] / v1, key) for key, e in m["speedups"].items()
-                             if not e["baseline"]["fell"]]
-    best, at = max(plain)
+    best, at = _fastest_plain(m)
     lines = [f"walking speed: the 1x replay {v1:.4f} m/s; the fastest plain replay that stays up {best:.2f}x "
              f"(at {at})"]
     for key, e in m["speedups"].items():
-        k = float(key[1:])
-        need = 2.0 if k >= 3 else 0.9 * k
+        need = _speed_need(float(key[1:]))
         parts = [f"{name} {f['speed_m_s'] / v1:.2f}x{' (fell)' if f['fell'] else ''}"
                  for name, f in e.items()]
         marks = "  ".join(f"{_mark(ok)} {name} >= {need:.2f}x, > {best:.2f}x, up"

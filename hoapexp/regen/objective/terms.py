@@ -116,7 +116,7 @@ class Candidates:
 
 class PhaseTerm:
     """A term on the step's phase: ``expr(c)`` of a :class:`Candidates`; ``reads``: what it needs of
-    :data:`READS`; ``min_order``: the smallest order of F whose history it needs (0: none)."""
+    :data:`READS`."""
 
     reads: tuple[str, ...] = ()
 

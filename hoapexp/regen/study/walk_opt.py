@@ -20,6 +20,7 @@ from pathlib import Path
 
 from hoapexp.cache import code_hash, key_of, stage
 from hoapexp.regen.control.execute import Run
+from hoapexp.regen.objective.terms import Lag
 from hoapexp.regen.replay.limits import followable_speed
 from hoapexp.regen.study.loop import (
     Gait,
@@ -51,14 +52,10 @@ def _summary_row(name: str, m: dict) -> list:
             m.get("solve_ms_p95")]
 
 
-def _lag_weight(spec: OptimiserSpec) -> float:
-    lag = [t for t in spec.terms.values() if t and str(t.get("_target_", "")).endswith(".Lag")]
-    return float(lag[0].get("weight", 0.0)) if lag else 0.0
-
-
-def _lag_integral(spec: OptimiserSpec) -> float:
-    lag = [t for t in spec.terms.values() if t and str(t.get("_target_", "")).endswith(".Lag")]
-    return float(lag[0].get("integral_steps", 0.0)) if lag else 0.0
+def _lag(spec: OptimiserSpec) -> tuple[float, float]:
+    """(weight, integral_steps) of the optimiser's lag term, (0, 0) without one."""
+    lag = next((t for t in spec.build_terms() if isinstance(t, Lag)), None)
+    return (lag.weight, lag.integral_steps) if lag is not None else (0.0, 0.0)
 
 
 class WalkStudy:
@@ -175,7 +172,7 @@ class WalkStudy:
             keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
             per_it = [{key: mi[key] for key in keys} for mi in ms]
             entry[kind] = {**ms[-1], "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor,
-                           "iterations": per_it, "lag_cost": _lag_weight(spec),
+                           "iterations": per_it, "lag_cost": _lag(spec)[0],
                            "schedule_speed": g.schedule / self.one.step}
         rows = [[f"x{k:g}", name, m["distance_m"], m["speed_m_s"], m["speed_ratio"], *m["gyro_rms"],
                  "yes" if m["fell"] else "no"] for name, m in entry.items()]
@@ -202,7 +199,7 @@ class WalkStudy:
         spec = self.specs[kind]
         entry = {"eps_theta": spec.eps_theta, "iterations": its, "final": fin,
                  "score": float(sum(fin["gyro_rms_ratio"]) / 3) if kept else None,
-                 "lag_cost": _lag_weight(spec), "lag_integral_steps": _lag_integral(spec)}
+                 "lag_cost": _lag(spec)[0], "lag_integral_steps": _lag(spec)[1]}
         return entry, rows
 
     def peer(self, mb: dict) -> tuple[Run | None, dict | None]:
