@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hoapexp.regen.study.metrics import travel_m
+
 
 def _mark(ok: bool) -> str:
     return "ok  " if ok else "MISS"
@@ -55,8 +57,8 @@ def report(m: dict) -> str:
             f"{_mark(t['x lower'])} X lower   {_mark(t['y lower'])} Y lower"
         )
         lines.append(
-            f"  {_mark(t['distance'])} distance {f['distance_m']:.3f} m "
-            f"(baseline {b['distance_m']:.3f})   {_mark(t['no fall'])} fell {f['fell']}   "
+            f"  {_mark(t['distance'])} distance {travel_m(f, b):.3f} m along the baseline's travel "
+            f"(baseline {travel_m(b, b):.3f})   {_mark(t['no fall'])} fell {f['fell']}   "
             f"{_mark(t['L lower'])} L rms {f['angmom_rms']:.4f} "
             f"(ratio {f['angmom_rms_ratio']:.3f})   heading {f['heading_drift_deg']:.1f} deg"
         )
@@ -106,24 +108,29 @@ def _speed_need(k: float) -> float:
     return 2.0 if k >= 3 else 0.9 * k
 
 
+def _speed(f: dict, m: dict) -> float:
+    """A faster gait's walk ``f``: its speed over the 1x replay's, along the 1x replay's direction of travel
+    (the study's ``speed_ratio``; its forward speeds' ratio in a folder without one)."""
+    return f["speed_ratio"] if "speed_ratio" in f else f["speed_m_s"] / m["baseline"]["speed_m_s"]
+
+
 def _fastest_plain(m: dict) -> tuple[float, str]:
     """(speed over the 1x replay's, speed key) of the fastest plain replay of the run that stays up."""
-    v1 = m["baseline"]["speed_m_s"]
-    plain = [(1.0, "x1")] + [(e["baseline"]["speed_m_s"] / v1, key)
+    plain = [(1.0, "x1")] + [(_speed(e["baseline"], m), key)
                              for key, e in m.get("speedups", {}).items() if not e["baseline"]["fell"]]
     return max(plain)
 
 
 def speed_targets(m: dict) -> dict[str, dict[str, bool]]:
-    """The faster gaits' targets, judged by walking speed (m/s along the heading up to any fall) against the
-    1x replay's: at factor 3 at least 2x it and no fall; at a smaller factor k at least 0.9 k; at every
-    factor faster than the fastest plain replay of the run that stays up. By speed key, by optimiser."""
-    v1 = m["baseline"]["speed_m_s"]
+    """The faster gaits' targets, judged by walking speed (m/s along the 1x replay's direction of travel up
+    to any fall) against the 1x replay's: at factor 3 at least 2x it and no fall; at a smaller factor k at
+    least 0.9 k; at every factor faster than the fastest plain replay of the run that stays up. By speed key,
+    by optimiser."""
     fastest = _fastest_plain(m)[0]
     out = {}
     for key, e in m.get("speedups", {}).items():
         need = _speed_need(float(key[1:]))
-        out[key] = {name: (not f["fell"]) and f["speed_m_s"] / v1 >= need and f["speed_m_s"] / v1 > fastest
+        out[key] = {name: (not f["fell"]) and _speed(f, m) >= need and _speed(f, m) > fastest
                     for name, f in e.items() if name not in ("baseline", "stabilised")}
     return out
 
@@ -156,7 +163,7 @@ def speed_lines(m: dict) -> list[str]:
              f"(at {at})"]
     for key, e in m["speedups"].items():
         need = _speed_need(float(key[1:]))
-        parts = [f"{name} {f['speed_m_s'] / v1:.2f}x{' (fell)' if f['fell'] else ''}"
+        parts = [f"{name} {_speed(f, m):.2f}x{' (fell)' if f['fell'] else ''}"
                  for name, f in e.items()]
         marks = "  ".join(f"{_mark(ok)} {name} >= {need:.2f}x, > {best:.2f}x, up"
                           for name, ok in targets[key].items())
@@ -171,7 +178,7 @@ def targets_1x(f: dict, b: dict) -> dict[str, bool]:
         "z<=0.71": r[2] <= 0.71,
         "x lower": r[0] < 1,
         "y lower": r[1] < 1,
-        "distance": f["distance_m"] >= b["distance_m"],
+        "distance": travel_m(f, b) >= travel_m(b, b),
         "no fall": not f["fell"],
         "L lower": f["angmom_rms"] < b["angmom_rms"],
     }
@@ -180,7 +187,8 @@ def targets_1x(f: dict, b: dict) -> dict[str, bool]:
 def runs_table(named: list[tuple[str, dict]]) -> str:
     """One row per run folder and optimiser (several seeds, say): the 1x ratios, which targets hold, and
     each optimiser's mean ratios over the runs, then for each target on how many runs it holds, and a note
-    when the runs replay different walks (the seed refits the replay unless regen.retime.seed is set)."""
+    when the runs replay different walks (another seed, step period or order; regen.seed varies the learning
+    only)."""
     from tabulate import tabulate
 
     rows, means, held = [], {}, {}
@@ -189,7 +197,7 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
         for kind, v in m["optimisers"].items():
             f = v["final"]
             r = [f["gyro_rms"][i] / b["gyro_rms"][i] for i in range(3)]
-            dist, L = f["distance_m"] / b["distance_m"], f["angmom_rms"] / b["angmom_rms"]
+            dist, L = travel_m(f, b) / travel_m(b, b), f["angmom_rms"] / b["angmom_rms"]
             t = targets_1x(f, b)
             missed = [k for k, ok in t.items() if not ok]
             rows.append([name, kind, *r, dist, L, f"{sum(t.values())}/{len(t)}", ", ".join(missed) or "-"])
@@ -207,8 +215,8 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
     walks = _group(replays(named))
     if len(walks) > 1:
         lines += ["", f"note: these runs replay {len(walks)} different walks (their baselines differ), "
-                  "so each ratio is against its own replay; regen.retime.seed fixes the replay while seed "
-                  "varies:"]
+                  "so each ratio is against its own replay (regen.seed varies the learning on one walk, seed "
+                  "the walk too):"]
         lines += [f"  walk {i + 1}: " + ", ".join(g) for i, g in enumerate(walks.values())]
     made = _group({name: _versions_line(m) for name, m in named})
     if len(made) > 1:
@@ -340,7 +348,7 @@ def bands_table(run: Path, m: dict) -> str:
 
 def replays(named: list[tuple[str, dict]]) -> dict[str, tuple]:
     """Each run's baseline walk, as its rounded figures (gyro RMS, distance, L): runs whose replays
-    differ (a seed refits the re-timed curve unless regen.retime.seed is set) get different keys."""
+    differ (the run's seed refits the re-timed curve; regen.seed does not) get different keys."""
     out = {}
     for name, m in named:
         b = m["baseline"]

@@ -381,8 +381,8 @@ BAD_REGEN = [
     ("sensorimotor.sensors=[tilt]", "sensorimotor.sensors"),
     ("+regen.retime.bogus=1", "regen.retime.bogus"),
     ("regen.retime.period_tol=2", "regen.retime.period_tol"),
-    ("regen.retime.seed=-1", "regen.retime.seed"),
-    ("regen.retime.seed=1.5", "regen.retime.seed"),
+    ("regen.seed=-1", "regen.seed"),
+    ("regen.seed=1.5", "regen.seed"),
     # cost terms: each named by its key path
     (f"+regen.cost.phase.rate={{_target_:{L}.Rate,weight:-1}}", "regen.cost.phase.rate.weight"),
     (f"+regen.cost.phase.change={{_target_:{L}.RateChange,weight:-1}}", "regen.cost.phase.change.weight"),
@@ -634,23 +634,22 @@ def test_retime_curve_steady_cycles(seg_run):
         steady_cycles(m.actions[0], Z, segs, 100.0, margin_s=1e3)
 
 
-def test_retime_seed_fixes_the_replay_whatever_the_runs_seed(seg_run):
-    """regen.retime.seed fixes the re-timed curve, so the baseline walk, while the run's seed varies
-    (null: the run's seed, which changes the curve)."""
+def test_the_runs_seed_refits_the_replay_the_learning_seed_does_not(seg_run):
+    """The re-timed curve (so the baseline walk) follows the seed it is given, the run's; regen.seed is the
+    learning's alone (null: the run's)."""
     from hoapexp.regen.replay.build import build_replay
-    from hoapexp.regen.study.settings import Retime
+    from hoapexp.regen.study.settings import Regen, Retime, learning_seed
     from hoapexp.sim.simulator import Simulator
 
     folder, _, Z = seg_run
     m, sim = load_models(folder / "models.npz"), Simulator("hoap2")
-    rt = Retime()
-    assert rt.seed is None
     th = np.linspace(0.0, 2 * np.pi, 50)
-    ref = build_replay(m, Z, 0, sim, retime=rt, seed=0).curve.z(th)
-    fixed = build_replay(m, Z, 0, sim, retime=Retime(seed=0), seed=5).curve.z(th)
-    own = build_replay(m, Z, 0, sim, retime=rt, seed=5).curve.z(th)
-    np.testing.assert_array_equal(fixed, ref)
+    ref = build_replay(m, Z, 0, sim, retime=Retime(), seed=0).curve.z(th)
+    again = build_replay(m, Z, 0, sim, retime=Retime(), seed=0).curve.z(th)
+    own = build_replay(m, Z, 0, sim, retime=Retime(), seed=5).curve.z(th)
+    np.testing.assert_array_equal(again, ref)
     assert np.abs(own - ref).max() > 1e-6
+    assert learning_seed(Regen(), 7) == 7 and learning_seed(Regen(seed=3), 7) == 3
 
 
 def test_curve_decoder_fits_commands_better(seg_run):
@@ -1012,7 +1011,7 @@ def test_bench_walk_opt_runs_table(tmp_path, capsys):
     (tmp_path / "c" / "metrics.json").write_text(json.dumps(other))
     assert bench.main(["--runs", *(str(tmp_path / n) for n in "abc")]) == 0
     out = capsys.readouterr().out
-    assert "these runs replay 2 different walks" in out and "regen.retime.seed" in out
+    assert "these runs replay 2 different walks" in out and "regen.seed varies the learning" in out
     assert f"walk 1: {tmp_path / 'a'}, {tmp_path / 'b'}" in out and f"walk 2: {tmp_path / 'c'}" in out
     assert "different package versions" not in out  # none recorded on any: nothing to tell apart
     # a run made under another MuJoCo: the table says so
@@ -1052,6 +1051,12 @@ def test_a_second_identical_run_reuses_the_replay_and_the_runs_without_F(seg_run
     other = stages(run(_cfg(seg_run[0], *base, "optimiser.eps_theta=0.03"), tmp_path / "c"))
     assert other["walk_replay"] == other["walk_run baseline"] == other["walk_run baseline_x2"] == "reused"
     assert other["walk_run explore0"] == other["walk_run explore_x2_phase_0"] == "computed"
+    # another learning seed on the same walk: the replay and the plain replays reused, the exploration not
+    m = run(_cfg(seg_run[0], *base, "regen.seed=5"), tmp_path / "d")
+    seeded = stages(m)
+    assert seeded["walk_replay"] == seeded["walk_run baseline"] == seeded["walk_run baseline_x2"] == "reused"
+    assert seeded["walk_run explore0"] == "computed"
+    assert m["action"]["retime_seed"] == 0 and m["action"]["learning_seed"] == 5
 
 
 def test_gyro_feedback_offsets_the_chosen_joints():

@@ -89,13 +89,14 @@ def replay_key(cfg: DictConfig, s, folder: Path, sim, rec) -> str:
     spec = sim.robot.spec
     return key_of("walk_replay", files_key(folder / "models.npz", folder / "latent.npz"),
                   None if rec is None else recording_key(rec), s.action, dataclasses.asdict(s.retime),
-                  s.retime.seed_of(int(cfg.seed)), s.command_decoder,
+                  int(cfg.seed), s.command_decoder,
                   files_key(spec.model_file, spec.scene_file),
                   code_hash("hoapexp.regen.replay", "hoapexp.models_io", "hoapexp.robot", "hoapexp.sim"),
                   mujoco.__version__, torch.__version__, np.__version__)
 
 
 def run_regen(cfg: DictConfig, out: Path) -> dict:
+    from hoapexp.regen.study.settings import learning_seed
     from hoapexp.regen.study.walk_opt import WalkStudy
 
     # every component is built (and its config checked) before the heavy work
@@ -107,11 +108,14 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     log.info("regen: action %d (%s), phase rate %.3f rad/s, start phase %.3f", action,
              models.action_labels.get(action, "unlabelled"), replay.phase_rate, replay.theta0)
 
+    seed = learning_seed(s, int(cfg.seed))
+    own = {} if cfg.sensorimotor.get("seed") is not None else {"seed": seed}
+
     def make_model(inp: str):
-        return instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp)
+        return instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp, **own)
 
     stabiliser = instantiate_checked("stabiliser", cfg.stabiliser).bind(replay.joint_names)
-    study = WalkStudy(sim, replay, s, specs, make_model, out, int(cfg.seed), bool(cfg.progress),
+    study = WalkStudy(sim, replay, s, specs, make_model, out, seed, bool(cfg.progress),
                       bool(cfg.get("figures", True)), replay_key=key, cache_dir=cfg.get("cache_dir"),
                       stabiliser=stabiliser)
     metrics = study.run()
@@ -122,8 +126,9 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         "phase_rate_rad_s": replay.phase_rate,
         "theta0": replay.theta0,
         "retimed": replay.frames is not None,
-        # the seed of the re-timed curve's fit: the baseline walk depends on it (regen.retime.seed)
-        "retime_seed": None if replay.frames is None else s.retime.seed_of(int(cfg.seed)),
+        # the seed of the re-timed curve's fit (the run's): the baseline walk depends on it
+        "retime_seed": None if replay.frames is None else int(cfg.seed),
+        "learning_seed": seed,
         "n_steady_frames": None if replay.frames is None else int(len(replay.frames)),
     }
     # by kind; "phase@speedup", "latent3d@speedup": the optimisers at the faster gaits (regen.speedup.phase,

@@ -1,4 +1,3 @@
 # @package _global_
-# The default walk, learning seed 6 (the re-timed curve's fit fixed: the same replay for every seed)
-seed: 6
-regen: {retime: {seed: 0}}
+# The default walk, learning seed 6 (the exploration and the fits of F; the walk itself is seed 0)
+regen: {seed: 6}

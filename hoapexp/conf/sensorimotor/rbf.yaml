@@ -5,7 +5,8 @@ n_centres: 60
 width_scale: 1.0
 ridge: 1.0e-06
 input: theta
-seed: ${seed}
+# k-means and bootstrap seed (null: the learning's, regen.seed or the run's seed)
+seed: null
 # theta only: also give F the phase steps theta_t - theta_{t-1}, ... as inputs (beyond the papers)
 phase_steps: false
 # the sensory state F predicts: [gyro] (the papers), or also tilt (torso roll, pitch), acc, yaw and angmom

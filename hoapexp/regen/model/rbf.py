@@ -156,12 +156,11 @@ class TimeDelayRBF:
 
     Parameters: ``order`` (delays of gyro and command, 2 in the paper), ``n_centres`` (k-means centres),
     ``width_scale`` (multiplies each centre's nearest-centre distance), ``ridge`` (ridge penalty on the
-    output weights), ``input`` ("theta" or "z"), ``seed`` (k-means seed), ``phase_steps`` (theta only,
-    order >= 2: also give the network the phase steps theta_t - theta_{t-1}, ... as inputs of their own,
+    output weights), ``input`` ("theta" or "z"), ``seed`` (k-means seed; None: 0), ``phase_steps`` (theta
+    only, order >= 2: also give the network the phase steps theta_t - theta_{t-1}, ... as inputs of their own,
     not only as the small difference of two neighbouring (cos, sin) points; beyond the papers),
     ``sensors`` (the channels of the sensory state, see :mod:`hoapexp.regen.model.sensors`; ``["gyro"]`` is
-    the
-    papers' F), ``ensemble`` (1: one network; N > 1: N networks fitted on bootstrap resamples of the
+    the papers' F), ``ensemble`` (1: one network; N > 1: N networks fitted on bootstrap resamples of the
     samples, each with its own k-means seed; F is their mean, and a horizon objective averages the
     members' rollout costs, see :meth:`member_models`), ``form`` ("rbf": the papers' network over the
     whole input; "rbf_arx": units on the newest command, each an affine function of the state history and
@@ -175,7 +174,7 @@ class TimeDelayRBF:
         width_scale: float = 1.0,
         ridge: float = 1e-6,
         input: str = "theta",
-        seed: int = 0,
+        seed: int | None = 0,
         phase_steps: bool = False,
         sensors: Sequence[str] = ("gyro",),
         ensemble: int = 1,
@@ -190,7 +189,7 @@ class TimeDelayRBF:
         self.width_scale = width_scale
         self.ridge = ridge
         self.input = input
-        self.seed = seed
+        self.seed = 0 if seed is None else seed
 
     def check_params(self) -> None:
         """Raise :class:`ConfigError` for a bad hyper-parameter (the runner calls this before any work)."""

@@ -75,14 +75,14 @@ def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime=
                  ) -> ActionReplay:
     """The :class:`~hoapexp.regen.replay.action.ActionReplay` of ``action`` on ``sim``'s robot; ``retime``:
     the :class:`~hoapexp.regen.study.settings.Retime` settings (None or not enabled: the CNLPCA curve as it
-    is); ``seed``: the run's seed, the re-timed curve's fit seed unless ``retime.seed`` is set."""
+    is); ``seed``: the re-timed curve's fit seed (the run's)."""
     r = sim.robot
     names = list(r.spec.joints)
     jr = np.array([r.mj_model.jnt_range[r.mj_model.joint(n).id] for n in names])
     rt = None
     if retime is not None and retime.enabled:
         rt = {"margin_s": retime.margin_s, "hidden": retime.hidden, "period_tol": retime.period_tol,
-              "seed": retime.seed_of(seed)}
+              "seed": int(seed)}
     return make_replay(pipeline or models.pipeline, models.actions[action], Z, models.segments, action,
                        models.rate_hz, names, r.joint_vector(r.home_qpos()), jr[:, 0], jr[:, 1], retime=rt)
 

@@ -5,7 +5,9 @@ All figures are over the walking part of a run (after the blend from home) up to
 - ``gyro_rms`` (3,): RMS of each gyro axis (rad/s, IMU frame).
 - ``distance_m``: displacement of the base along the heading it had when the walk started (x forward);
   ``lateral_drift_m``: displacement across it (+ left); ``speed_m_s``: distance / walking time;
-  ``heading_drift_deg``: change of the base's yaw.
+  ``heading_drift_deg``: change of the base's yaw. Against a reference walk (the 1x replay), a run's
+  distance and speed are taken along the way the reference travelled (:func:`travel_m`): forward for a walk,
+  sideways for a side-step; ``distance_ratio`` and ``speed_ratio`` are those over the reference's.
 - ``angmom_rms``: RMS of the norm of the centroidal angular momentum (kg m^2/s) that Pinocchio computes from
   the recorded states (qpos, qvel of every control step), and per axis ``angmom_rms_xyz``.
 - ``angmom_max_abs_diff``: largest ||h_pin - h_mj|| against MuJoCo's subtree angular momentum of the base
@@ -96,13 +98,37 @@ def walk_metrics(sim: Simulator, run: Run) -> dict:
     return out
 
 
+def travel_m(m: dict, ref: dict) -> float:
+    """The displacement of the walk ``m`` along the direction the reference walk ``ref`` travelled (both in
+    their start-heading frames: ``distance_m`` forward, ``lateral_drift_m`` left); ``m``'s forward distance
+    where the reference did not move."""
+    d = np.array([ref["distance_m"], ref.get("lateral_drift_m", 0.0)], float)
+    n = float(np.linalg.norm(d))
+    if n == 0:
+        return float(m["distance_m"])
+    return float(np.array([m["distance_m"], m.get("lateral_drift_m", 0.0)], float) @ d / n)
+
+
+def travel_speed(m: dict, ref: dict) -> float:
+    """:func:`travel_m` over the walking time (m/s), 0 for a walk of no time."""
+    return travel_m(m, ref) / m["walked_s"] if m["walked_s"] > 0 else 0.0
+
+
+def speed_ratio(m: dict, ref: dict) -> float:
+    """The walk's speed along the reference's direction of travel over the reference's own."""
+    v = travel_speed(ref, ref)
+    return travel_speed(m, ref) / v if v > 0 else float("nan")
+
+
 def ratios(opt: dict, base: dict) -> dict:
-    """Optimised over baseline: gyro RMS per axis, angular momentum RMS, distance."""
+    """Optimised over baseline: gyro RMS per axis, angular momentum RMS, distance along the baseline's
+    direction of travel."""
     g = [o / b if b > 0 else float("nan") for o, b in zip(opt["gyro_rms"], base["gyro_rms"], strict=True)]
     return {
         "gyro_rms_ratio": g,
         "angmom_rms_ratio": opt["angmom_rms"] / base["angmom_rms"]
         if base["angmom_rms"] > 0
         else float("nan"),
-        "distance_ratio": opt["distance_m"] / base["distance_m"] if base["distance_m"] != 0 else float("nan"),
+        "distance_ratio": travel_m(opt, base) / travel_m(base, base) if travel_m(base, base) != 0
+        else float("nan"),
     }

@@ -44,9 +44,6 @@ class Retime:
     period_tol: float = 0.1
     # L-BFGS iterations refining the command decoder on the re-timed curve (0: its output layer only)
     decoder_iters: int = 300
-    # seed of the re-timed curve's fit (null: the run's seed). The replay, the baseline walk, depends on it:
-    # fix it to compare learning seeds (seed=...) on one baseline
-    seed: int | None = None
 
     def check(self) -> None:
         if not _int(self.hidden, 2):
@@ -57,12 +54,6 @@ class Retime:
             raise ConfigError("period_tol", self.period_tol, "a fraction in (0, 1)")
         if not _int(self.decoder_iters):
             raise ConfigError("decoder_iters", self.decoder_iters, "an integer >= 0")
-        if self.seed is not None and not _int(self.seed):
-            raise ConfigError("seed", self.seed, "null (the run's seed) or an integer >= 0")
-
-    def seed_of(self, run_seed: int) -> int:
-        """The fit's seed: ``seed`` if set, else the run's."""
-        return int(run_seed if self.seed is None else self.seed)
 
 
 @dataclass
@@ -162,6 +153,10 @@ class Regen:
     max_joint_speed: float = 5.0
     # learning iterations of each optimiser (fit F on every run so far, run the optimised walk, add it)
     iterations: int = 3
+    # the learning's seed: the exploration runs' random steps and F's fits (k-means, bootstrap; where
+    # sensorimotor.seed is null). null: the run's seed. The walk itself (the session, the segmentation, the
+    # re-timed curve) follows the run's seed, so regen.seed=N varies the learning on one walk
+    seed: int | None = None
     # lower end of the phase interval, as a fraction of the action's own phase step (0: the papers')
     phase_floor: float = 0.8
     optimisers: list[str] = field(default_factory=lambda: list(OPTIMISERS))
@@ -210,6 +205,8 @@ class Regen:
                 raise ConfigError(key, getattr(self, key), "a positive number")
         if not (is_number(self.blend_s) and self.blend_s >= 0):
             raise ConfigError("blend_s", self.blend_s, "a number of seconds >= 0")
+        if self.seed is not None and not _int(self.seed):
+            raise ConfigError("seed", self.seed, "null (the run's seed) or an integer >= 0")
         for key, low in (("iterations", 1), ("check_every", 0)):
             if not _int(getattr(self, key), low):
                 raise ConfigError(key, getattr(self, key), f"an integer >= {low}")
@@ -218,6 +215,11 @@ class Regen:
         bad = sorted(set(self.cost) - set(OPTIMISERS))
         if bad:
             raise ConfigError(f"cost.{bad[0]}", self.cost[bad[0]], "keys: " + ", ".join(OPTIMISERS))
+
+
+def learning_seed(s: Regen, run_seed: int) -> int:
+    """The learning's seed: ``regen.seed`` where set, else the run's."""
+    return int(run_seed if s.seed is None else s.seed)
 
 
 def register() -> None:

@@ -30,7 +30,7 @@ from hoapexp.regen.study.loop import (
     latent_explore_run,
     learning_loop,
 )
-from hoapexp.regen.study.metrics import ratios, walk_metrics
+from hoapexp.regen.study.metrics import ratios, speed_ratio, walk_metrics
 from hoapexp.regen.study.plan import at_speed, gait
 from hoapexp.regen.study.settings import Regen
 
@@ -179,8 +179,9 @@ class WalkStudy:
         return entry, rows
 
     def _speed(self, m: dict) -> dict:
-        """``m`` with its speed over the 1x replay's (``speed_ratio``)."""
-        return {**m, "speed_ratio": m["speed_m_s"] / self.base_speed if self.base_speed > 0 else float("nan")}
+        """``m`` with its speed over the 1x replay's, both along the 1x replay's direction of travel
+        (``speed_ratio``)."""
+        return {**m, "speed_ratio": speed_ratio(m, self.base_metrics)}
 
     # ------------------------------------------------------------------ the whole study
     def optimiser_entry(self, kind: str, res: list[dict], base: dict) -> tuple[dict, list[list]]:
@@ -229,7 +230,7 @@ class WalkStudy:
 
         self.runs_dir.mkdir(parents=True, exist_ok=True)
         base, mb = self.baseline(self.one)
-        self.base_speed = float(mb["speed_m_s"])
+        self.base_metrics = mb
         metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {},
                          "explore_eps_theta": self.explore_eps(), "followable_speed": self.followable}
         stab, ms = self.peer(mb)
