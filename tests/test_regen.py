@@ -1088,8 +1088,12 @@ def test_walk_opt_with_the_stabiliser_as_a_peer_and_under_the_optimisers(seg_run
     assert st["stabiliser"]["lleg_joint_6"] == [0, 0.07]
     x3 = m["speedups"]["x3"]
     assert set(x3) == {"baseline", "stabilised", "phase"}
-    for f in x3.values():
-        assert f["speed_ratio"] == pytest.approx(f["speed_m_s"] / m["baseline"]["speed_m_s"])
+    b = m["baseline"]
+    way = np.array([b["distance_m"], b["lateral_drift_m"]]) / np.hypot(b["distance_m"], b["lateral_drift_m"])
+    v1 = b["distance_m"] / b["walked_s"] / way[0]  # the 1x replay's speed along its own travel
+    for f in x3.values():  # each walk's speed along the 1x replay's travel, over the 1x replay's
+        along = np.array([f["distance_m"], f["lateral_drift_m"]]) @ way / f["walked_s"]
+        assert f["speed_ratio"] == pytest.approx(along / v1)
     plain = Run.load(tmp_path / "peer" / "runs" / "baseline.npz")
     fed = Run.load(tmp_path / "peer" / "runs" / "stabilised.npz")
     assert not np.array_equal(plain.recording.q_cmd, fed.recording.q_cmd)
@@ -1152,3 +1156,19 @@ def test_followable_speed_and_the_faster_gaits_schedule():
     assert one.schedule == one.step and fast.step == pytest.approx(3 * one.step)
     assert fast.schedule == pytest.approx(1.5 * one.step) and slow.schedule == pytest.approx(1.2 * one.step)
     assert gait(s, 5.0, 3.0, followable=0.8).schedule == pytest.approx(one.step)
+
+
+def test_distance_and_speed_along_the_replays_travel():
+    """A walk's distance and speed are taken along the way the reference (1x replay) travelled: a side-step's
+    sideways, a forward drift of a sideways walk counting nothing."""
+    from hoapexp.regen.study.metrics import ratios, speed_ratio, travel_m
+
+    side = {"distance_m": 0.0, "lateral_drift_m": -0.5, "walked_s": 20.0, "gyro_rms": [1, 1, 1],
+            "angmom_rms": 1.0}
+    run = {"distance_m": 0.3, "lateral_drift_m": -0.55, "walked_s": 10.0, "gyro_rms": [1, 1, 1],
+           "angmom_rms": 1.0}
+    assert travel_m(run, side) == pytest.approx(0.55) and travel_m(side, side) == pytest.approx(0.5)
+    assert ratios(run, side)["distance_ratio"] == pytest.approx(1.1)
+    assert speed_ratio(run, side) == pytest.approx(2.2)  # 0.055 m/s against 0.025 m/s
+    forward = {"distance_m": 1.0, "lateral_drift_m": 0.0, "walked_s": 20.0}
+    assert travel_m(run, forward) == pytest.approx(0.3)

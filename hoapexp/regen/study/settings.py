@@ -194,27 +194,33 @@ class Regen:
             raise _prefixed("speedup", exc) from None
 
     def _check_own(self) -> None:
+        if self.seed is not None and not _int(self.seed):
+            raise ConfigError("seed", self.seed, "null (the run's seed) or an integer >= 0")
+        self._check_choices()
+        self._check_numbers()
+
+    def _check_choices(self) -> None:
         bad = [o for o in self.optimisers if o not in OPTIMISERS]
         if bad:
             raise ConfigError("optimisers", bad[0], "a list of: " + ", ".join(OPTIMISERS))
         a = self.action
         if a is not None and not (_int(a) or (isinstance(a, str) and a)):
             raise ConfigError("action", a, "null (the walk), an action id >= 0, or a behaviour's name")
+        bad = sorted(set(self.cost) - set(OPTIMISERS))
+        if bad:
+            raise ConfigError(f"cost.{bad[0]}", self.cost[bad[0]], "keys: " + ", ".join(OPTIMISERS))
+
+    def _check_numbers(self) -> None:
         for key in ("duration_s", "control_dt", "max_joint_speed"):
             if not (is_number(getattr(self, key)) and getattr(self, key) > 0):
                 raise ConfigError(key, getattr(self, key), "a positive number")
         if not (is_number(self.blend_s) and self.blend_s >= 0):
             raise ConfigError("blend_s", self.blend_s, "a number of seconds >= 0")
-        if self.seed is not None and not _int(self.seed):
-            raise ConfigError("seed", self.seed, "null (the run's seed) or an integer >= 0")
         for key, low in (("iterations", 1), ("check_every", 0)):
             if not _int(getattr(self, key), low):
                 raise ConfigError(key, getattr(self, key), f"an integer >= {low}")
         if not (is_number(self.phase_floor) and self.phase_floor >= 0):
             raise ConfigError("phase_floor", self.phase_floor, "a fraction >= 0 of the action's phase step")
-        bad = sorted(set(self.cost) - set(OPTIMISERS))
-        if bad:
-            raise ConfigError(f"cost.{bad[0]}", self.cost[bad[0]], "keys: " + ", ".join(OPTIMISERS))
 
 
 def learning_seed(s: Regen, run_seed: int) -> int:
