@@ -1,3 +1,4 @@
 # @package _global_
-# The default walk, learning seed 4 (the exploration and the fits of F; the walk itself is seed 0)
+# The default walk, learning seed 4: the exploration and the fits of F (the walk follows the
+# run's seed, 0 by default)
 regen: {seed: 4}
