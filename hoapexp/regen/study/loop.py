@@ -114,13 +114,6 @@ def explore_run(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: floa
                    stabiliser)
 
 
-def exploration(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, hold: int, runs: int,
-                seed: int, prefix: str = "explore", progress: bool = False) -> list[Run]:
-    """``runs`` replays of :func:`explore_run`, seeds seed + i, named prefix + i."""
-    return [explore_run(sim, replay, s, gait, eps_theta, hold, seed + i, f"{prefix}{i}", progress)
-            for i in range(runs)]
-
-
 def latent_explore_run(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, radius: float,
                        seed: int, name: str, progress: bool = False, stabiliser=None) -> Run:
     """One replay with random phase steps in (floor, floor + eps_theta] and random offsets from the curve of

@@ -124,11 +124,11 @@ def ratios(opt: dict, base: dict) -> dict:
     """Optimised over baseline: gyro RMS per axis, angular momentum RMS, distance along the baseline's
     direction of travel."""
     g = [o / b if b > 0 else float("nan") for o, b in zip(opt["gyro_rms"], base["gyro_rms"], strict=True)]
+    far = travel_m(base, base)
     return {
         "gyro_rms_ratio": g,
         "angmom_rms_ratio": opt["angmom_rms"] / base["angmom_rms"]
         if base["angmom_rms"] > 0
         else float("nan"),
-        "distance_ratio": travel_m(opt, base) / travel_m(base, base) if travel_m(base, base) != 0
-        else float("nan"),
+        "distance_ratio": travel_m(opt, base) / far if far != 0 else float("nan"),
     }
