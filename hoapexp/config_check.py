@@ -7,13 +7,13 @@ into one :class:`~hoapexp.errors.ConfigError` naming the key, the value and what
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.components import check_component, instantiate_checked  # noqa: F401 - re-exported
-from hoapexp.errors import ConfigError, HoapexpError
+from hoapexp.errors import ConfigError, ExtraError, HoapexpError, is_path, require, require_number
 from hoapexp.paths import CONF_DIR
 from hoapexp.tasks.registry import TASKS, get_task  # noqa: F401 - TASKS re-exported
 
@@ -23,6 +23,64 @@ GROUPS = ("robot", "data", "preprocess", "reducer", "segmenter", "sensorimotor",
 _HYDRA_FLAGS = {"--multirun", "-m", "--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i",
                 "--resolve", "--version", "--package", "-p", "--config-dir", "-cd", "--config-name", "-cn",
                 "--config-path", "-cp", "--experimental-rerun", "--shell-completion", "-sc"}
+
+
+_SUBMITIT = ("hydra_plugins.hydra_submitit_launcher", "Hydra's submitit launcher (SLURM)")
+#: the Hydra plugins of the ``cluster`` extra: (Hydra config group, option) -> (the plugin's module, what)
+PLUGINS = {
+    ("hydra/launcher", "ray"): ("hydra_plugins.hydra_ray_launcher", "Hydra's Ray launcher"),
+    ("hydra/launcher", "slurm"): _SUBMITIT,
+    ("hydra/launcher", "submitit_slurm"): _SUBMITIT,
+    ("hydra/launcher", "submitit_local"): _SUBMITIT,
+    ("hydra/sweeper", "optuna"): ("hydra_plugins.hydra_optuna_sweeper", "Hydra's Optuna sweeper"),
+}
+
+
+def plugin_installed(module: str) -> bool:
+    """Whether a Hydra plugin's module can be imported (found, not imported)."""
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def preset_plugins(name: str, conf_dir: Path = CONF_DIR, seen: frozenset = frozenset()
+                   ) -> list[tuple[str, str]]:
+    """The (Hydra group, option) pairs a preset ``+experiment=name`` chooses through its defaults (``override
+    /hydra/sweeper: optuna``), with those of the presets it builds on."""
+    path = conf_dir / "experiment" / f"{name}.yaml"
+    if name in seen or not path.is_file():
+        return []
+    out: list[tuple[str, str]] = []
+    for entry in OmegaConf.load(path).get("defaults") or []:
+        if isinstance(entry, str):
+            out += preset_plugins(entry, conf_dir, seen | {name})
+            continue
+        for key, option in entry.items():
+            group = str(key).replace("override", "").strip().lstrip("/")
+            if group.startswith("hydra/"):
+                out.append((group, str(option)))
+    return out
+
+
+def missing_extras(overrides: Iterable[str], installed: Callable[[str], bool] = plugin_installed
+                   ) -> ExtraError | None:
+    """The first Hydra plugin the overrides ask for (``hydra/launcher=ray``, ``hydra/sweeper=optuna`` or a
+    preset that chooses one) that is not installed, as the error to raise; None when all are there."""
+    for a in overrides:
+        key, _, value = a.partition("=")
+        key = key.lstrip("+~")
+        for option in value.split(","):
+            wanted = [(key, option)] if key.startswith("hydra/") else \
+                [(g, o) for g, o in preset_plugins(option)] if key == "experiment" else []
+            for group, opt in wanted:
+                module, what = PLUGINS.get((group, opt), (None, ""))
+                if module is not None and not installed(module):
+                    via = "" if key.startswith("hydra/") else f" (it uses {group}={opt})"
+                    return ExtraError(f"{a}{via}", what, "cluster")
+    return None
 
 
 def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
@@ -57,6 +115,9 @@ def precheck_command_line(argv: list[str]) -> None:
     overrides, _ = _split_args(argv)
     if any(a in ("--help", "-h", "--hydra-help", "--version", "--shell-completion", "-sc") for a in argv):
         return
+    missing = missing_extras(overrides)
+    if missing is not None:  # Hydra would say only "Could not find 'hydra/sweeper/optuna'"
+        raise missing
     # a config folder of the user's own (--config-dir): Hydra composes it, and the run checks the result
     if any(a.split("=")[0] in ("--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn")
            for a in argv):
@@ -178,22 +239,42 @@ def _keys_at(parent: str, overrides: list[str]) -> list[str] | None:
     return sorted(str(k) for k in node.keys() if not str(k).startswith("_"))
 
 
-def check_config(cfg: DictConfig) -> None:
-    """Check the composed config: the task, each component's keys and values. Raise ConfigError."""
+def check_top_level(cfg: DictConfig) -> None:
+    """The top-level values of ``conf/config.yaml``, each named as it is typed on the command line (``seed``,
+    not the ``data.seed`` that takes its value). Raise ConfigError."""
     get_task(cfg.get("task"))  # an unknown task: one line listing the tasks
+    seed = cfg.get("seed", 0)
+    require(isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0, "seed", seed,
+            "an integer >= 0")
+    for key in ("progress", "figures", "video"):
+        value = cfg.get(key, False)
+        require(isinstance(value, bool), key, value, "true or false")
     threads = cfg.get("threads", 1)
-    if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
-        raise ConfigError("threads", threads, "an integer >= 1")
+    require(isinstance(threads, int) and not isinstance(threads, bool) and threads >= 1, "threads", threads,
+            "an integer >= 1")
     obj = cfg.get("objective")
     if obj is not None and not (isinstance(obj, str) and obj.strip()):
         raise ConfigError("objective", obj, "null or a dotted path into metrics.json (after_merge.f1_window)")
     tol = cfg.get("tolerance_s", 0.5)
-    if not isinstance(tol, int | float) or tol <= 0:
-        raise ConfigError("tolerance_s", tol, "a positive number of seconds")
-    for name in cfg.get("baselines") or []:
-        allowed = group_options("segmenter")
+    require_number("tolerance_s", tol, "a positive number of seconds", low=0.0)
+    require(tol != 0, "tolerance_s", tol, "a positive number of seconds")
+    cache = cfg.get("cache_dir")
+    require(cache is None or cache == "" or is_path(cache), "cache_dir", cache,
+            "null (the default folder), '' (no cache) or a folder path")
+    baselines = cfg.get("baselines")
+    allowed = group_options("segmenter")
+    if baselines is not None and (isinstance(baselines, str) or not isinstance(baselines, Sequence)):
+        raise ConfigError("baselines", baselines, "a list of segmenter options, e.g. baselines=[barbic_pca,"
+                          "kernel_cpd] or baselines=[]; options: " + ", ".join(allowed))
+    for name in baselines or []:
         if name not in allowed:
             raise ConfigError("baselines", name, "segmenter options: " + ", ".join(allowed))
+
+
+def check_config(cfg: DictConfig) -> None:
+    """Check the composed config: the top-level values, the task, each component's keys and values. Raise
+    ConfigError."""
+    check_top_level(cfg)  # first: the components take seed, progress and cache_dir from them
     for group in GROUPS:
         node = cfg.get(group)
         if node is None:

@@ -41,5 +41,38 @@ def require(cond: bool, key: str, value: object, allowed: str) -> None:
         raise ConfigError(key, value, allowed)
 
 
+def is_path(v: object) -> bool:
+    """A file or folder named in a config: a non-empty string or an ``os.PathLike``."""
+    import os
+
+    return (isinstance(v, str) and bool(v.strip())) or isinstance(v, os.PathLike)
+
+
+def is_names(v: object) -> bool:
+    """A list of names in a config (Hydra passes a ListConfig): a sequence of strings, not one string."""
+    from collections.abc import Sequence
+
+    return isinstance(v, Sequence) and not isinstance(v, str) and all(isinstance(x, str) for x in v)
+
+
+def require_number(key: str, value: object, allowed: str, low: float | None = None,
+                   high: float | None = None) -> None:
+    """Raise :class:`ConfigError` unless ``value`` is a finite real number (not a bool) in [low, high]."""
+    import math
+
+    ok = is_number(value) and math.isfinite(value)
+    ok = ok and (low is None or value >= low) and (high is None or value <= high)
+    require(ok, key, value, allowed)
+
+
+class ExtraError(HoapexpError):
+    """An optional part of the package (an extra of ``pyproject.toml``) is needed and not installed."""
+
+    def __init__(self, what: str, needs: str, extra: str):
+        self.what, self.needs, self.extra = what, needs, extra
+        super().__init__(f"{what} needs {needs}, which is not installed: pip install \"hoapexp[{extra}]\" "
+                         f"(in a clone: pip install -e \".[dev,{extra}]\")")
+
+
 class InstallError(HoapexpError):
     """The package's own files (configs, robots) are missing: the install is broken."""

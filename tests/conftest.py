@@ -30,6 +30,17 @@ def _private_cache(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def need_extra():
+    """``need_extra(module)``: skip the test, naming the extra of pyproject.toml, unless ``module`` (a Hydra
+    plugin of the ``cluster`` extra) is installed."""
+    def need(module: str, extra: str = "cluster"):
+        return pytest.importorskip(module, reason=f"needs the [{extra}] extra ({module} is not installed): "
+                                   f"pip install -e \".[dev,{extra}]\"")
+
+    return need
+
+
+@pytest.fixture(scope="session")
 def script():
     """A script of the checkout loaded as a module: ``script("benchmarks/bench_recognition.py")``."""
     import importlib.util

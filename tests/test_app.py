@@ -10,11 +10,14 @@ import pytest
 
 from hoapexp.config_check import (
     GROUPS,
+    PLUGINS,
     check_component,
     check_config,
     compose,
     group_options,
+    missing_extras,
     precheck_command_line,
+    preset_plugins,
 )
 from hoapexp.errors import ConfigError
 
@@ -33,10 +36,99 @@ def test_every_group_option_composes_and_instantiates(group, option):
     assert obj is not None
 
 
-def test_every_experiment_preset_composes():
-    for name in group_options("experiment"):
-        cfg = compose([f"+experiment={name}"])
-        assert cfg.task in ("info", "data", "segment", "regen")
+@pytest.mark.parametrize("name", group_options("experiment"))
+def test_every_experiment_preset_composes(name, need_extra):
+    for group, option in preset_plugins(name):  # tune_*: the Optuna sweeper of the cluster extra
+        if (group, option) in PLUGINS:
+            need_extra(PLUGINS[group, option][0])
+    cfg = compose([f"+experiment={name}"])
+    assert cfg.task in ("info", "data", "segment", "regen")
+
+
+def _main(monkeypatch, capsys, *args: str) -> tuple[int, list[str]]:
+    """The console script in this process: its exit code and its stderr lines."""
+    from hoapexp.__main__ import main
+
+    monkeypatch.setattr(sys, "argv", ["hoapexp", *args])
+    with pytest.raises(SystemExit) as e:
+        main()
+    return e.value.code, capsys.readouterr().err.strip().splitlines()
+
+
+_PLUGINS = ("hydra_plugins.hydra_optuna_sweeper", "hydra_plugins.hydra_ray_launcher",
+            "hydra_plugins.hydra_submitit_launcher")
+
+
+@pytest.mark.parametrize("args,what", [
+    (("+experiment=tune_segment", "data.path=x.csv", "data.rate_hz=120", "--multirun"),
+     "+experiment=tune_segment (it uses hydra/sweeper=optuna) needs Hydra's Optuna sweeper"),
+    (("+experiment=tune_walk", "--multirun"), "+experiment=tune_walk (it uses hydra/sweeper=optuna)"),
+    (("--multirun", "hydra/launcher=ray", "seed=1,2"), "hydra/launcher=ray needs Hydra's Ray launcher"),
+    (("--multirun", "hydra/launcher=slurm", "seed=1,2"), "hydra/launcher=slurm needs Hydra's submitit"),
+    (("--multirun", "hydra/sweeper=optuna"), "hydra/sweeper=optuna needs Hydra's Optuna sweeper"),
+])
+def test_a_missing_extra_is_one_line_naming_it(args, what, monkeypatch, capsys):
+    """Without the cluster extra's plugins (hidden here), a launcher, sweeper or preset that needs one says
+    which extra to install, in one line, before Hydra starts."""
+    for module in _PLUGINS:
+        monkeypatch.setitem(sys.modules, module, None)  # import (and find_spec) now fail: not installed
+    code, lines = _main(monkeypatch, capsys, *args)
+    assert code == 2 and len(lines) == 1, lines
+    assert lines[0].startswith(f"error: {what}") and 'pip install "hoapexp[cluster]"' in lines[0], lines
+
+
+def test_the_extras_are_found_where_installed():
+    assert missing_extras(["hydra/launcher=ray"], installed=lambda m: True) is None
+    none = lambda m: False  # noqa: E731
+    assert missing_extras(["hydra/launcher=local", "+experiment=soccer_seg"], installed=none) is None
+    err = missing_extras(["+experiment=soccer_seg,tune_segment"], installed=none)
+    assert err is not None and err.extra == "cluster" and "tune_segment" in str(err)
+
+
+#: values a key of this name may hold as a string (a path or a dotted path): "abc" is not wrong for them
+_STRINGS = {"data.path", "data.labels", "data.asf", "data.windows", "data.cache_dir", "cache_dir",
+            "objective"}
+
+
+def _bad_values(preset: list[str], prefix: str) -> list[tuple[str, str]]:
+    """(key, bad value) for every key of the composed config at ``prefix`` ("data." or "": the top level,
+    groups and the regen block left out): a list of numbers, and a word where a word is wrong."""
+    cfg = compose(preset)
+    node = cfg.data if prefix else cfg
+    keys = [f"{prefix}{k}" for k in node if not str(k).startswith("_")
+            and (prefix or k not in (*GROUPS, "regen", "cost", "hydra"))]
+    return [(k, v) for k in keys for v in ("[1,2]", *(() if k in _STRINGS else ("abc",)))]
+
+
+_PRESETS = {"file": ["+experiment=segment_file", "data.path=rec.csv", "data.rate_hz=100"],
+            "soccer": ["+experiment=soccer_seg"]}
+_WALK = [(p, k, v) for p in ("file", "soccer") for k, v in _bad_values(_PRESETS[p], "data.")]
+_WALK += [("soccer", k, v) for k, v in _bad_values(_PRESETS["soccer"], "")]
+
+
+@pytest.mark.parametrize("preset,key,value", _WALK)
+def test_every_bad_data_and_top_level_value_is_one_line_naming_its_key(preset, key, value, monkeypatch,
+                                                                        capsys):
+    """Each key of either data source and each top-level value, given a value of the wrong type on the
+    command line: one line naming the key as typed (``seed``, not the ``data.seed`` that takes its value),
+    exit code 2, no traceback, before any work."""
+    code, lines = _main(monkeypatch, capsys, *_PRESETS[preset], f"{key}={value}")
+    assert code == 2 and len(lines) == 1, lines
+    assert lines[0].startswith(f"error: config '{key}' = "), lines
+
+
+def test_the_issue_cases_in_a_fresh_process(tmp_path):
+    """A rate that is not a number, and seed=abc on a preset whose data takes the run's seed."""
+    (tmp_path / "rec.csv").write_text("a,b\n1,2\n3,4\n")
+    r = _cli("+experiment=segment_file", f"data.path={tmp_path / 'rec.csv'}", "data.rate_hz=fast",
+             f"hydra.run.dir={tmp_path / 'run'}")
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        "error: config 'data.rate_hz' = 'fast' is not allowed: a positive number of samples per second (or "
+        "null: read from the file)"], r.stderr
+    r = _cli("+experiment=soccer_seg", "seed=abc", f"hydra.run.dir={tmp_path / 'run'}")
+    assert r.returncode == 2 and r.stderr.strip() == \
+        "error: config 'seed' = 'abc' is not allowed: an integer >= 0", r.stderr
+    assert not (tmp_path / "run").exists()
 
 
 def test_unknown_robot_is_one_clear_line():

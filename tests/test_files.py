@@ -148,6 +148,18 @@ def test_amc_without_skeleton(tmp_path, shared_dir):
 
 
 # ---------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("kw,key", [
+    ({"rate_hz": "fast"}, "data.rate_hz"), ({"rate_hz": True}, "data.rate_hz"),
+    ({"rate_hz": 0}, "data.rate_hz"), ({"labels": 5}, "data.labels"), ({"channels": "a"}, "data.channels"),
+    ({"channels": ["a", "a"]}, "data.channels"), ({"robot": "nao"}, "data.robot"),
+    ({"missing": ["error"]}, "data.missing"),
+])
+def test_a_bad_argument_is_named_before_the_file_is_read(kw, key, tmp_path):
+    with pytest.raises(ConfigError) as e:
+        FileSource(str(tmp_path / "not_read.csv"), **kw).load()
+    assert e.value.key == key
+
+
 def test_unknown_extension_lists_supported(tmp_path):
     p = tmp_path / "x.txt"
     p.write_text("a,b\n1,2\n")

@@ -32,8 +32,8 @@ def _loops(path: Path) -> Path:
 
 
 @pytest.mark.slow
-def test_a_two_job_sweep_of_a_preset_through_a_local_ray(tmp_path):
-    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+def test_a_two_job_sweep_of_a_preset_through_a_local_ray(tmp_path, need_extra):
+    need_extra("hydra_plugins.hydra_ray_launcher")
     sweep = tmp_path / "sweep"
     r = _cli("+experiment=segment_mocap", f"data.path={_loops(tmp_path / 'loops.csv')}", "data.rate_hz=100",
              "progress=false", "figures=false", "--multirun", "hydra/launcher=ray",
@@ -47,9 +47,9 @@ def test_a_two_job_sweep_of_a_preset_through_a_local_ray(tmp_path):
 
 
 @pytest.mark.parametrize("preset", ["soccer_seg", "segment_mocap", "segment_file", "walk_opt"])
-def test_every_presets_launcher_gives_way_to_another(tmp_path, preset):
+def test_every_presets_launcher_gives_way_to_another(tmp_path, preset, need_extra):
     """The presets run two joblib jobs at a time; hydra/launcher=... replaces that launcher whole."""
-    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    need_extra("hydra_plugins.hydra_ray_launcher")
     for launcher, target in (("", "JoblibLauncher"), ("hydra/launcher=ray", "RayLauncher"),
                              ("hydra/launcher=basic", "BasicLauncher")):
         args = [f"+experiment={preset}", "data.path=x.csv", *([launcher] if launcher else []), "--cfg",
@@ -62,8 +62,8 @@ def test_every_presets_launcher_gives_way_to_another(tmp_path, preset):
         assert ("n_jobs: 2" in r.stdout) == (launcher == "")
 
 
-def test_the_slurm_preset_and_its_local_executor(tmp_path):
-    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+def test_the_slurm_preset_and_its_local_executor(tmp_path, need_extra):
+    need_extra("hydra_plugins.hydra_submitit_launcher")
     r = _cli("hydra/launcher=slurm", "hydra.launcher.partition=gpu", "--cfg", "hydra", "--package",
              "hydra.launcher", cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
@@ -76,8 +76,8 @@ def test_the_slurm_preset_and_its_local_executor(tmp_path):
     assert len(_jobs(sweep)) == 2 and all((j / "robot_info.json").is_file() for j in _jobs(sweep))
 
 
-def test_optuna_tunes_the_segmenter_on_a_labelled_recording(tmp_path, shared_dir):
-    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+def test_optuna_tunes_the_segmenter_on_a_labelled_recording(tmp_path, shared_dir, need_extra):
+    need_extra("hydra_plugins.hydra_optuna_sweeper")
     trial = shared_dir / "data" / "cmu" / "4ch" / "86_07"
     sweep = tmp_path / "tune"
     r = _cli("+experiment=tune_segment", f"data.path={trial}.csv", "data.rate_hz=120",

@@ -49,7 +49,7 @@ from hoapexp.data.checks import (
 )
 from hoapexp.data.labels import parse_label_column, read_labels_csv, read_windows_csv, write_labels_csv
 from hoapexp.data.recording import Recording
-from hoapexp.errors import ConfigError, DataError
+from hoapexp.errors import ConfigError, DataError, is_names, is_path, require, require_number
 from hoapexp.io import write_csv
 
 __all__ = ["FileSource", "SUPPORTED", "read_labels_csv", "write_csv_recording", "write_labels_csv"]
@@ -101,15 +101,31 @@ class FileSource:
         self.windows = windows
 
     def check_params(self) -> None:
-        """Raise :class:`ConfigError` for a bad argument (nothing is read)."""
-        if self.on_constant not in _ON_CONSTANT:
-            raise ConfigError("on_constant", self.on_constant, " | ".join(_ON_CONSTANT))
-        if self.missing not in _MISSING:
-            raise ConfigError("missing", self.missing, " | ".join(_MISSING))
-        if self.angle_unit not in _UNITS:
-            raise ConfigError("angle_unit", self.angle_unit, " | ".join(_UNITS))
-        if self.rate_hz is not None and not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
-            raise ConfigError("rate_hz", self.rate_hz, "a positive number of samples per second")
+        """Raise :class:`ConfigError` for a bad argument, its type or its value (nothing is read)."""
+        require(is_path(self.path), "path", self.path, "the recording: a file path ending in "
+                + ", ".join(SUPPORTED))
+        if self.rate_hz is not None:
+            require_number("rate_hz", self.rate_hz, "a positive number of samples per second (or null: "
+                           "read from the file)", low=0.0)
+            require(self.rate_hz > 0, "rate_hz", self.rate_hz, "a positive number of samples per second")
+        for key, what in (("labels", "a CSV of start,end,label rows"),
+                          ("asf", "the .asf skeleton of an .amc"),
+                          ("windows", "a CSV of trial,segment,label,window_start,cut,window_end rows")):
+            value = getattr(self, key)
+            require(value is None or is_path(value), key, value, f"null or a file path: {what}")
+        if self.channels is not None:
+            require(is_names(self.channels) and len(self.channels) > 0, "channels", self.channels,
+                    "null or a list of channel names, e.g. data.channels=[lleg_joint_1,lleg_joint_2]")
+            dup = sorted({str(c) for c in self.channels if list(self.channels).count(c) > 1})
+            require(not dup, "channels", self.channels, f"each channel once (repeated: {', '.join(dup)})")
+        if self.robot is not None:
+            from hoapexp.robot.registry import ROBOTS
+
+            require(isinstance(self.robot, str) and self.robot in ROBOTS, "robot", self.robot,
+                    "null or a robot name: " + ", ".join(sorted(ROBOTS)))
+        for key, allowed in (("on_constant", _ON_CONSTANT), ("missing", _MISSING), ("angle_unit", _UNITS)):
+            value = getattr(self, key)
+            require(isinstance(value, str) and value in allowed, key, value, " | ".join(allowed))
 
     def load(self) -> Recording:
         """Read, check and return the Recording; raise :class:`DataError` naming the file on bad input."""

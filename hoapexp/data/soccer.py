@@ -22,7 +22,7 @@ import numpy as np
 
 from hoapexp.cache import cache_root, code_hash, record
 from hoapexp.data.recording import Recording
-from hoapexp.errors import ConfigError, DataError, is_number, require
+from hoapexp.errors import ConfigError, DataError, is_number, is_path, require, require_number
 from hoapexp.gait.footsteps import StepParams
 from hoapexp.gait.generator import BEHAVIOURS, ArmSwing, GaitGenerator
 from hoapexp.gait.kick import KickParams
@@ -123,9 +123,7 @@ class SoccerSession:
 
     def _record_every(self) -> int:
         r = self.rate_hz
-        require(
-            isinstance(r, int | float) and np.isfinite(r) and r > 0, "rate_hz", r, "a positive rate in Hz"
-        )
+        require(is_number(r) and np.isfinite(r) and r > 0, "rate_hz", r, "a positive rate in Hz")
         every = int(round(1.0 / (r * CONTROL_DT)))
         require(
             every >= 1 and abs(every * r * CONTROL_DT - 1) < 1e-9,
@@ -139,9 +137,21 @@ class SoccerSession:
         """The runner's config check (before any work): see :meth:`validate`."""
         self.validate()
 
+    #: the session's lengths and angles: each a real number (its range is checked where it is used)
+    NUMBERS = ("step_length", "lateral_step", "yaw_per_step", "step_period", "double_support_ratio", "lift",
+               "knee_bend", "arm_swing", "kick_reach")
+
     def validate(self) -> SoccerSession:
         """Raise :class:`ConfigError` for a bad configuration (nothing is simulated)."""
-        get_robot(self.robot)
+        from hoapexp.robot.registry import ROBOTS
+
+        require(isinstance(self.robot, str) and self.robot in ROBOTS, "robot", self.robot,
+                "a robot name: " + ", ".join(sorted(ROBOTS)))
+        for key in self.NUMBERS:
+            require_number(key, getattr(self, key), "a number")
+        require(isinstance(self.progress, bool), "progress", self.progress, "true or false")
+        require(self.cache_dir is None or self.cache_dir == "" or is_path(self.cache_dir), "cache_dir",
+                self.cache_dir, "null (the default folder), '' (no cache) or a folder path")
         b = self.behaviours
         # any sequence of names (Hydra passes a ListConfig), but not one string
         require(
@@ -161,7 +171,9 @@ class SoccerSession:
         )
         self._record_every()
         self._noise()
-        require(isinstance(self.seed, int | np.integer), "seed", self.seed, "an integer")
+        seed = self.seed
+        require(isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0, "seed", seed,
+                "an integer >= 0")
         require(
             0.05 <= self.arm_swing <= 1.0 or self.arm_swing == 0,
             "arm_swing",
@@ -172,7 +184,10 @@ class SoccerSession:
         require(0.3 <= self.knee_bend <= 1.6, "knee_bend", self.knee_bend, "in [0.3, 1.6] rad")
         require(isinstance(self.allow_fall, bool), "allow_fall", self.allow_fall, "true or false")
         self._step_params().validate()
-        self._kick_params().validate()
+        try:
+            self._kick_params().validate()
+        except ConfigError as exc:  # the kick's keys as this config names them: kick.foot -> kick_foot
+            raise ConfigError(exc.key.replace("kick.", "kick_"), exc.value, exc.allowed) from None
         return self
 
     def _step_params(self) -> StepParams:
