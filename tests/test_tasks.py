@@ -58,6 +58,10 @@ def test_soccer_seg_preset_writes_every_output(tmp_path):
     assert all(int(a["end"]) == int(b["start"]) for a, b in zip(rows[:-1], rows[1:], strict=True))
     before = _rows(tmp_path / "segments_before_merge.csv")
     assert len(before) >= len(rows)
+    # before merging each segment names its model and the behaviour most of its frames carry
+    names = set(metrics["before_merge"]["label_names"])
+    assert all(r["kind"] == "cycle" and r["behaviour"] in names for r in before), before
+    assert {r["behaviour"] for r in before} == names  # every behaviour, the walk's several segments too
     z = np.load(tmp_path / "latent.npz")
     assert z["Z"].shape == (n, 3) and (z["action"] >= 0).all()
     on_disk = json.loads((tmp_path / "metrics.json").read_text())

@@ -7,7 +7,8 @@ Definitions (T frames, labels (T,) with -1 for unlabelled frames, segments tilin
   it lies within ``tolerance_s`` of a true cut (inclusive: ruptures' test is strict, so its margin is
   floor(tolerance_s * rate_hz) + 1 frames), each reported cut counts once. Precision = correct / reported,
   recall = true cuts found / true cuts. With no true cuts, recall is 1 and precision is 1 when nothing is
-  reported, else 0; with no reported cut (but true ones) both are 0.
+  reported, else 0; with no reported cut (but true ones) both are 0. ``cut_offset_s``: the mean over the
+  true cuts of the time to the nearest reported cut (what a precision of 0 hides: cuts 0.6 s or 5 s off).
 - With annotated transition windows (``windows``: (start, cut, end) per labelled cut), ``precision_window``
   and ``recall_window`` count a reported cut as correct also when it falls inside the window of a true
   cut (one-to-one: each true cut takes the nearest unused reported cut inside its window or tolerance).
@@ -84,7 +85,11 @@ def cut_scores(segments: Sequence[Segment], labels: np.ndarray, rate_hz: float, 
     else:
         p, r = ruptures.metrics.precision_recall(truth, mine, margin=margin)
     f1 = 2 * p * r / (p + r) if p + r > 0 else 0.0
+    found = np.asarray(mine[:-1], float)
+    offset = float(np.mean([np.min(np.abs(found - c)) for c in truth[:-1]]) / rate_hz) \
+        if len(found) and len(truth) > 1 else None
     return {"precision": float(p), "recall": float(r), "f1": float(f1), "margin_frames": margin,
+            "cut_offset_s": offset,
             "true_cuts": truth[:-1], "cuts": mine[:-1], "n_true_cuts": len(truth) - 1,
             "n_cuts": len(mine) - 1, "n_samples": T}
 
@@ -221,11 +226,11 @@ def evaluate_segmentation(segments: Sequence[Segment], labels: np.ndarray, label
     """Everything above as one JSON-serialisable dict (plain floats, ints, lists).
 
     Keys: precision, recall, f1, precision_window, recall_window, f1_window (without ``windows``: the
-    one-to-one match within the tolerance alone), ari, margin_frames, true_cuts, cuts, n_true_cuts, n_cuts,
-    n_samples, n_segments, n_actions, action_ids (the rows of the tables), label_names, counts (A x L),
-    majority and hungarian (label per action row, -1: none), frame_accuracy, frame_accuracy_majority,
-    types_captured, n_types, captured (names), allocation (L x A); with Z and models (one per action id,
-    indexed by id): distance (A x L); with Z and fit_model: label_model_distance (A x L).
+    one-to-one match within the tolerance alone), ari, margin_frames, cut_offset_s, true_cuts, cuts,
+    n_true_cuts, n_cuts, n_samples, n_segments, n_actions, action_ids (the rows of the tables), label_names,
+    counts (A x L), majority and hungarian (label per action row, -1: none), frame_accuracy,
+    frame_accuracy_majority, types_captured, n_types, captured (names), allocation (L x A); with Z and models
+    (one per action id, indexed by id): distance (A x L); with Z and fit_model: label_model_distance (A x L).
     """
     lab = _check(segments, labels, label_names)
     names = [str(n) for n in label_names]
@@ -252,9 +257,11 @@ def evaluate_segmentation(segments: Sequence[Segment], labels: np.ndarray, label
     return out
 
 
-def matched_names(ev: dict) -> dict[int, str]:
-    """Action id -> the behaviour it was matched to (Hungarian), from an evaluation dict."""
-    pairs = zip(ev["action_ids"], ev["hungarian"], strict=True)
+def matched_names(ev: dict, by: str = "hungarian") -> dict[int, str]:
+    """Action id -> the behaviour it was matched to, from an evaluation dict: ``by="hungarian"`` the one-to-
+    one match (the frame accuracy's), ``by="majority"`` the label most of its frames carry (several actions
+    may share one: the segments before merging, each its own action)."""
+    pairs = zip(ev["action_ids"], ev[by], strict=True)
     return {int(a): ev["label_names"][h] for a, h in pairs if h is not None and h >= 0}
 
 

@@ -12,12 +12,13 @@ import numpy as np  # noqa: E402
 
 from hoapexp.data.recording import Recording  # noqa: E402
 from hoapexp.plots import save_figure  # noqa: E402
+from hoapexp.plots.colours import UNLABELLED, behaviour_colours  # noqa: E402
 
-_CMAP = plt.get_cmap("tab10")
 
-
-def _colour(k: int):
-    return (0.6, 0.6, 0.6) if k < 0 else _CMAP(int(k) % 10)
+def _colour(rec: Recording, k: int):
+    """The colour of label ``k`` of ``rec`` (:mod:`hoapexp.plots.colours`), grey for unlabelled samples."""
+    names = rec.label_names or []
+    return UNLABELLED if not 0 <= k < len(names) else behaviour_colours(names)[names[k]]
 
 
 def _bands(ax, rec: Recording) -> None:
@@ -29,7 +30,7 @@ def _bands(ax, rec: Recording) -> None:
         ax.axvspan(
             rec.t[a],
             rec.t[min(b, rec.n_samples - 1)],
-            color=_colour(k),
+            color=_colour(rec, k),
             alpha=0.15,
             lw=0,
             label=None if name in seen else name,
@@ -87,7 +88,7 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
         for a, b, k in rec.segments_from_labels() or [(0, rec.n_samples, -1)]:
             p = rec.base_pos[a : min(b + 1, rec.n_samples)]
             name = lnames[k] if 0 <= k < len(lnames) else "base"
-            ax.plot(p[:, 0], p[:, 1], color=_colour(int(lab[a])), lw=1.5, label=name)
+            ax.plot(p[:, 0], p[:, 1], color=_colour(rec, int(lab[a])), lw=1.5, label=name)
         ax.plot(*rec.base_pos[0, :2], "ko", ms=4, label="start")
         handles, labels = ax.get_legend_handles_labels()
         uniq = dict(zip(labels, handles, strict=True))

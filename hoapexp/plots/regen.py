@@ -43,29 +43,43 @@ def plot_gyro(base, opt: dict, path: Path) -> Path:
 
 
 def plot_phase_curve(replay, run, path: Path, title: str = "") -> Path:
-    """The action's curve (theta swept), its data, and the points the run sent (paper 1 Fig 10)."""
+    """Where a run went on the action's curve (paper 1 Fig 10): left, the action's latent points, its curve
+    and the latent points the run sent, coloured by their phase; right, how many control steps the run
+    spent at each phase, against an even advance."""
     th = np.linspace(0, 2 * np.pi, 400)
     c = replay.z_of_theta(th)
     w = np.asarray(run.extras["walking"], bool)
     z = np.asarray(run.extras["z"])[w]
     theta = np.asarray(run.extras["theta"])[w]
-    fig = plt.figure(figsize=(11, 4.5))
+    t = np.asarray(getattr(getattr(run, "recording", None), "t", []), float)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01  # the control step
+    fig = plt.figure(figsize=(12, 4.8))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     d = replay.z_data[:: max(1, len(replay.z_data) // 1500)]
-    ax.scatter(*d.T, s=1, c="0.7", label="action's data")
-    ax.plot(*c.T, "k-", lw=1.5, label="curve (theta 0..2 pi)")
-    ax.scatter(*z.T, s=4, c=np.mod(theta, 2 * np.pi), cmap="hsv", label="visited")
-    ax.legend(fontsize=7)
-    ax.set_title(title or run.name, fontsize=9)
+    ax.scatter(*d.T, s=1, c="0.7", label="the action's recorded points")
+    ax.plot(*c.T, "k-", lw=1.5, label="its curve (theta from 0 to 2 pi)")
+    sc = ax.scatter(*z.T, s=4, c=np.mod(theta, 2 * np.pi), cmap="hsv", vmin=0, vmax=2 * np.pi,
+                    label="points the run sent")
+    fig.colorbar(sc, ax=ax, shrink=0.7, pad=0.12, label="phase theta of the points sent (rad)")
+    ax.set_xlabel("latent z1")
+    ax.set_ylabel("latent z2")
+    ax.set_zlabel("latent z3")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title("the action's latent curve and the points the run sent", fontsize=9)
     a2 = fig.add_subplot(1, 2, 2)
     steps = np.diff(theta)
-    a2.hist(np.mod(theta, 2 * np.pi), bins=60, color="C1", alpha=0.8, label="visits per phase")
-    a2.set_xlabel("theta mod 2 pi")
-    a2.set_ylabel("control steps")
-    a2.set_title(
-        f"phase step mean {steps.mean():.4f} rad (nominal {replay.phase_rate * 0.01:.4f})", fontsize=9
-    )
+    bins = 60
+    a2.hist(np.mod(theta, 2 * np.pi), bins=bins, range=(0, 2 * np.pi), color="C1", alpha=0.8,
+            label="control steps at each phase")
+    a2.axhline(len(theta) / bins, color="k", ls="--", lw=1, label="the same steps at an even advance")
+    a2.set_xlim(0, 2 * np.pi)
+    a2.set_xlabel("phase theta mod 2 pi (rad)")
+    a2.set_ylabel(f"control steps per {2 * np.pi / bins:.3f} rad bin")
+    mean = f"{steps.mean():.4f}" if len(steps) else "-"
+    a2.set_title(f"time spent along the cycle: a mean phase step of {mean} rad a {dt * 1e3:.0f} ms step "
+                 f"(the replay's {replay.phase_rate * dt:.4f})", fontsize=9)
     a2.legend(fontsize=7)
+    fig.suptitle(title or run.name, fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
 

@@ -14,12 +14,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hoapexp.plots import save_figure  # noqa: E402
+from hoapexp.plots.colours import action_colours, behaviour_colours  # noqa: E402
 
 
 def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[str], path: str | Path,
-              title: str, ylabel: str, ylim: tuple[float, float] | None = None) -> Path:
+              title: str, ylabel: str, ylim: tuple[float, float] | None = None,
+              colours: Sequence | None = None) -> Path:
     """Grouped bars: one group per row, one bar per column (the papers' style). table: (R, C); ``ylim`` fixes
-    the scale (fractions: (0, 1), the same in every run)."""
+    the scale (fractions: (0, 1), the same in every run); ``colours``: one per column (default: tab10)."""
     table = np.asarray(table, dtype=float)
     R, C = table.shape
     fig, ax = plt.subplots(figsize=(min(12.0, max(5.0, 0.3 * R * max(1, C) + 2)), 3.8))
@@ -27,7 +29,7 @@ def bar_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequence[s
     cmap, n_col = (plt.get_cmap("tab10"), 10) if C <= 10 else (plt.get_cmap("tab20"), 20)
     for c in range(C):
         ax.bar(np.arange(R) + (c - (C - 1) / 2) * width, np.nan_to_num(table[:, c]), width,
-               label=str(col_names[c]), color=cmap(c % n_col))
+               label=str(col_names[c]), color=colours[c] if colours is not None else cmap(c % n_col))
     ax.set_xticks(np.arange(R), [str(n) for n in row_names], rotation=20)
     ax.set_ylabel(ylabel)
     if ylim is not None:
@@ -63,25 +65,33 @@ def heatmap_table(table: np.ndarray, row_names: Sequence[str], col_names: Sequen
     return save_figure(fig, path)
 
 
-def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "") -> list[Path]:
+def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "", names_by: str = "hungarian"
+                             ) -> list[Path]:
     """The allocation (Figs 8-9) and, when present, distance (Figs 6-7) charts of an evaluation dict.
 
-    ``metrics`` is what :func:`hoapexp.evaluate.metrics.evaluate_segmentation` returns. Writes
+    ``metrics`` is what :func:`hoapexp.evaluate.metrics.evaluate_segmentation` returns. Each action is named
+    with, and drawn in the colour of (:mod:`hoapexp.plots.colours`), the behaviour ``names_by`` gives it:
+    ``hungarian`` (the one-to-one match of the frame accuracy) or ``majority`` (the label most of its frames
+    carry: before merging, where several segments of one behaviour are actions of their own). Writes
     ``<prefix>allocation.png``, ``<prefix>allocation_heatmap.png`` and, with a distance table,
     ``<prefix>distance.png`` and ``<prefix>distance_heatmap.png`` into ``out``.
     """
     out = Path(out)
     labels = metrics["label_names"]
-    # each action named with the behaviour it was matched to (Hungarian), where it was matched to one
-    matched = metrics.get("hungarian") or [-1] * len(metrics["action_ids"])
-    actions = [f"action {a}" + (f" ({labels[h]})" if h is not None and h >= 0 else "")
-               for a, h in zip(metrics["action_ids"], matched, strict=True)]
+    matched = metrics.get(names_by) or [-1] * len(metrics["action_ids"])
+    named = {int(a): labels[h] for a, h in zip(metrics["action_ids"], matched, strict=True)
+             if h is not None and h >= 0}
+    how = "mostly" if names_by == "majority" else "matched to"
+    actions = [f"action {a}" + (f" ({how} {named[a]})" if a in named else "") for a in metrics["action_ids"]]
+    a_colours = action_colours(metrics["action_ids"], named, labels)
+    b_colours = behaviour_colours(labels)
     when = " (before merging)" if prefix.startswith("before") else " (after merging)" if prefix == "" else ""
     paths = []
     alloc = np.asarray(metrics["allocation"], float)
     paths.append(bar_table(alloc, labels, actions, out / f"{prefix}allocation.png",
                            "Allocation of each pattern's points to the automatic actions" + when,
-                           "fraction of points", ylim=(0.0, 1.0)))
+                           "fraction of the pattern's points", ylim=(0.0, 1.0),
+                           colours=[a_colours[int(a)] for a in metrics["action_ids"]]))
     paths.append(heatmap_table(alloc, labels, actions, out / f"{prefix}allocation_heatmap.png",
                                "Point allocation (rows: labelled patterns)" + when,
                                cbar_label="fraction of the pattern's points", vrange=(0.0, 1.0)))
@@ -89,7 +99,8 @@ def plot_segmentation_tables(metrics: dict, out: str | Path, prefix: str = "") -
         dist = np.array([[np.nan if v is None else v for v in row] for row in metrics["distance"]], float)
         paths.append(bar_table(dist, actions, labels, out / f"{prefix}distance.png",
                                "Average distance of each automatic network to each labelled pattern" + when,
-                               "mean ||z - reconstruction|| (latent units)"))
+                               "mean ||z - reconstruction|| (latent units)",
+                               colours=[b_colours[n] for n in labels]))
         paths.append(heatmap_table(dist, actions, labels, out / f"{prefix}distance_heatmap.png",
                                    "Distance (rows: automatic actions)" + when, cmap="viridis_r",
                                    cbar_label="mean ||z - reconstruction|| (latent units)"))

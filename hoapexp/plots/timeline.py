@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from hoapexp.plots import save_figure  # noqa: E402
+from hoapexp.plots.colours import UNMATCHED, behaviour_colours  # noqa: E402
 from hoapexp.segment.base import Segment  # noqa: E402
 
 
@@ -25,17 +26,19 @@ def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
                   labels: np.ndarray | None = None, label_names: Sequence[str] | None = None,
                   action_names: dict[int, str] | None = None, kinds: Sequence[str] | None = None,
                   windows: Sequence[tuple[int, int, int]] | None = None, title: str = "segmentation",
-                  others: Sequence[tuple[str, Sequence[Segment], dict[int, str] | None]] = ()) -> Path:
+                  others: Sequence[tuple[str, Sequence[Segment], dict[int, str] | None]] = (),
+                  note: str = "") -> Path:
     """A row of true behaviours (when labelled) over a row of found segments and, below, one row per entry
     of ``others`` ((row name, segments, action names): the segments before merging, a peer's), time in s.
 
-    A found action takes the colour of the behaviour it was matched to (``action_names``: action id ->
-    behaviour name); unmatched actions are grey with their id. True cuts are black lines, found cuts red
-    ones; annotated transition windows are shaded.
+    A found segment takes the colour of the behaviour its action was named (``action_names``: action id ->
+    behaviour name; the colours of :mod:`hoapexp.plots.colours`); a segment of an action named none is grey
+    with its id. True cuts are black lines, found cuts red ones; annotated transition windows are shaded.
+    ``note`` is added to the title (what the rows' names mean).
     """
     names = list(label_names or [])
-    cmap = plt.get_cmap("tab20")
-    colour: dict[str, tuple] = {n: cmap(i % 20) for i, n in enumerate(names)}
+    colour = behaviour_colours([*names, *(action_names or {}).values(),
+                                *[n for _, _, m in others for n in (m or {}).values()]])
     T = segments[-1].end if segments else (len(labels) if labels is not None else 0)
     found = [("found", list(segments), action_names or {}, kinds)]
     found += [(n, list(segs), names_ or {}, None) for n, segs, names_ in others]
@@ -61,7 +64,7 @@ def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
             name = amap.get(s.action)
             unmatched |= name is None
             ax.broken_barh([(s.start / rate_hz, (s.end - s.start) / rate_hz)], (y + 0.05, 0.9),
-                           color=colour.get(name, "0.8"))
+                           color=colour.get(name, UNMATCHED))
             kind = knd[s.action] if knd is not None and s.action < len(knd) else ""
             if (s.end - s.start) / max(T, 1) > 0.04:
                 ax.text((s.start + s.end) / 2 / rate_hz, y + 0.5, f"{s.action}{' ' + kind if kind else ''}",
@@ -74,14 +77,14 @@ def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
         ticks.append(rows - 0.5)
         tick_names.append("true")
     if unmatched:
-        handles.append(Patch(color="0.8", label="matched to no behaviour"))
+        handles.append(Patch(color=UNMATCHED, label="matched to no behaviour"))
     ax.set_yticks(ticks, tick_names)
     ax.set_ylim(0, rows)
     ax.set_xlim(0, T / rate_hz)
     ax.set_xlabel("time (s)")
     if labels is not None:
-        title += " (red: found cuts; black: true cuts" + ("; grey: annotated transition windows)" if windows
-                                                          else ")")
+        title += " (red: found cuts; black: true cuts" + ("; grey: annotated transition windows" if windows
+                                                          else "") + ")" + (f"\n{note}" if note else "")
     ax.set_title(title, fontsize=9)
     if handles:
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), frameon=False)

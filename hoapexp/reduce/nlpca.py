@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
 from hoapexp.errors import ConfigError
+from hoapexp.progress import progress_bar
 from hoapexp.reduce.pca import check_X
 
 Layers = list[tuple[np.ndarray, np.ndarray, str]]
@@ -30,7 +30,7 @@ class NLPCA:
         weight_decay: L2 penalty on the weights (not the biases).
         init_scale: gain of the random first-layer weights (tanh units start mostly unsaturated).
         seed: seeds the initialisation.
-        progress: show a tqdm bar.
+        progress: show progress (a bar on a terminal, else one log line: :mod:`hoapexp.progress`).
 
     Learned: ``W_`` (list of the 8 weight/bias tensors), ``reconstruction_error_`` (MSE in the z-scored
     input space), ``pca_mse_`` (MSE of the linear start), ``n_iter_``, ``loss_curve_``.
@@ -117,7 +117,7 @@ class NLPCA:
 
         self.loss_curve_ = []
         n_chunks = int(np.ceil(self.max_iter / chunk))
-        with tqdm(total=n_chunks * chunk, desc="nlpca", unit="it", disable=not self.progress) as bar:
+        with progress_bar(total=n_chunks * chunk, desc="nlpca", unit="it", progress=self.progress) as bar:
             for _ in range(n_chunks):
                 before = opt.state[opt._params[0]].get("n_iter", 0)
                 loss = float(opt.step(closure).detach())

@@ -48,9 +48,9 @@ import time
 import numpy as np
 import ruptures as rpt
 from scipy.ndimage import uniform_filter1d
-from tqdm.auto import tqdm
 
 from hoapexp.errors import ConfigError, DataError, is_number
+from hoapexp.progress import progress_bar
 from hoapexp.segment.base import Segment, merge_adjacent
 from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.incremental import _noise_variance
@@ -92,6 +92,11 @@ class CurveSegmenter:
         max_train: most points a net trains on (spread evenly over its segment).
         seed, progress: seeds of the nets; a progress bar.
     """
+
+    #: what its segments before merging are, said beside their scores
+    before_merge_note = ("its candidate cuts: a change of behaviour passes through a transition (stopping, "
+                         "setting off) that is a segment of its own until transitions are shared between "
+                         "their neighbours, so its two cuts sit either side of the labelled cut")
 
     def __init__(self, rate_hz: float = 100.0, samples_per_cycle: int = 30, merge_ratio: float = 8.0,
                  transition_ratio: float = 8.0, min_cycles: float = 2.0,
@@ -347,7 +352,7 @@ class CurveSegmenter:
         self.noise_var_ = max(_noise_variance(Z) / self.step_, 1e-12 * float(Zw.var(0).sum()))
         thr = float(np.log10(self.merge_ratio))
         min_len = max(int(round(self.min_cycles * P)), 2)
-        with tqdm(total=4, desc="curve segmentation", disable=not self.progress) as bar:
+        with progress_bar(total=4, desc="curve segmentation", unit="steps", progress=self.progress) as bar:
             bounds = [0] + self._candidates(Zw, P) + [len(Zw)]
             parts = [self._fit(Zw[a:b], a) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
             self.segments_before_merge_ = self._to_full([p.a for p in parts], list(range(len(parts))), T)

@@ -22,9 +22,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.progress import progress_bar
 from hoapexp.segment.base import Segment, merge_adjacent
 from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.pauses import absorb_pauses
@@ -62,7 +62,7 @@ class CNLPCASegmenter:
         hidden, warm_iter, max_iter, restarts, weight_decay, backend: of each CNLPCA net (backend "numpy"
             runs the same hand-written passes about 2-3x faster than "torch" at these sizes).
         seed: seeds the nets' restarts.
-        progress: show a tqdm bar.
+        progress: show progress (a bar on a terminal, else one log line: :mod:`hoapexp.progress`).
     """
 
     def __init__(
@@ -312,7 +312,7 @@ class CNLPCASegmenter:
             if self.fit_floor > 0:
                 self.floor_ = max(self.floor_, self.fit_floor * self.fit_level_)
         self.trace_: list[tuple[int, int, float, float]] = []
-        with tqdm(total=T, desc="cnlpca segmentation", unit="pt", disable=not self.progress) as bar:
+        with progress_bar(total=T, desc="cnlpca segmentation", unit="pt", progress=self.progress) as bar:
             raw = self._segment(Z, self.floor_, bar)
         t1 = time.perf_counter()
         self.table1_segments_ = [Segment(s, e, i) for i, (s, e, *_) in enumerate(raw)]

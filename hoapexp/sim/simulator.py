@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
 from hoapexp.data.recording import Recording
 from hoapexp.errors import ConfigError, DataError, require
+from hoapexp.progress import progress_bar
 from hoapexp.robot.loader import LoadedRobot, load_robot
 
 
@@ -160,7 +160,7 @@ class Simulator:
         quat, force = np.empty((T, 4)), np.empty((T, 2))
         d, r, s = self.data, self._root, self.data.sensordata
         i = 0
-        for k in tqdm(range(N), disable=not progress, desc="simulating", unit="step", mininterval=1.0):
+        for k in progress_bar(range(N), progress=progress, desc="simulating", unit="step", mininterval=1.0):
             if k % record_every == 0:
                 q[i] = d.qpos[self._qadr]
                 gyro[i] = s[self._gyro]

@@ -37,8 +37,8 @@ def _render_here(
 ) -> Path:
     import imageio.v2 as imageio
     import mujoco
-    from tqdm import tqdm
 
+    from hoapexp.progress import progress_bar
     from hoapexp.robot.loader import load_robot
 
     r = load_robot(robot)
@@ -57,7 +57,7 @@ def _render_here(
         path.parent.mkdir(parents=True, exist_ok=True)
         # written under a temporary name and renamed when complete: never a half-written video
         with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
-            for i in tqdm(frames, disable=not progress, desc="video", unit="frame", mininterval=2.0):
+            for i in progress_bar(frames, progress=progress, desc="video", unit="frame", mininterval=2.0):
                 qpos[root : root + 3] = rec.base_pos[i]
                 qpos[root + 3 : root + 7] = rec.base_quat[i]
                 qpos[qadr] = rec.q[i, cols]

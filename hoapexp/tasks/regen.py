@@ -96,6 +96,7 @@ def replay_key(cfg: DictConfig, s, folder: Path, sim, rec) -> str:
 
 
 def run_regen(cfg: DictConfig, out: Path) -> dict:
+    from hoapexp.progress import bars_shown
     from hoapexp.regen.study.settings import learning_seed
     from hoapexp.regen.study.walk_opt import WalkStudy
 
@@ -115,7 +116,8 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         return instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp, **own)
 
     stabiliser = instantiate_checked("stabiliser", cfg.stabiliser).bind(replay.joint_names)
-    study = WalkStudy(sim, replay, s, specs, make_model, out, seed, bool(cfg.progress),
+    # the walks' bars only on a terminal; elsewhere each run is one log line of its stage (hoapexp.progress)
+    study = WalkStudy(sim, replay, s, specs, make_model, out, seed, bars_shown(cfg.progress),
                       bool(cfg.get("figures", True)), replay_key=key, cache_dir=cfg.get("cache_dir"),
                       stabiliser=stabiliser)
     metrics = study.run()

@@ -160,11 +160,16 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
             res["seconds"] = time.perf_counter() - t0
             metrics["baselines"][name] = res
             peers[name] = list(b.segments_)
-        _log_table(metrics)
+        _log_table(metrics, getattr(type(seg), "before_merge_note", ""))
         action_labels = matched_names(metrics["after_merge"])
 
     header = ["start", "end", "action", "kind", "behaviour"]
-    write_csv(out / "segments_before_merge.csv", header, segments_rows(before))
+    # before merging each segment is its own action: its kind is the model it has then (the curve and the
+    # incremental segmenter give every candidate a closed curve), its behaviour the label most of its frames
+    # carry (several segments of one behaviour each name it)
+    kinds_before = [getattr(net, "kind", "") or "" for net in getattr(seg, "nets_before_merge_", [])]
+    names_before = matched_names(metrics["before_merge"], by="majority") if "before_merge" in metrics else {}
+    write_csv(out / "segments_before_merge.csv", header, segments_rows(before, kinds_before, names_before))
     write_csv(out / "segments.csv", header, segments_rows(after, kinds, action_labels))
     save_npz(out / "latent.npz", t=rec.t, Z=Z, labels=rec.labels if rec.labels is not None else
              np.full(len(Z), -1), label_names=np.asarray(rec.label_names or [], dtype=str),
@@ -174,7 +179,7 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
     save_models(out / "models.npz", pre, reducer, getattr(seg, "actions_", []), after,
                 joint_names=rec.joint_names, rate_hz=rec.rate_hz, action_labels=action_labels)
     if cfg.figures:
-        _figures(metrics, out, Z, rec, after, action_labels, kinds, before, peers)
+        _figures(metrics, out, Z, rec, after, action_labels, kinds, before, peers, names_before)
     metrics["versions"] = versions()
     metrics["stages"] = run_log()
     write_json(out / "metrics.json", metrics)
@@ -183,16 +188,18 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
 
 def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: list[Segment],
              action_labels: dict[int, str], kinds: list[str] | None, before: list[Segment],
-             peers: dict[str, list[Segment]]) -> None:
+             peers: dict[str, list[Segment]], names_before: dict[int, str]) -> None:
     from hoapexp.plots.latent import plot_latent_actions
     from hoapexp.plots.timeline import plot_timeline
 
-    others = []
-    if "before_merge" in metrics:  # with labels: the segments before merging and the peers, matched too
-        others.append(("before merging", before, matched_names(metrics["before_merge"])))
+    others, note = [], ""
+    if "before_merge" in metrics:  # with labels: the segments before merging and the peers, named too
+        others.append(("before merging", before, names_before))
         others += [(name, segs, matched_names(metrics["baselines"][name])) for name, segs in peers.items()]
+        note = ("found and peers: each action in the colour of the behaviour it is matched to one to one; "
+                "before merging: each segment in the colour of the label most of its frames carry")
     plot_timeline(after, out / "timeline.png", rec.rate_hz, labels=rec.labels, label_names=rec.label_names,
-                  action_names=action_labels, kinds=kinds, windows=rec.windows, others=others)
+                  action_names=action_labels, kinds=kinds, windows=rec.windows, others=others, note=note)
     if Z.shape[1] >= 3:
         plot_latent_actions(Z[:, :3], after, out / "latent_actions.png", labels=rec.labels,
                             label_names=rec.label_names, action_names=action_labels)
@@ -200,10 +207,32 @@ def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: lis
         from hoapexp.plots.tables import plot_segmentation_tables
 
         plot_segmentation_tables(metrics["after_merge"], out)  # paper 1 Figs 7 and 9
-        plot_segmentation_tables(metrics["before_merge"], out, prefix="before_merge_")  # Figs 6 and 8
+        plot_segmentation_tables(metrics["before_merge"], out, prefix="before_merge_",
+                                 names_by="majority")  # Figs 6 and 8
 
 
-def _log_table(metrics: dict) -> None:
+#: what each column of the segmentation table means (printed under it; docs/metrics.md says the same)
+TABLE_COLUMNS = {
+    "segmenter": "the main segmenter before and after merging redundant segments, then each peer "
+                 "(baselines) on the same latent curve",
+    "segments": "segments in time order (a behaviour met twice counts twice)",
+    "precision": "found cuts within tolerance_s of a labelled cut, over found cuts (matched one to one)",
+    "recall": "labelled cuts with a found cut within tolerance_s, over labelled cuts",
+    "P (windows)": "precision where a cut inside the annotated transition window counts too",
+    "R (windows)": "recall where a cut inside the annotated transition window counts too",
+    "cut offset s": "mean over the labelled cuts of the time to the nearest found cut",
+    "frame acc": "labelled frames whose action is matched to their behaviour, one action per behaviour "
+                 "(Hungarian)",
+    "ARI": "adjusted Rand index of the frames' actions against their labels (1: the same partition, 0: "
+           "chance)",
+    "types": "behaviours with an action of their own (matched to it, more than half its frames theirs, "
+             "holding more of them than any other action)",
+}
+
+
+def _log_table(metrics: dict, note: str = "") -> None:
+    """The scores of the segmentation and its peers, each column explained under the table; ``note``: what
+    the main segmenter's segments before merging are."""
     from tabulate import tabulate
 
     seg = metrics["segmenter"]["name"]
@@ -214,11 +243,19 @@ def _log_table(metrics: dict) -> None:
     for name, res in results:
         row = [name, res.get("n_segments"), res.get("precision"), res.get("recall")]
         row += [res.get("precision_window"), res.get("recall_window")] if win else []
-        rows.append(row + [res.get("frame_accuracy"), res.get("ari"), res.get("types_captured")])
+        rows.append(row + [res.get("cut_offset_s"), res.get("frame_accuracy"), res.get("ari"),
+                           res.get("types_captured")])
     head = ["segmenter", "segments", "precision", "recall"] + (["P (windows)", "R (windows)"] if win else [])
-    head += ["frame acc", "ARI", "types"]
-    log.info("\n%s\n(precision, recall: found cuts within tolerance_s of a true cut, one to one%s; frame "
-             "acc: labelled frames whose action is matched to their label, one action per label (Hungarian); "
-             "ARI: adjusted Rand index; types: behaviours found as an action of their own)",
-             tabulate(rows, headers=head, floatfmt=".2f"),
-             "; windows: or inside the annotated transition window" if win else "")
+    head += ["cut offset s", "frame acc", "ARI", "types"]
+    tol = metrics["after_merge"].get("tolerance_s")
+    keys = "\n".join(f"  {h}: {TABLE_COLUMNS[h]}" for h in head)
+    b = metrics["before_merge"]
+    before = (f"\n{seg} (before merging): the segments before redundant ones merge, each its own action"
+              + (f" ({note})" if note else "") + f"; its nearest cuts lie {_f(b.get('cut_offset_s'))} s from "
+              f"the labelled ones on average, against a tolerance of {_f(tol)} s")
+    log.info("\n%s\ncolumns (tolerance_s = %s s):\n%s%s", tabulate(rows, headers=head, floatfmt=".2f"),
+             _f(tol), keys, before)
+
+
+def _f(x) -> str:
+    return "-" if x is None else f"{x:.2f}" if isinstance(x, float) else str(x)
