@@ -255,6 +255,13 @@ def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, 
         print(tabulate(table, floatfmt=".2f", headers=[
             "recording", "P", "R", "F1", "frame acc", "ARI", "types", "cuts", "repeats", "D same max",
             "D diff min", "period s", "s"] + [f"F1 {m}" for m in methods if m != "default"]))
+        print("  P, R, F1: cut precision, recall and F1 within 0.5 s (a cut inside an annotated window "
+              "counts); frame acc, ARI: of the frames' actions against their labels; types: behaviours "
+              "with an action of their own / labelled behaviours; cuts: found / labelled; repeats: a "
+              "behaviour met twice is one action; D same max, D diff min: the largest same-behaviour and "
+              "smallest different-behaviour distance between segments (merging joins below "
+              "log10(merge_ratio)); period s: the estimated cycle period; s: the segmentation's seconds; "
+              "F1 <method>: each peer's F1")
         keys = ("P", "R", "F1", "frame_accuracy", "ari")
         means = [[m] + [_mean(rows, m, k) for k in keys] for m in methods]
         print(tabulate(means, headers=["mean of", "P", "R", "F1", "frame acc", "ARI"], floatfmt=".3f"))

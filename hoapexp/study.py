@@ -78,6 +78,7 @@ def study_main(study, doc: str, argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(text)
+    print("(each column: docs/metrics.md, \"The sweep studies' tables\")")
     bad = failed(args.sweep_dir)
     if bad:
         print(f"{len(bad)} job(s) failed, left out of the table:")

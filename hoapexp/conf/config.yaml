@@ -86,7 +86,8 @@ hydra:
         hoapexp +experiment=soccer_seg --cfg job     (print the composed config)
 
       Sweeps: --multirun with hydra/launcher=local (joblib, 2 jobs; the presets'), ray (local, or hydra.launcher.ray.init.address=...)
-      or slurm (submitit); a failed job writes error.txt and the others go on.
+      or slurm (submitit); ray, slurm and the tune_* presets need pip install "hoapexp[cluster]". A failed job writes
+      error.txt and the others go on.
 
       Results land in outputs/<job>/<date_time>/ (segments.csv, metrics.json, figures).
       Hydra's own options: hoapexp --hydra-help
