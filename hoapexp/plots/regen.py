@@ -27,7 +27,7 @@ def _walk(run):
 def plot_gyro(base, opt: dict, path: Path) -> Path:
     """Three panels (x, y, z gyro), the baseline and each optimised run, RMS in the legend."""
     fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
-    runs = [("baseline", base)] + list(opt.items())
+    runs = [("plain replay", base)] + list(opt.items())
     for name, run in runs:
         t, g = _walk(run)
         for i, ax in enumerate(axes):
@@ -37,7 +37,7 @@ def plot_gyro(base, opt: dict, path: Path) -> Path:
         ax.set_ylabel(f"gyro {'xyz'[i]} (rad/s)")
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), frameon=False)  # beside the data
     axes[-1].set_xlabel("t (s)")
-    fig.suptitle("gyro: plain replay against optimised (paper 2 Fig 10)")
+    fig.suptitle("gyro while walking: the plain replay against each optimiser's last walk (paper 2 Fig 10)")
     fig.tight_layout()
     return save_figure(fig, path)
 
