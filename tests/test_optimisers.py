@@ -325,7 +325,7 @@ def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkey
         gh = np.concatenate([g[t - i] for i in range(3)])
         thh = th[t - 1 :: -1][:2]
         p = plain._params(gh, thh)
-        np.testing.assert_allclose(np.asarray(jit.grid_fn_(p)), np.asarray(plain.grid_fn_(p)), rtol=1e-10)
+        np.testing.assert_allclose(np.asarray(jit.grid_fn_(p)[0]), np.asarray(plain.grid_fn_(p)[0]), rtol=1e-10)
         th_p, info_p = plain.step(gh, thh)
         th_j, info_j = jit.step(gh, thh)
         assert info_j["success"] and info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-8)
@@ -435,7 +435,7 @@ def test_phase_horizon_objective_is_the_rolled_out_model(order, shift, rich):
             want.append(total)
         np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
         # the coarse grid is one batched rollout (N columns at once): the same values
-        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
+        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))[0]).ravel()
         np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
         # and the scalar SX rollout (the benchmark's reference) is the same objective
         np.testing.assert_allclose(scalar.objective(gh, thh, cand), want, rtol=1e-10, atol=1e-14)
@@ -540,7 +540,7 @@ def test_phase_horizon_objective_of_an_ensemble_averages_the_members_rollouts():
                 costs.append(total)
             want.append(np.mean(costs))
         np.testing.assert_allclose(opt.objective(gh, thh, cand), want, rtol=1e-10)
-        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
+        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))[0]).ravel()
         np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
         theta, info = opt.step(gh, thh)
         assert info["objective"] <= opt.dense_search(gh, thh)[1] * (1 + 1e-6) + 1e-14
@@ -577,7 +577,7 @@ def test_nlp_gradient_is_the_objectives_derivative_and_the_grid_scores_the_same_
         extra = [th[t - 1] + 0.07]
         p = opt._params(gh, thh, extra)
         s_grid = opt.grid_s_
-        grid = np.asarray(opt.grid_fn_(p)).ravel()
+        grid = np.asarray(opt.grid_fn_(p)[0]).ravel()
         cand = thh[0] + 0.2 * s_grid
         np.testing.assert_allclose(grid, opt.objective(gh, thh, cand, extra), rtol=1e-10)
         # the rate, lag and rate-change costs, once: the plain rollout's Gamma plus them
@@ -864,7 +864,7 @@ def test_predicted_terms_beyond_the_gyro_weigh_the_predicted_states_other_channe
                 G, past, cur = np.concatenate([w, G[:-5]]), [cur], cur + 0.05
             want.append(total)
         np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-14)
-        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))).ravel()
+        grid = np.asarray(opt.grid_fn_(opt._params(gh, thh))[0]).ravel()
         np.testing.assert_allclose(grid, opt.objective(gh, thh, thh[0] + 0.2 * opt.grid_s_), rtol=1e-10)
         assert np.all(got > ref)  # the tilt weight adds to the gyro's Gamma
     else:

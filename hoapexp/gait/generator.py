@@ -40,7 +40,8 @@ class GaitTrajectory:
 
     q_cmd (N, 25) joint targets in canonical order; labels (N,) index into ``label_names``;
     zmp_ref (N, 2), com (N, 2) planned COM; feet (N, 2, 4) sole (x, y, z, yaw) of the left and right
-    foot; pelvis (N, 4) (x, y, z, yaw) of the base; joint_names the canonical names.
+    foot; pelvis (N, 4) (x, y, z, yaw) of the base; joint_names the canonical names; q_plan (N, 25) the
+    planned targets before the rate limit (q_cmd is them rate-limited to the joint speed).
     """
 
     q_cmd: np.ndarray
@@ -53,6 +54,7 @@ class GaitTrajectory:
     feet: np.ndarray
     pelvis: np.ndarray
     phases: list[Phase] = field(repr=False, default_factory=list)
+    q_plan: np.ndarray | None = field(repr=False, default=None)
 
     @property
     def n_samples(self) -> int:
@@ -274,6 +276,7 @@ class GaitGenerator:
         n_blend = int(round(self.settle / self.control_dt))
         w = min_jerk(np.arange(n_blend) / n_blend)[:, None]
         q[:n_blend] = self.q_home + w * (q[:n_blend] - self.q_home)
+        q_plan = np.clip(q, self._lo, self._hi)
         q = self._limit(q)
         names: list[str] = []
         for lab in label_obj:
@@ -292,6 +295,7 @@ class GaitGenerator:
             feet=feet,
             pelvis=pelvis,
             phases=phases,
+            q_plan=q_plan,
         )
 
     def _limit(self, q: np.ndarray) -> np.ndarray:

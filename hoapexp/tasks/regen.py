@@ -116,10 +116,19 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         return instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp, **own)
 
     stabiliser = instantiate_checked("stabiliser", cfg.stabiliser).bind(replay.joint_names)
+
+    def ceiling() -> dict:
+        from hoapexp.gait.ceiling import cached_ceiling
+
+        data = cfg.get("data") or {}
+        return cached_ceiling(sim.robot.spec.name, s.max_joint_speed,
+                              float(data.get("double_support_ratio", 0.3)), float(data.get("knee_bend", 1.0)),
+                              cfg.get("cache_dir"), bars_shown(cfg.progress))
+
     # the walks' bars only on a terminal; elsewhere each run is one log line of its stage (hoapexp.progress)
     study = WalkStudy(sim, replay, s, specs, make_model, out, seed, bars_shown(cfg.progress),
                       bool(cfg.get("figures", True)), replay_key=key, cache_dir=cfg.get("cache_dir"),
-                      stabiliser=stabiliser)
+                      stabiliser=stabiliser, ceiling=ceiling)
     metrics = study.run()
     metrics["action"] = {
         "id": action,

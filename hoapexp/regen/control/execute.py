@@ -196,7 +196,8 @@ def run_policy(
     sensors = check_sensors(getattr(policy, "sensors", ("gyro",)), "policy sensors")
     out = _Recorder()
     angmom = sim.robot.angular_momentum_mj(d)  # of the state obs reads
-    gyro_hist = [observation_state(obs, sensors, angmom) for _ in range(order)]  # newest first
+    vel = np.zeros(3)  # the base's velocity over the last control step (standing still at home)
+    gyro_hist = [observation_state(obs, sensors, angmom, vel) for _ in range(order)]  # newest first
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
     for k in tqdm(range(T), disable=not progress, desc=name, unit="step", mininterval=2.0):
@@ -216,7 +217,8 @@ def run_policy(
         applied = targets[-1]
         prev_cmd = cmd
         angmom = sim.robot.angular_momentum_mj(d)
-        gyro_hist = [observation_state(obs, sensors, angmom)] + gyro_hist[:-1]
+        vel = (obs.base_pos - out.rec["base_pos"][-1]) / control_dt
+        gyro_hist = [observation_state(obs, sensors, angmom, vel)] + gyro_hist[:-1]
     return out.run(sim, name, control_dt)
 
 

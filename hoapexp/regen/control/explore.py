@@ -1,5 +1,6 @@
 """The policies without an optimiser: the plain replay (a constant phase rate) and the exploration of the
-learning loop's iteration 0 (random phase steps, and random offsets from the action's curve)."""
+learning loop's iteration 0 (random phase steps, random offsets from the action's curve, and at a faster
+gait the postures the joint speed limit lets the robot reach)."""
 
 from __future__ import annotations
 
@@ -80,3 +81,25 @@ class RandomLatent(RandomRate):
                 return theta, z, info
             e = 0.5 * e
         return theta, c, info
+
+
+class RandomReach(RandomLatent):
+    """Exploration of a faster gait for the latent optimiser's F: the phase and a target offset as
+    :class:`RandomLatent`'s (``z* = curve(theta) + radius * e``), and the point sent the one of the segment
+    from the last point sent towards z* that a step of the joint speed limit reaches: ``reach(z_prev, z*)``
+    -> z (the latent optimiser's feasible set, so that F sees the postures it chooses among, off the curve
+    where the gait is too fast for its curve)."""
+
+    def __init__(self, eps_theta: float, seed: int, radius: float, curve, reach, low: float = 0.0,
+                 hold: int = 1):
+        super().__init__(eps_theta, seed, radius, curve, lambda z: True, low=low, hold=hold)
+        self.reach = reach
+
+    def reset(self, theta0: float) -> None:
+        super().reset(theta0)
+        self.z = self.curve(np.array([theta0]))[0]
+
+    def command(self, gyro_hist, k):
+        theta, target, info = super().command(gyro_hist, k)
+        self.z = self.reach(self.z, target)
+        return theta, self.z, info

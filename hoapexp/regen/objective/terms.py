@@ -6,6 +6,9 @@ Two kinds, which both optimisers (:mod:`hoapexp.regen.optimise`) take alike:
   On the gyro it is the papers' Gamma = lx w_x^2 + ly w_y^2 + lz w_z^2 (paper 1 Eqs 9-11); on ``angmom``
   it lowers the whole body's predicted angular momentum, on ``tilt`` the torso's roll and pitch (each
   channel must be one of ``sensorimotor.sensors``; :mod:`hoapexp.regen.model.sensors`).
+- :class:`Progress`: a reward on the walk's predicted progress, the base's velocity (the ``vel`` channel)
+  along the way the walk goes, summed over the rollout (beyond the papers): without it every objective of
+  the predicted gyro prefers the slowest pace it is allowed.
 - :class:`Rate`, :class:`RateChange`, :class:`Lag`: functions of the step's phase itself (beyond the
   papers). The one-step Gamma sees one control step ahead: a step that shortens the next gyro reading wins
   even when it stalls the gait or rushes it. ``Rate`` pulls the phase step towards the gait's nominal one,
@@ -98,6 +101,49 @@ class Predicted:
         return out
 
 
+class Progress:
+    """``-weight * sum_h direction . v_{t+h}`` over the rollout's steps h, v the ``vel`` channel of F's
+    predicted state (the base's velocity in its heading frame, forward and left, m/s times 10): the
+    predicted distance walked along ``direction`` (forward and left, normalised; null: the direction the
+    action's 1x replay travels, which the walk study sets: forward for a walk, sideways for a side-step),
+    paid for against the other terms. ``steps``: the first so many rollout steps it counts on (null: all)."""
+
+    channel = "vel"
+
+    def __init__(self, weight: float = 0.0, direction=None, steps: int | None = None):
+        self.weight = _weight(weight)
+        if direction is not None:
+            ok = not isinstance(direction, str) and hasattr(direction, "__len__") and len(direction) == 2
+            d = np.asarray(direction, float) if ok and all(is_number(v) for v in direction) else None
+            if d is None or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
+                raise ConfigError("direction", direction, "null (the 1x replay's direction of travel) or two "
+                                  "finite numbers, not both 0 (forward, left)")
+            direction = (d / np.linalg.norm(d)).tolist()
+        self.direction = direction
+        if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int | np.integer)
+                                  or steps < 1):
+            raise ConfigError("steps", steps, "null (every rollout step) or an integer >= 1")
+        self.steps = steps
+
+    def matrix(self, horizon: int, sensors) -> np.ndarray:
+        """(horizon, ns): the linear weight on each value of the predicted state at each rollout step
+        (negative: a reward); ConfigError where F does not predict ``vel`` or the direction is unset."""
+        sensors = tuple(sensors)
+        if self.channel not in sensors:
+            raise ConfigError("channel", self.channel, f"a channel F predicts (sensorimotor.sensors: "
+                              f"{', '.join(sensors)}): a Progress term needs vel there")
+        if self.direction is None:
+            raise ConfigError("direction", None, "a direction of travel (the walk study sets the 1x "
+                              "replay's); give two numbers (forward, left) elsewhere")
+        if self.steps is not None and self.steps > horizon:
+            raise ConfigError("steps", self.steps, f"null or an integer in [1, the horizon, here {horizon}]")
+        at = sum(WIDTHS[c] for c in sensors[: sensors.index(self.channel)])
+        out = np.zeros((horizon, sum(WIDTHS[c] for c in sensors)))
+        n = horizon if self.steps is None else self.steps
+        out[:n, at : at + 2] = -self.weight * np.asarray(self.direction, float)[None, :]
+        return out
+
+
 @dataclass
 class Candidates:
     """What a phase term sees of one step's candidates (CasADi expressions, a row of candidates alike):
@@ -177,23 +223,28 @@ def papers_gamma() -> list:
 
 class Objective:
     """An optimiser's terms, split by kind: the :class:`Predicted` ones as one (horizon, nw) weight matrix
-    on the predicted state (nw: up to the last weighted value), the phase terms in their order, and the
-    per-step values they read (the end of the optimiser's parameter vector, in :data:`READS` order)."""
+    on the squares of the predicted state, the :class:`Progress` ones as one (horizon, nw) matrix on the
+    predicted state itself (``linear``; None without any), nw up to the last weighted value, the phase terms
+    in their order, and the per-step values they read (the end of the optimiser's parameter vector, in
+    :data:`READS` order)."""
 
     def __init__(self, terms, horizon: int, sensors, own: tuple[str, ...] = ()):
         terms = papers_gamma() if terms is None else list(terms)
         for t in terms:
-            if not isinstance(t, Predicted | PhaseTerm):
+            if not isinstance(t, Predicted | Progress | PhaseTerm):
                 raise ConfigError("terms", type(t).__name__,
-                                  "Predicted or phase terms (hoapexp.regen.objective)")
+                                  "Predicted, Progress or phase terms (hoapexp.regen.objective)")
         pred = [t for t in terms if isinstance(t, Predicted)]
         if not pred:
             raise ConfigError("terms", [type(t).__name__ for t in terms],
                               "at least one Predicted term (the gyro F predicts)")
         W = sum(t.matrix(horizon, sensors) for t in pred)
-        used = np.flatnonzero(np.any(W != 0, axis=0))
+        prog = [t for t in terms if isinstance(t, Progress)]
+        L = sum(t.matrix(horizon, sensors) for t in prog) if prog else np.zeros_like(W)
+        used = np.flatnonzero(np.any((W != 0) | (L != 0), axis=0))
         self.nw = max(3, int(used[-1]) + 1 if used.size else 3)
         self.weights = W[:, : self.nw]
+        self.linear = L[:, : self.nw] if prog else None
         self.phase_terms = [t for t in terms if isinstance(t, PhaseTerm)]
         # the values the optimiser does not have itself (``own``) come per step from the policy
         wanted = {r for t in self.phase_terms for r in t.reads}
@@ -204,6 +255,27 @@ class Objective:
         import casadi
 
         return [casadi.DM(row).T for row in self.weights]
+
+    def step_cost(self, h: int, w):
+        """Rollout step ``h``'s cost of the predicted states ``w`` (ns, N) as a (1, N) CasADi row: the
+        squares' weights and, with Progress terms, the linear ones."""
+        import casadi
+
+        nw = self.nw
+        out = casadi.mtimes(casadi.DM(self.weights[h]).T, w[:nw, :] ** 2)
+        if self.linear is not None:
+            out = out + casadi.mtimes(casadi.DM(self.linear[h]).T, w[:nw, :])
+        return out
+
+    def step_cost_tangent(self, h: int, w, dw):
+        """The derivative of :meth:`step_cost` along the tangent ``dw`` of ``w``."""
+        import casadi
+
+        nw = self.nw
+        out = casadi.mtimes(casadi.DM(self.weights[h]).T, 2 * w[:nw, :] * dw[:nw, :])
+        if self.linear is not None:
+            out = out + casadi.mtimes(casadi.DM(self.linear[h]).T, dw[:nw, :])
+        return out
 
     def lag(self) -> Lag | None:
         """The lag term, if any (its policy keeps the reference and the integral action)."""

@@ -5,10 +5,17 @@ near, theta_t = theta_{t-1} + eps_theta * s with s in [s_min, 1]::
 
     min  Gamma(F(gyro_hist, [z_t, z_{t-1}, ...]))
     s.t. ||z_t - curve(theta_t)||^2 <= tube_radius^2           (curve: the action's CNLPCA decoder)
-         q_lower <= decoder(z_t) * x_std + x_mean <= q_upper    (NLPCA decoder, inverse z-scoring)
+         q_lower <= q(z_t) <= q_upper                            (q: NLPCA decoder, inverse z-scoring)
+         |q(z_t) - q(z_{t-1})| <= joint_step                     (per joint: the joint speed limit)
 
-Each step evaluates the on-curve points of a coarse theta grid (z = curve(theta), one vectorised CasADi
-call), seeds one NLP from the best point that respects the joint limits, and returns the better of the
+The last constraint (with ``setup(joint_step=...)``, the robot's joint speed times the control step) keeps
+what the robot is sent within what its servos can follow: a faster gait's curve moves some joints faster
+than that, so its points are reached only approximately, by new postures off the curve.
+
+Each step evaluates a coarse theta grid: for each theta the point of the segment from z_{t-1} towards
+curve(theta) that the joint speed limit lets the robot reach in one step (the curve point itself where it
+is reachable; the tube bounds how far from the curve it may be), in one vectorised CasADi call; it seeds one
+NLP from the best grid point that respects the constraints, and returns the better of the
 two after checking the NLP's answer against the constraints itself. The NLP's variables are the offset
 ``e`` (3,) and ``s``, with ``z = curve(theta) + tube_radius * e`` and ``||e||^2 <= 1``: the same set as
 above, but the tube is a convex constraint and every variable is O(1). A failed or infeasible NLP
@@ -24,8 +31,9 @@ History orderings (newest first, as in :mod:`hoapexp.regen.model.rbf`):
 - ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
   sensory states, gyro first; the objective's ``Predicted`` terms weigh the predicted state's
   channels);
-- ``z_hist`` (>= 3*(order-1),) = ``[z_{t-1} (3), z_{t-2} (3), ...]``: the latent points already sent;
-  F gets ``[z_t, z_hist[:3*(order-1)]]``; ``theta_prev`` = theta_{t-1}, the interval's left end.
+- ``z_hist`` (>= max(3, 3*(order-1)),) = ``[z_{t-1} (3), z_{t-2} (3), ...]``: the latent points already
+  sent (z_{t-1} is where the joint speed limit is measured from); F gets ``[z_t, z_hist[:3*(order-1)]]``;
+  ``theta_prev`` = theta_{t-1}, the interval's left end.
 """
 
 from __future__ import annotations
@@ -89,7 +97,7 @@ class Latent3DOptimiser(StepOptimiser):
     # ------------------------------------------------------------------ construction
     def setup(
         self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper,
-        rollout_step: float = float("nan"), history_shift: float = 0.0,
+        rollout_step: float = float("nan"), history_shift: float = 0.0, joint_step: float | None = None,
     ) -> Latent3DOptimiser:
         """Build the CasADi objects once.
 
@@ -98,19 +106,25 @@ class Latent3DOptimiser(StepOptimiser):
         q_lower, q_upper (J,): joint limits in the joints' units (q = X * x_std + x_mean); rollout_step: the
         action's own phase step (the rollout's later steps with ``horizon`` H > 1, the phase terms' scale);
         history_shift: the policy's floor delta, theta_prev = theta_{t-1} + delta (the phase terms and
-        ``rollout_rate`` "held" need the true step theta_t - theta_{t-1}).
+        ``rollout_rate`` "held" need the true step theta_t - theta_{t-1}); joint_step: the largest change
+        of a decoded joint from one step to the next (the joint speed limit times the control step, in the
+        joints' units; None: no such constraint).
         """
         if getattr(model, "input", None) != "z":
             raise ConfigError("sensorimotor.input", getattr(model, "input", None),
                               "'z' for optimiser=latent3d")
         self._setup_objective(model, rollout_step, history_shift)
         self._check_networks(curve_params, decoder_params, x_mean, x_std, q_lower, q_upper)
+        if joint_step is not None and not (np.isfinite(joint_step) and joint_step > 0):
+            raise ConfigError("joint_step", joint_step, "None or a positive change per control step")
+        self.joint_step_ = None if joint_step is None else float(joint_step)
         self.n_past_ = 3 * (self.order_ - 1)
         # decision x = [e (3), s]: z = curve(theta) + tube_radius * e with ||e|| <= 1 and
         # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
         # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
-        # p = [theta_{t-1}, scale, gyro_hist, z_hist, extra]
-        self.n_p_ = 2 + self.ns_ * self.order_ + self.n_past_ + self.n_extra
+        # p = [theta_{t-1}, scale, gyro_hist, z_hist, z_{t-1}, extra]
+        self.i_zprev_ = 2 + self.ns_ * self.order_ + self.n_past_
+        self.n_p_ = self.i_zprev_ + 3 + self.n_extra
         x, p, gamma, z, q = self._objective_expr(model)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
         # the NLP's answer z alone: eval_'s z without the rollout's Gamma (horizon > 1: F over 5 steps)
@@ -121,11 +135,16 @@ class Latent3DOptimiser(StepOptimiser):
         self._build_grids(p)
         self.nlp_ = None
         if self.solver != "grid":
-            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(x[:3]), q)}
-            self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
-                              self.qpsol)
+            g = [casadi.sumsqr(x[:3]), q]
             self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
             self.ubg_ = np.concatenate([[1.0], self.q_upper_])
+            if self.joint_step_ is not None:
+                g.append(q - self._q_of(p[self.i_zprev_ : self.i_zprev_ + 3]))
+                r = np.full(len(self.q_lower_), self.joint_step_)
+                self.lbg_, self.ubg_ = np.concatenate([self.lbg_, -r]), np.concatenate([self.ubg_, r])
+            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(*g)}
+            self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
+                              self.qpsol)
             self._new_solver()
             self.rebuilds_ = 0
         return self
@@ -164,25 +183,69 @@ class Latent3DOptimiser(StepOptimiser):
             e, s = x[:3], x[3]
             z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
             w = model.to_casadi()(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
-            nw = self.objective_.nw
-            gamma = casadi.sum1(casadi.DM(self.objective_.weights[0]) * w[:nw] ** 2)
+            gamma = self.objective_.step_cost(0, w)
         gamma = gamma + self._phase_cost(p[0] + self.eps_theta * s, p)
-        q = mlp_casadi(self.decoder_params_, z) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
-        return x, p, gamma, z, q
+        return x, p, gamma, z, self._q_of(z)
+
+    def _q_of(self, z):
+        """The decoded joints (J, N) of latent points z (3, N), in the joints' units."""
+        n = z.shape[1]
+        q = mlp_casadi(self.decoder_params_, z) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
+        return q + casadi.repmat(casadi.DM(self.x_mean_), 1, n)
+
+    def _violation(self, q, p):
+        """(1, N) the worst excess of decoded joints q (J, N) over their limits and, with ``joint_step``,
+        of their change from q(z_{t-1}) over it; 0 where none."""
+        n = q.shape[1]
+        over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
+                           casadi.repmat(casadi.DM(self.q_lower_), 1, n) - q)
+        if self.joint_step_ is not None:
+            dq = q - casadi.repmat(self._q_of(p[self.i_zprev_ : self.i_zprev_ + 3]), 1, n)
+            over = casadi.fmax(over, casadi.fabs(dq) - self.joint_step_)
+        v = over[0, :]
+        for j in range(1, over.shape[0]):
+            v = casadi.fmax(v, over[j, :])
+        return casadi.fmax(v, 0)
+
+    def _reach(self, theta, p):
+        """(3, N) the grid's offsets e for phases theta (1, N): z = curve(theta) + tube_radius * e is the
+        point of the segment from z_{t-1} to curve(theta) that a step of the joint speed limit reaches (its
+        fraction of the segment from the decoded joints' change at the curve point, corrected once at the
+        point it gives), moved into the tube; e = 0 where the curve point is reachable (and always without
+        ``joint_step``)."""
+        n = theta.shape[1]
+        c = curve_casadi(self.curve_params_, theta)
+        if self.joint_step_ is None or self.tube_radius == 0:
+            return casadi.MX.zeros(3, n) if isinstance(c, casadi.MX) else casadi.SX.zeros(3, n)
+        zp = casadi.repmat(p[self.i_zprev_ : self.i_zprev_ + 3], 1, n)
+        q0 = self._q_of(zp)
+
+        def largest(z):  # (1, N) the largest change of a decoded joint from z_{t-1}
+            dq = casadi.fabs(self._q_of(z) - q0)
+            m = dq[0, :]
+            for j in range(1, dq.shape[0]):
+                m = casadi.fmax(m, dq[j, :])
+            return casadi.fmax(m, 1e-12)
+
+        alpha = casadi.fmin(1.0, self.joint_step_ / largest(c))
+        # the change is not linear in the fraction: once more at the point the first fraction gives
+        z1 = zp + casadi.repmat(alpha, 3, 1) * (c - zp)
+        alpha = alpha * casadi.fmin(1.0, self.joint_step_ / largest(z1))
+        # z = zp + alpha (c - zp), so z - c = (1 - alpha)(zp - c): exactly 0 where alpha is 1
+        e = (1.0 - casadi.repmat(alpha, 3, 1)) * (zp - c) / self.tube_radius
+        norm = casadi.sqrt(casadi.sum1(e**2))
+        return e / casadi.repmat(casadi.fmax(norm, 1.0), 3, 1)
 
     def _build_grids(self, p) -> None:
-        """The on-curve grid (e = 0): the objective and the worst joint-limit violation at z = curve(theta_k);
-        the constraints' check."""
-        if self.horizon == 1:
-            sg = casadi.SX.sym("s")
-            g_on, _, q_on = self.eval_(casadi.vertcat(0, 0, 0, sg), p)
-            viol = casadi.mmax(casadi.fmax(q_on - casadi.DM(self.q_upper_), casadi.DM(self.q_lower_) - q_on))
-            self.on_curve_ = casadi.Function("on_curve", [sg, p], [g_on, casadi.fmax(viol, 0)])
+        """The grid function (each grid phase's reachable point, :meth:`_reach`: its objective, its worst
+        constraint violation and its decision x) and the constraints' check."""
         zq = casadi.SX.sym("z", 3)
         th = casadi.SX.sym("theta")
-        qz = mlp_casadi(self.decoder_params_, zq) * casadi.DM(self.x_std_) + casadi.DM(self.x_mean_)
+        zp = casadi.SX.sym("z_prev", 3)
+        qz = self._q_of(zq)
         dist = casadi.norm_2(zq - curve_casadi(self.curve_params_, th))
-        self.check_ = casadi.Function("latent_check", [zq, th], [dist, qz])
+        step = casadi.mmax(casadi.fabs(qz - self._q_of(zp)))
+        self.check_ = casadi.Function("latent_check", [zq, th, zp], [dist, qz, step])
         self._check_call = BufferedCall(self.check_)
         self.grid_fn_ = self._grid_function(self.grid_s_, "latent_grid", self.compile)
         # the per-step calls go through Function.buffer (BufferedCall): a dict-style call converts each
@@ -221,41 +284,36 @@ class Latent3DOptimiser(StepOptimiser):
         g = casadi.repmat(p[2 : 2 + n_g], 1, n)
         zp = casadi.repmat(p[2 + n_g : 2 + n_g + n_past], 1, n)
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
-        lam_of = self.objective_.rows()  # rollout step h -> its (1, nw) row of weights
-        nw = self.objective_.nw  # the gyro's 3 values, or more of the predicted state
         total, z0, th = 0.0, None, theta
         # p[0] is theta_{t-1} + history_shift
         step = theta - p[0] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
-        for lam in lam_of:
+        for h in range(self.horizon):
             zk = curve_casadi(self.curve_params_, th) + off
             z0 = zk if z0 is None else z0
             w = F(g, casadi.vertcat(zk, zp))
-            total = total + casadi.mtimes(lam, w[:nw, :] ** 2)
+            total = total + self.objective_.step_cost(h, w)
             g = casadi.vertcat(w, g[: ns * (o - 1), :])
             zp = casadi.vertcat(zk, zp)[:n_past, :]
             th = th + step
         return total, z0
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
+        """p -> (objective (1, n), worst violation (1, n), decision x (4, n)) at the n phases s_values."""
         n = len(s_values)
         p = casadi.MX.sym("p", self.n_p_)
-        if self.horizon > 1:  # one batched rollout of the n on-curve points
-            theta = p[0] + self.eps_theta * casadi.DM(s_values).T
+        sv = casadi.DM(s_values).T
+        theta = p[0] + self.eps_theta * sv
+        e = self._reach(theta, p)
+        X = casadi.vertcat(e, sv)
+        if self.horizon > 1:  # one batched rollout of the n points
             F_n = self.model_.to_casadi(dense=True, batch=n)
-            g, z = self._rollout(casadi.DM.zeros(3, 1), theta, p, F_n, n)
+            g, z = self._rollout(e, theta, p, F_n, n)
             g = g + self._phase_cost(theta, p)
-            q = mlp_casadi(self.decoder_params_, z) * casadi.repmat(casadi.DM(self.x_std_), 1, n)
-            q = q + casadi.repmat(casadi.DM(self.x_mean_), 1, n)
-            over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
-                               casadi.repmat(casadi.DM(self.q_lower_), 1, n) - q)
-            v = over[0, :]
-            for j in range(1, over.shape[0]):
-                v = casadi.fmax(v, over[j, :])
-            with compiling(compile):
-                return casadi.Function(name, [p], [g, casadi.fmax(v, 0)], jit_options(compile))
-        g, v = self.on_curve_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
+        else:
+            g, z, _ = self.eval_.map(n)(X, casadi.repmat(p, 1, n))
+        v = self._violation(self._q_of(z), p)
         with compiling(compile):
-            return casadi.Function(name, [p], [g, v], jit_options(compile))
+            return casadi.Function(name, [p], [g, v, X], jit_options(compile))
 
     # ------------------------------------------------------------------ per step
     def _params(self, gyro_hist, z_hist, theta_prev, extra=None) -> np.ndarray:
@@ -267,37 +325,54 @@ class Latent3DOptimiser(StepOptimiser):
             raise DataError(
                 "gyro_hist", f"has {g.size} values, expected {self.ns_}*order = {self.ns_ * self.order_}"
             )
-        if zh.size < self.n_past_:
+        # z_{t-1} is needed for F's history (order >= 2) and for the joint speed limit
+        need = max(3 if self.joint_step_ is not None else 0, self.n_past_)
+        if zh.size < need:
             raise DataError(
                 "z_hist",
-                f"has {zh.size} values, expected at least 3*(order-1) = {self.n_past_}",
+                f"has {zh.size} values, expected at least {need} (3 per past point: 3*(order-1), and z_t-1 "
+                "for the joint speed limit)",
                 "pass [z_t-1, z_t-2, ...] flattened",
             )
+        z_prev = zh[:3] if zh.size >= 3 else np.zeros(3)
         ex = self._extra(extra)
-        return np.concatenate([[float(theta_prev), 1.0], g, zh[: self.n_past_], ex])
+        return np.concatenate([[float(theta_prev), 1.0], g, zh[: self.n_past_], z_prev, ex])
 
     def _pick(self, gam: np.ndarray, viol: np.ndarray) -> int:
-        """Best on-curve grid point: feasible and lowest Gamma, else least violation."""
+        """Best grid point: feasible and lowest Gamma, else least violation."""
         gam = np.where(np.isfinite(gam), gam, np.inf)
         feas = viol <= self.feas_tol
         if feas.any():
             return int(np.argmin(np.where(feas, gam, np.inf)))
         return int(np.argmin(np.where(np.isfinite(viol), viol, np.inf)))
 
+    def _point(self, p, x) -> tuple[np.ndarray, float]:
+        """(z, theta) of the decision x = [e, s] at the step's parameters p."""
+        theta = float(p[0] + self.eps_theta * x[3])
+        z = curve_numpy(self.curve_params_, theta)[0] + self.tube_radius * np.asarray(x[:3], float)
+        return z, theta
+
     def dense_search(self, gyro_hist, z_hist, theta_prev, extra=None) -> tuple[np.ndarray, float, float]:
-        """Reference: the best of ``dense_grid`` on-curve points -> (z, theta, Gamma)."""
+        """Reference: the best of ``dense_grid`` grid points (each phase's reachable point) -> (z, theta,
+        Gamma)."""
         p = self._params(gyro_hist, z_hist, theta_prev, extra)
         if self._dense_fn is None:
             self._dense_fn = self._grid_function(self.dense_s_, "latent_dense", False)
-        gam, viol = (np.asarray(a).ravel() for a in self._dense_fn(p))
+        gam, viol, X = (np.asarray(a) for a in self._dense_fn(p))
+        gam, viol, X = gam.ravel(), viol.ravel(), X.reshape(4, -1)
         k = self._pick(gam, viol)
-        theta = float(p[0] + self.eps_theta * self.dense_s_[k])
-        return curve_numpy(self.curve_params_, theta)[0], theta, float(gam[k])
+        z, theta = self._point(p, X[:, k])
+        return z, theta, float(gam[k])
 
-    def constraints(self, z: np.ndarray, theta: float) -> tuple[float, float]:
-        """(distance of z to curve(theta), worst joint-limit violation of decode(z), 0 if inside)."""
-        dist, q = self._check_call.call(np.asarray(z, dtype=float).ravel(), float(theta))
-        return float(dist[0]), float(max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q)))
+    def constraints(self, z: np.ndarray, theta: float, z_prev=None) -> tuple[float, float]:
+        """(distance of z to curve(theta), worst violation of the joint limits by decode(z) and, with
+        ``joint_step`` and ``z_prev`` given, of the joint speed limit from decode(z_prev); 0 if inside)."""
+        zp = np.asarray(z if z_prev is None else z_prev, dtype=float).ravel()
+        dist, q, step = self._check_call.call(np.asarray(z, dtype=float).ravel(), float(theta), zp)
+        v = max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q))
+        if self.joint_step_ is not None and z_prev is not None:
+            v = max(v, float(step[0]) - self.joint_step_)
+        return float(dist[0]), float(v)
 
     def _solve(self, p, s0: float, info: dict, e0=(0.0, 0.0, 0.0)):
         """One NLP from the on-curve point s0 -> (ok, x, Gamma, z), the answer checked against the
@@ -310,10 +385,15 @@ class Latent3DOptimiser(StepOptimiser):
             st = nlp.stats()
             xo = x.copy()
             xo[3] = min(max(xo[3], self.s_min), 1.0)
+            # within the solver's tolerance of the tube: onto it (a wide tube's boundary is missed by
+            # tol * radius)
+            ne = float(np.linalg.norm(xo[:3]))
+            if 1.0 < ne <= 1.0 + max(self.tol, 1e-6):
+                xo[:3] /= ne
             f_o = float(f[0]) / p[1]
             th_o = float(p[0] + self.eps_theta * xo[3])
             z_o = self._z_call.call(xo, p)[0].copy()
-            dist, jv = self.constraints(z_o, th_o)
+            dist, jv = self.constraints(z_o, th_o, p[self.i_zprev_ : self.i_zprev_ + 3])
             feasible = dist <= self.tube_radius + self.feas_tol and jv <= self.feas_tol
             status = str(st.get("return_status", "unknown"))
             # sqpmethod stops with this when its step is below min_step_size short of tol_du; the
@@ -335,33 +415,31 @@ class Latent3DOptimiser(StepOptimiser):
         per-step values (:attr:`reads`)."""
         t0 = time.perf_counter()
         p = self._params(gyro_hist, z_hist, theta_prev, extra)
-        gam, viol = (a.copy() for a in self._grid_call.call(p))
+        gam, viol, X = (a.copy() for a in self._grid_call.call(p))
+        X = X.reshape(len(gam), 4).T  # CasADi's column-major (4, n)
         k = self._pick(gam, viol)
-        s_best = float(self.grid_s_[k])
-        z_best = curve_numpy(self.curve_params_, p[0] + self.eps_theta * s_best)[0]
+        x_best = X[:, k].copy()
+        z_best, _ = self._point(p, x_best)
         f_best = float(gam[k])
         info = grid_info(f_best, grid_feasible=bool(viol[k] <= self.feas_tol))
         if np.isfinite(f_best) and self.nlp_ is not None:
-            z_best, s_best, f_best = self._refine(p, gam, k, z_best, s_best, f_best, info)
-        theta = float(p[0] + self.eps_theta * s_best)
-        info["tube_distance"], info["joint_violation"] = self.constraints(z_best, theta)
+            z_best, x_best, f_best = self._refine(p, gam, k, z_best, x_best, f_best, info)
+        theta = float(p[0] + self.eps_theta * x_best[3])
+        info["tube_distance"], info["joint_violation"] = self.constraints(
+            z_best, theta, p[self.i_zprev_ : self.i_zprev_ + 3])
         info["objective"] = f_best
         self._finish(info, t0, "point")
         return z_best, theta, info
 
-    def _refine(self, p, gam, k: int, z_best, s_best: float, f_best: float, info: dict):
+    def _refine(self, p, gam, k: int, z_best, x_best: np.ndarray, f_best: float, info: dict):
         """The NLP from the grid's best point ``k`` (once more with a new solver where qpOASES stalled) ->
-        the better of it and the grid's (z, s, objective); ``info`` updated."""
+        the better of it and the grid's (z, x, objective); ``info`` updated."""
         finite = gam[np.isfinite(gam)]
         p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
-        e0 = (0.0, 0.0, 0.0)
-        if self.horizon > 1:
-            # through the rollout Gamma is nearly linear in the offset e (curvature about 1e-4 against
-            # 0.3 in s, objective scaled to O(1)): start e on the tube's boundary against its gradient,
-            # where the linearised problem has its best point (L-BFGS: 8 -> 5 iterations a step)
-            ge = self._grad_call.call([0.0, 0.0, 0.0, s_best], p)[0][:3].copy()
-            if np.linalg.norm(ge) > 0:
-                e0 = tuple(-ge / np.linalg.norm(ge))
+        s_best = float(x_best[3])
+        e0 = tuple(float(v) for v in x_best[:3])
+        if self.horizon > 1 and not np.any(x_best[:3]):
+            e0 = self._boundary_start(p, s_best)
         ok, xo, f_o, z_o = self._solve(p, s_best, info, e0)
         stuck = not ok or f_o >= f_best * (1.0 - 1e-6)
         stalled = info["status"].startswith(_STALLS)  # also "... but infeasible"
@@ -369,8 +447,28 @@ class Latent3DOptimiser(StepOptimiser):
             ok, xo, f_o, z_o = self._again(p, gam, k, s_best, info, ok, xo, f_o, z_o)
         info.update(success=ok, fallback_used=not ok)
         if ok and (f_o < f_best or not info["grid_feasible"]):
-            z_best, s_best, f_best, info["source"] = z_o, float(xo[3]), f_o, "nlp"
-        return z_best, s_best, f_best
+            z_best, x_best, f_best, info["source"] = z_o, xo, f_o, "nlp"
+        return z_best, x_best, f_best
+
+    def _boundary_start(self, p, s0: float) -> tuple[float, float, float]:
+        """The NLP's start from a reachable curve point: through the rollout the objective is nearly linear
+        in the offset e (curvature about 1e-4 against 0.3 in s, objective scaled to O(1)), so e starts on
+        the tube's boundary against its gradient, where the linearised problem has its best point (L-BFGS:
+        8 -> 5 iterations a step); halved while that start breaks the joint speed limit (at most 4 times,
+        else the curve point itself)."""
+        ge = self._grad_call.call([0.0, 0.0, 0.0, s0], p)[0][:3].copy()
+        if not np.linalg.norm(ge) > 0:
+            return (0.0, 0.0, 0.0)
+        e0 = -ge / np.linalg.norm(ge)
+        if self.joint_step_ is None:
+            return tuple(e0)
+        zp = p[self.i_zprev_ : self.i_zprev_ + 3]
+        for _ in range(5):
+            z, theta = self._point(p, [*e0, s0])
+            if self.constraints(z, theta, zp)[1] <= self.feas_tol:
+                return tuple(e0)
+            e0 = 0.5 * e0
+        return (0.0, 0.0, 0.0)
 
     def _again(self, p, gam, k: int, s_best: float, info: dict, ok, xo, f_o, z_o):
         """Stalled where it started (or at a point outside the tube). qpOASES hot-starts each QP from its

@@ -100,14 +100,18 @@ class PhaseOptimiser(StepOptimiser):
         self.n_starts, self.dense_rollout = n_starts, dense_rollout
 
     # ------------------------------------------------------------------ construction
-    def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0) -> PhaseOptimiser:
+    def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0, joints=None,
+              joint_step: float | None = None) -> PhaseOptimiser:
         """Build the CasADi objects once for a fitted ``TimeDelayRBF(input="theta")`` (or any object with
         ``order``, ``input`` and ``to_casadi()`` of the same signature). Resets the per-step records.
 
         ``rollout_step``: the gait's nominal phase step (the rollout's later steps with ``horizon`` > 1, and
         the phase terms' scale); ``history_shift``: the offset the past phases given to the model carry,
         which the model takes off again (the policy's floor delta of
-        :class:`~hoapexp.regen.control.optimised.ShiftedPhaseModel`; 0 for a plain F)."""
+        :class:`~hoapexp.regen.control.optimised.ShiftedPhaseModel`; 0 for a plain F). ``joints`` (theta
+        (1, N) CasADi row -> (J, N) the decoded joint targets) and ``joint_step`` (their largest change per
+        control step): the interval is cut where a step of theta would move a joint farther than that, so
+        that the robot is sent what it can follow (None: no cut)."""
         if getattr(model, "input", None) != "theta":
             raise ConfigError("sensorimotor.input", getattr(model, "input", None),
                               "'theta' for optimiser=phase")
@@ -127,6 +131,11 @@ class PhaseOptimiser(StepOptimiser):
         else:
             self.F_ = model.to_casadi()
         self.n_past_ = n_past
+        if (joints is None) != (joint_step is None) or (
+                joint_step is not None and not (np.isfinite(joint_step) and joint_step > 0)):
+            raise ConfigError("joint_step", joint_step, "None, or a positive change per control step with "
+                              "the joints' decoder")
+        self.joints_, self.joint_step_ = joints, None if joint_step is None else float(joint_step)
         self.extra_at_ = 2 + self.ns_ * self.order_ + self.n_past_  # where p's extra values start
         sym = casadi.MX if dense else casadi.SX
         s = sym.sym("s")
@@ -199,9 +208,7 @@ class PhaseOptimiser(StepOptimiser):
         theta = p[0] + eps * s
         gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
         past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
-        lam_of = self.objective_.rows()  # rollout step h (0-based) -> its (1, nw) row of weights
-        lam = lam_of[0]
-        nw = self.objective_.nw  # the gyro's 3 values, or more of the predicted state
+        cost, tangent = self.objective_.step_cost, self.objective_.step_cost_tangent
         zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
         # tangents along s: theta_t moves by eps, the histories given in p not at all
         d_th = casadi.DM.ones(1, n) * eps
@@ -213,8 +220,8 @@ class PhaseOptimiser(StepOptimiser):
 
         past_list = [past[i, :] for i in range(o - 1)]
         w, dw = call(gyro_hist, zero_g, [theta, *past_list], [d_th, *zero_past])
-        total = casadi.mtimes(lam, w[:nw, :] ** 2)
-        d_total = None if J is None else casadi.mtimes(lam, 2 * w[:nw, :] * dw[:nw, :])
+        total = cost(0, w)
+        d_total = None if J is None else tangent(0, w, dw)
         if self.horizon > 1:
             # the model's past phases carry history_shift; the rollout's own past phases get it added
             shift = self.history_shift_
@@ -225,7 +232,6 @@ class PhaseOptimiser(StepOptimiser):
             step = eps * s + shift if held else self.rollout_step_
             d_step = d_th if held else 0.0
             for h in range(1, self.horizon):
-                lam = lam_of[h]
                 past_list = ([th + shift] + past_list)[: o - 1]
                 d_past = ([d_th] + d_past)[: o - 1]
                 g = casadi.vertcat(w, g[: ns * (o - 1), :])
@@ -233,12 +239,14 @@ class PhaseOptimiser(StepOptimiser):
                 if J is not None:
                     dg = casadi.vertcat(dw, dg[: ns * (o - 1), :])
                 w, dw = call(g, dg, [th, *past_list], [d_th, *d_past])
-                total = total + casadi.mtimes(lam, w[:nw, :] ** 2)
+                total = total + cost(h, w)
                 if J is not None:
-                    d_total = d_total + casadi.mtimes(lam, 2 * w[:nw, :] * dw[:nw, :])
+                    d_total = d_total + tangent(h, w, dw)
         return total, d_total
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
+        """p -> (the objective (1, n) at the n phases s_values, the worst joint's change from theta_{t-1}'s
+        targets less joint_step (1, n): a step is followable where it is <= 0; -1 without a cut)."""
         n = len(s_values)
         p = casadi.MX.sym("p", self.gamma_.size1_in(1))
         if self.rollout_models_ is not None:  # one batched rollout of all n phases (matrix products)
@@ -246,8 +254,30 @@ class PhaseOptimiser(StepOptimiser):
             vals = self._gamma_expr(casadi.DM(s_values).T, p, F_n)
         else:
             vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
+        over = -casadi.DM.ones(1, n)
+        if self.joint_step_ is not None:
+            theta = p[0] + self.eps_theta * casadi.DM(s_values).T
+            prev = self.joints_(p[0] - self.history_shift_)  # the true theta_{t-1}
+            dq = casadi.fabs(self.joints_(theta) - casadi.repmat(prev, 1, n))
+            over = dq[0, :]
+            for j in range(1, dq.shape[0]):
+                over = casadi.fmax(over, dq[j, :])
+            over = over - self.joint_step_
         with compiling(compile):
-            return casadi.Function(name, [p], [vals], jit_options(compile))
+            return casadi.Function(name, [p], [vals, over], jit_options(compile))
+
+    def _followable(self, vals: np.ndarray, over: np.ndarray) -> tuple[np.ndarray, float]:
+        """(the grid's objective with unfollowable steps at inf, the largest followable s: the first grid
+        step over the limit, interpolated back to where the limit is crossed; 1 where none is over)."""
+        bad = np.flatnonzero(over > 0)
+        if bad.size == 0:
+            return vals, 1.0
+        j = int(bad[0])
+        if j == 0:
+            return np.where(np.arange(len(vals)) == 0, vals, np.inf), float(self.grid_s_[0])
+        s0, s1, o0, o1 = self.grid_s_[j - 1], self.grid_s_[j], over[j - 1], over[j]
+        s_max = float(s0 + (s1 - s0) * (-o0) / max(o1 - o0, 1e-300))
+        return np.where(np.arange(len(vals)) < j, vals, np.inf), s_max
 
     # ------------------------------------------------------------------ per step
     def _params(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> np.ndarray:
@@ -283,8 +313,8 @@ class PhaseOptimiser(StepOptimiser):
         p = self._params(gyro_hist, theta_hist, extra)
         if self._dense_fn is None:
             self._dense_fn = self._grid_function(self.dense_s_, "dense", False)
-        vals = np.asarray(self._dense_fn(p)).ravel()
-        vals = np.where(np.isfinite(vals), vals, np.inf)
+        vals, over = (np.asarray(a).ravel() for a in self._dense_fn(p))
+        vals = np.where(np.isfinite(vals) & (over <= 0), vals, np.inf)
         k = int(np.argmin(vals))
         return float(p[0] + self.eps_theta * self.dense_s_[k]), float(vals[k])
 
@@ -298,7 +328,8 @@ class PhaseOptimiser(StepOptimiser):
         """
         t0 = time.perf_counter()
         p = self._params(gyro_hist, theta_hist, extra)
-        vals = self._grid_call.call(p)[0].copy()
+        vals, over = (a.copy() for a in self._grid_call.call(p))
+        vals, self._s_max = self._followable(vals, over)
         starts = discrete_minima(vals, self.n_starts)
         if len(starts) == 0:  # F is NaN/inf on the whole grid: take the full step, say so
             best_s, best_f = 1.0, float("nan")
@@ -334,9 +365,11 @@ class PhaseOptimiser(StepOptimiser):
                 x0, scale = self._start(vals, int(k), scale0)
                 p[1] = scale
                 # nlpsol's inputs: x0, p, lbx, ubx, lbg, ubg (the dummy row's, if any), lam_x0, lam_g0
-                x, f = self._nlp_call.call(x0, p, self.s_min, 1.0, self.s_min, 1.0, 0.0, 0.0)[:2]
+                hi = self._s_max
+                x0 = min(x0, hi)
+                x, f = self._nlp_call.call(x0, p, self.s_min, hi, self.s_min, hi, 0.0, 0.0)[:2]
                 st = self._nlp_call.stats()
-                s_opt = float(np.clip(x[0], self.s_min, 1.0))
+                s_opt = float(np.clip(x[0], self.s_min, hi))
                 f_opt = float(f[0]) / scale
                 ok = bool(st.get("success", False)) and np.isfinite(f_opt)
                 statuses.append(str(st.get("return_status", "unknown")))

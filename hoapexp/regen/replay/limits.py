@@ -17,3 +17,32 @@ def followable_speed(replay, max_joint_speed: float) -> float:
     under ``max_joint_speed``: the limit over the 1x replay's peak target rate."""
     peak = float(np.abs(target_rates(replay)).max())
     return float(max_joint_speed) / peak if peak > 0 else float("inf")
+
+
+def reacher(replay, joint_step: float, iterations: int = 20):
+    """``reach(z_prev, z_target) -> z``: the point of the segment from ``z_prev`` towards ``z_target`` (latent
+    points, (3,)) farthest along it whose decoded joints move at most ``joint_step`` (rad) from those of
+    ``z_prev`` and stay within their ranges (bisection on the fraction; ``z_prev`` itself where no step is
+    possible)."""
+    lo, hi = replay.channel_limits()
+
+    def joints(z):
+        return replay.pipeline.decode(np.asarray(z, float)[None])[0]
+
+    def reach(z_prev, z_target):
+        z_prev, z_target = np.asarray(z_prev, float), np.asarray(z_target, float)
+        q0 = joints(z_prev)
+
+        def ok(a):
+            q = joints(z_prev + a * (z_target - z_prev))
+            return np.max(np.abs(q - q0)) <= joint_step and np.all(q >= lo) and np.all(q <= hi)
+
+        if ok(1.0):
+            return z_target.copy()
+        a_lo, a_hi = 0.0, 1.0
+        for _ in range(iterations):
+            mid = 0.5 * (a_lo + a_hi)
+            a_lo, a_hi = (mid, a_hi) if ok(mid) else (a_lo, mid)
+        return z_prev + a_lo * (z_target - z_prev)
+
+    return reach

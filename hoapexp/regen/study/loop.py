@@ -18,16 +18,18 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import casadi
 import numpy as np
 from omegaconf import OmegaConf
 
 from hoapexp.components import check_component, instantiate_checked
 from hoapexp.errors import DataError
 from hoapexp.regen.control.execute import Run, run_policy
-from hoapexp.regen.control.explore import ConstantRate, RandomLatent, RandomRate
+from hoapexp.regen.control.explore import ConstantRate, RandomLatent, RandomRate, RandomReach
 from hoapexp.regen.control.optimised import LatentPolicy, PhasePolicy, ShiftedPhaseModel, check_summary
 from hoapexp.regen.model.sensors import recording_state
 from hoapexp.regen.replay.action import ActionReplay
+from hoapexp.regen.replay.limits import reacher
 from hoapexp.regen.study.metrics import walking_window
 from hoapexp.regen.study.settings import Regen
 
@@ -131,17 +133,51 @@ def latent_explore_run(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_thet
                    stabiliser)
 
 
-def make_policy(kind: str, optimiser, model, replay: ActionReplay, gait: Gait, check_every: int):
+def reach_explore_run(sim, replay: ActionReplay, s: Regen, gait: Gait, eps_theta: float, radius: float,
+                      seed: int, name: str, progress: bool = False, stabiliser=None) -> Run:
+    """One replay of a faster gait with random phase steps in (floor, floor + eps_theta] and random target
+    offsets of at most ``radius`` from the curve (held ``latent_hold_steps``), each point sent the one
+    towards its target that the joint speed limit lets the robot reach in a control step
+    (:class:`~hoapexp.regen.control.explore.RandomReach`)."""
+    policy = RandomReach(eps_theta + gait.floor, seed, radius, replay.z_of_theta,
+                         reacher(replay, joint_step(s)), low=gait.floor, hold=s.explore.hold_of("latent3d"))
+    return execute(sim, replay, policy, name, s, s.explore.duration_s or gait.duration_s, progress,
+                   stabiliser)
+
+
+def joint_step(s: Regen) -> float:
+    """The largest change of a joint target in one control step: the joint speed limit times the step."""
+    return float(s.max_joint_speed) * float(s.control_dt)
+
+
+def replay_joints(replay: ActionReplay):
+    """theta (1, N) CasADi row -> (J, N) the action's decoded joint targets on its curve (the channels)."""
+    from hoapexp.regen.model.nlpca import curve_casadi, mlp_casadi
+
+    p = replay.pipeline
+
+    def joints(theta):
+        n = theta.shape[1]
+        q = mlp_casadi(replay.decoder_layers(), curve_casadi(replay.curve_layers(), theta))
+        return q * casadi.repmat(casadi.DM(p.std), 1, n) + casadi.repmat(casadi.DM(p.mean), 1, n)
+
+    return joints
+
+
+def make_policy(kind: str, optimiser, model, replay: ActionReplay, gait: Gait, check_every: int,
+                step: float | None = None):
     """Set ``optimiser`` up on the fitted F ``model`` at ``gait`` and wrap it as a policy whose phase
-    interval is (theta_{t-1} + floor, theta_{t-1} + floor + eps_theta]."""
+    interval is (theta_{t-1} + floor, theta_{t-1} + floor + eps_theta]; ``step``: the largest change of
+    a decoded joint per control step the optimiser may send (None: no such constraint)."""
     if kind == "phase":
         optimiser.setup(ShiftedPhaseModel(model, gait.floor), rollout_step=gait.step,
-                        history_shift=gait.floor)
+                        history_shift=gait.floor, joints=None if step is None else replay_joints(replay),
+                        joint_step=step)
         return PhasePolicy(optimiser, check_every, gait.floor, reference_step=gait.schedule)
     lo, hi = replay.channel_limits()
     p = replay.pipeline
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi,
-                    rollout_step=gait.step, history_shift=gait.floor)
+                    rollout_step=gait.step, history_shift=gait.floor, joint_step=step)
     return LatentPolicy(optimiser, replay.z_of_theta, check_every, gait.floor, reference_step=gait.schedule)
 
 
@@ -173,7 +209,7 @@ def learning_loop(
         model = make_model(inp)
         sensors = tuple(getattr(model, "sensors", ("gyro",)))
         model.fit(training_pairs(data, inp, sensors))
-        policy = make_policy(spec.kind, spec.build(), model, replay, gait, s.check_every)
+        policy = make_policy(spec.kind, spec.build(), model, replay, gait, s.check_every, joint_step(s))
         log.info("%s iteration %d: F fitted on %d runs and the optimiser set up in %.1f s; its walk starts",
                  prefix, it, len(data), time.perf_counter() - t0)
         run = execute(sim, replay, policy, f"{prefix}_iter{it}", s, gait.duration_s, progress, stabiliser)

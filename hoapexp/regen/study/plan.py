@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from hoapexp.components import instantiate_checked
 from hoapexp.errors import ConfigError
 from hoapexp.paths import CONF_DIR
-from hoapexp.regen.objective.terms import Objective, Predicted
+from hoapexp.regen.objective.terms import Objective, Predicted, Progress
 from hoapexp.regen.study.loop import Gait, OptimiserSpec
 from hoapexp.regen.study.settings import Regen
 
@@ -65,13 +65,26 @@ def merge_terms(base: dict, over: dict | None) -> dict:
     return out
 
 
+PROGRESS = "hoapexp.regen.objective.Progress"
+
+
+def with_direction(spec: OptimiserSpec, direction) -> OptimiserSpec:
+    """``spec`` with every Progress term that names no direction given ``direction`` (forward, left): the
+    way the action's 1x replay travels."""
+    d = [float(v) for v in direction]
+    terms = {name: ({**conf, "direction": d} if conf is not None and str(conf.get("_target_")) == PROGRESS
+                    and conf.get("direction") is None else conf) for name, conf in spec.terms.items()}
+    return dataclasses.replace(spec, terms=terms)
+
+
 def _check(spec: OptimiserSpec, model) -> None:
-    """Build the optimiser and its terms and fit each term to F's state (the checks ``setup`` makes)."""
-    opt = spec.build()
+    """Build the optimiser and its terms and fit each term to F's state (the checks ``setup`` makes; a
+    Progress term's direction, set from the 1x replay's travel, checked as forward)."""
+    opt = with_direction(spec, (1.0, 0.0)).build()
     sensors = tuple(getattr(model, "sensors", ("gyro",)))
     at = f"{spec.cost_key}.{spec.kind}"
     for name, term in zip([n for n, c in spec.terms.items() if c is not None], opt.terms, strict=True):
-        if isinstance(term, Predicted):
+        if isinstance(term, Predicted | Progress):
             try:
                 term.matrix(opt.horizon, sensors)
             except ConfigError as exc:

@@ -18,6 +18,8 @@ import logging
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from hoapexp.cache import code_hash, key_of, stage
 from hoapexp.regen.control.execute import Run
 from hoapexp.regen.objective.terms import Lag
@@ -29,9 +31,10 @@ from hoapexp.regen.study.loop import (
     explore_run,
     latent_explore_run,
     learning_loop,
+    reach_explore_run,
 )
 from hoapexp.regen.study.metrics import ratios, speed_ratio, walk_metrics
-from hoapexp.regen.study.plan import at_speed, gait
+from hoapexp.regen.study.plan import at_speed, gait, with_direction
 from hoapexp.regen.study.settings import Regen
 
 log = logging.getLogger("hoapexp")
@@ -42,7 +45,8 @@ RUN_CODE = ("hoapexp.regen.control", "hoapexp.regen.replay", "hoapexp.sim", "hoa
 
 HEADER = ["run", "gyro x", "gyro y", "gyro z", "dist m", "speed m/s", "heading deg", "lateral m", "fell",
           "L rms", "solve ms med", "solve ms p95"]
-SPEED_HEADER = ["speed", "run", "dist m", "m/s", "x 1x speed", "gyro x", "gyro y", "gyro z", "fell"]
+SPEED_HEADER = ["speed", "run", "dist m", "m/s", "x 1x speed", "x ceiling", "gyro x", "gyro y", "gyro z",
+                "heading deg", "fell"]
 
 
 def _summary_row(name: str, m: dict) -> list:
@@ -65,7 +69,7 @@ class WalkStudy:
     def __init__(self, sim, replay, s: Regen, specs: dict[str, OptimiserSpec],
                  make_model: Callable[[str], object], out: Path, seed: int, progress: bool = False,
                  figures: bool = True, replay_key: str | None = None, cache_dir: str | None = None,
-                 stabiliser=None):
+                 stabiliser=None, ceiling: Callable[[], dict] | None = None):
         self.sim, self.replay, self.s, self.specs = sim, replay, s, specs
         self.make_model, self.seed, self.progress, self.figures = make_model, int(seed), progress, figures
         self.out = Path(out)
@@ -81,6 +85,9 @@ class WalkStudy:
         active = stabiliser is not None and getattr(stabiliser, "active", True)
         self.stabiliser = stabiliser if active else None
         self.under = self.stabiliser if s.stabilise_optimisers else None
+        # the pattern generator's fastest straight walk (hoapexp.gait.ceiling), computed when a faster gait
+        # needs it
+        self._ceiling_of, self.ceiling = ceiling, None
 
     def save(self, run: Run) -> Run:
         run.save(self.runs_dir / f"{run.name}.npz")
@@ -121,6 +128,16 @@ class WalkStudy:
         return self._run(name, policy, self.s.explore.duration_s or g.duration_s,
                          lambda: explore_run(self.sim, self.replay, self.s, g, eps, hold, seed, name,
                                              self.progress, self.under), self.under)
+
+    def reach_explore(self, g: Gait, spec: OptimiserSpec, seed: int, name: str) -> Run:
+        """A faster gait's exploration for the latent optimiser's F: random phase steps and target offsets
+        in its tube, each point sent the one the joint speed limit reaches (:func:`reach_explore_run`)."""
+        radius = float(spec.node.tube_radius)
+        policy = {"reach": spec.eps_theta + g.floor, "low": g.floor,
+                  "hold": self.s.explore.hold_of("latent3d"), "seed": seed, "radius": radius}
+        return self._run(name, policy, self.s.explore.duration_s or g.duration_s,
+                         lambda: reach_explore_run(self.sim, self.replay, self.s, g, spec.eps_theta, radius,
+                                                   seed, name, self.progress, self.under), self.under)
 
     def exploration(self) -> tuple[dict[int, list[Run]], list[Run]]:
         """Iteration 0's random replays, one set per hold the optimisers' F ask for (explore0, ...; a latent
@@ -164,9 +181,14 @@ class WalkStudy:
             entry["stabilised"] = self._speed(self.baseline(g, f"stabilised_x{k:g}", self.stabiliser)[1])
         for kind in self.kinds:
             spec = at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one, g, self.s)
+            spec = with_direction(spec, self.travel)
             data = list(final_data[kind])
-            data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), self.seed + 1000,
-                                     f"explore_x{k:g}_{kind}_0"))
+            name = f"explore_x{k:g}_{kind}_0"
+            if kind == "latent3d":
+                data.append(self.reach_explore(g, spec, self.seed + 1000, name))
+            else:
+                data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), self.seed + 1000,
+                                         name))
             res = self.learn(spec, g, data, self.s.speedup.iterations, f"{kind}_x{k:g}")
             ms = [self._speed(self._metrics(r["run"])) for r in res]
             keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
@@ -174,14 +196,20 @@ class WalkStudy:
             entry[kind] = {**ms[-1], "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor,
                            "iterations": per_it, "lag_cost": _lag(spec)[0],
                            "schedule_speed": g.schedule / self.one.step}
-        rows = [[f"x{k:g}", name, m["distance_m"], m["speed_m_s"], m["speed_ratio"], *m["gyro_rms"],
-                 "yes" if m["fell"] else "no"] for name, m in entry.items()]
+        rows = [[f"x{k:g}", name, m["distance_m"], m["speed_m_s"], m["speed_ratio"], m.get("ceiling_ratio"),
+                 *m["gyro_rms"], m["heading_drift_deg"], "yes" if m["fell"] else "no"]
+                for name, m in entry.items()]
         return entry, rows
 
     def _speed(self, m: dict) -> dict:
         """``m`` with its speed over the 1x replay's, both along the 1x replay's direction of travel
-        (``speed_ratio``)."""
-        return {**m, "speed_ratio": speed_ratio(m, self.base_metrics)}
+        (``speed_ratio``), and over the pattern generator's fastest straight walk (``ceiling_ratio``, a
+        forward walk's: for an action that travels forward)."""
+        out = {**m, "speed_ratio": speed_ratio(m, self.base_metrics)}
+        best = (self.ceiling or {}).get("rate_limited")
+        if best and self.travel[0] > abs(self.travel[1]):
+            out["ceiling_ratio"] = out["speed_ratio"] * self.base_metrics["speed_m_s"] / best["speed_m_s"]
+        return out
 
     # ------------------------------------------------------------------ the whole study
     def optimiser_entry(self, kind: str, res: list[dict], base: dict) -> tuple[dict, list[list]]:
@@ -231,6 +259,9 @@ class WalkStudy:
         self.runs_dir.mkdir(parents=True, exist_ok=True)
         base, mb = self.baseline(self.one)
         self.base_metrics = mb
+        # the way the 1x replay travels, in its start-heading frame (forward, left): what Progress pays for
+        far = np.array([mb["distance_m"], mb["lateral_drift_m"]], float)
+        self.travel = (far / np.linalg.norm(far)).tolist() if np.linalg.norm(far) > 0 else [1.0, 0.0]
         metrics: dict = {"baseline": mb, "exploration": [], "optimisers": {}, "speedups": {},
                          "explore_eps_theta": self.explore_eps(), "followable_speed": self.followable}
         stab, ms = self.peer(mb)
@@ -246,6 +277,9 @@ class WalkStudy:
         log.info("\n%s", tabulate(rows, headers=HEADER, floatfmt=".3f"))
         metrics["table"] = {"header": HEADER, "rows": rows}
         speed_rows = []
+        if self.s.speedup.factors and self._ceiling_of is not None:
+            self.ceiling = self._ceiling_of()
+            metrics["ceiling"] = {k: v for k, v in self.ceiling.items() if k != "trials"}
         for k in self.s.speedup.factors:
             metrics["speedups"][f"x{float(k):g}"], more = self.faster(float(k), final_data)
             speed_rows += more
