@@ -1,27 +1,34 @@
 """Recognition benchmark: every labelled recording in ../shared/data and simulated sessions, the default
-segmentation of each kind of data against its peers, with the targets checked and the speed measured.
+segmentation of each kind of data against its peers, on the latent and on the channels, per group of
+recordings, with the targets checked and the speed measured.
 
     python benchmarks/bench_recognition.py [--shared DIR] [--sim full|small|none] [--jobs 2]
         [--claspy-python PATH] [--out DIR] [--no-speed]
 
 Each recording is segmented with its kind's one default config, composed from the presets exactly as a
-run gets it: human motion capture with ``+experiment=segment_mocap`` (CMU 86_01 in full AMC, the four-channel
-CMU trials 02, 03, 07, 08, the mocap6 routines 13_29, 13_30, 13_31), robot sessions with
-``+experiment=soccer_seg`` (simulated in three orders, cycles of 0.5, 0.6 and 0.7 s, joint noise 0, 0.003
-and 0.01 rad; ``--sim small`` keeps the default order at each cycle and noise). On the same latent
-sequence run the default before and after merging, paper 1's incremental CNLPCA (``cnlpca``, Tables 1-2)
-before and after merging, Barbic et al.'s PCA, PPCA and GMM segmenters, ruptures' KernelCPD (its penalty
-fixed once, the config's) and, given ``--claspy-python`` (a Python with claspy 0.2.8, whose pins conflict
-with the project's), ClaSP (``benchmarks/claspy_peer.py``).
+run gets it: human motion capture with ``+experiment=segment_mocap``, robot sessions with
+``+experiment=soccer_seg``. The groups, as the literature reports them: the 4-channel CMU 86 protocol of
+AutoPlait and Time2State (trials 02, 03, 07, 08: the x rotations of both humeri and femurs), CMU 86_01
+with all its channels (the AMC less the root), the mocap6 routines 13_29, 13_30, 13_31, and the simulated
+sessions (three orders, cycles of 0.5, 0.6 and 0.7 s, joint noise 0, 0.003 and 0.01 rad; ``--sim small``
+keeps the default order at each cycle and noise).
+
+The peers. On the same latent sequence as the default: the default before merging, paper 1's incremental
+CNLPCA (``cnlpca``, Tables 1-2) before and after merging, Barbic et al.'s PCA, PPCA and GMM segmenters,
+ruptures' KernelCPD (the config's penalty) and, given ``--claspy-python`` (a Python with claspy 0.2.8,
+whose pins conflict with the project's), ClaSP (``benchmarks/claspy_peer.py``). On the channels (the
+preset's channels z-scored, ``benchmarks/channel_peers.py``), as their own users run them, each with one
+setting for every recording: ruptures' KernelCPD (rbf, pen 10, 30 Hz), hmmlearn's GaussianHMM (states by
+BIC; its states are its actions) and, given ``--claspy-python``, ClaSP (multivariate, on every channel).
 
 Scores (:func:`hoapexp.evaluate.metrics.evaluate_segmentation`): cut precision and recall within 0.5 s,
 one to one, where a cut inside the annotators' transition window (``cmu/aca_windows.csv``) counts too; their
-F1; frame accuracy under the Hungarian matching; ARI; the behaviours found as actions of their own. Printed:
-one table per group of recordings, the means, the same/different-behaviour margins of the default, the
-targets with PASS or MISS, and the speed: a 5,000-frame 120 Hz trial (86_01 continued by its own start)
-through segment_mocap, the default session through soccer_seg (peers and figures left out), and the time
-of 4T against T frames (86_02 four-channel). Written to ``--out``: ``recognition.json``, ``recognition.csv``
-and ``recognition.png``.
+F1; frame accuracy under the Hungarian matching; ARI; the behaviours found as actions of their own. A
+peer without actions has each segment its own action. Printed, per group: the default on each recording,
+each method's mean P, R, F1, frame accuracy and ARI; then the targets with PASS or MISS per group, and the
+speed: a 5,000-frame 120 Hz trial (86_01 continued by its own start) through segment_mocap, the default
+session through soccer_seg (peers and figures left out), and the time of 4T against T frames (86_02
+four-channel). Written to ``--out``: ``recognition.json``, ``recognition.csv`` and ``recognition.png``.
 
 The data: mocap.cs.cmu.edu, created with funding from NSF EIA-0196217; mocap6 by Fox, Hughes, Sudderth and
 Jordan (2014).
@@ -44,6 +51,7 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))  # channel_peers.py beside this script
 ORDERS = {
     "A": ["walk", "turn_right", "turn_left", "walk", "side_step_right", "side_step_left", "kick"],
     "B": ["side_step_left", "walk", "kick", "turn_left", "walk", "turn_right", "side_step_right"],
@@ -52,19 +60,27 @@ ORDERS = {
 PERIODS = (0.5, 0.6, 0.7)
 NOISES = (0.0, 0.003, 0.01)
 PEERS = ("barbic_pca", "barbic_ppca", "barbic_gmm", "kernel_cpd")
-METHODS = ("default", "default_before", "cnlpca", "cnlpca_before", *PEERS, "claspy")
+CHANNEL_PEERS = ("kernel_cpd_channels", "hmm_channels")
+METHODS = ("default", "default_before", "cnlpca", "cnlpca_before", *PEERS, "claspy", *CHANNEL_PEERS,
+           "claspy_channels")
+ON = {m: "channels" if m.endswith("_channels") else "latent" for m in METHODS}
+SHORT = {"default_before": "before", "cnlpca_before": "cnlpca bef", "barbic_pca": "pca",
+         "barbic_ppca": "ppca", "barbic_gmm": "gmm", "kernel_cpd": "kcpd", "claspy": "clasp",
+         "kernel_cpd_channels": "kcpd ch", "hmm_channels": "hmm ch", "claspy_channels": "clasp ch"}
+G4, GAMC, GM6, GSIM = "CMU 86, 4 channels", "CMU 86_01, all channels", "mocap6", "simulated sessions"
+GROUPS = (G4, GAMC, GM6, GSIM)
 
 
 # ---------------------------------------------------------------------------------------------- cases
 def real_cases(shared: Path) -> list[dict]:
     cmu, m6 = shared / "data" / "cmu", shared / "data" / "mocap6"
     out = [{"name": "cmu 86_01", "path": cmu / "86_01.amc", "labels": cmu / "86_01.labels.csv",
-            "windows": cmu / "aca_windows.csv"}]
-    out += [{"name": f"cmu4 86_{t}", "path": cmu / "4ch" / f"86_{t}.csv",
+            "windows": cmu / "aca_windows.csv", "group": GAMC}]
+    out += [{"name": f"cmu4 86_{t}", "path": cmu / "4ch" / f"86_{t}.csv", "group": G4,
              "labels": cmu / "4ch" / f"86_{t}.labels.csv", "windows": cmu / "aca_windows.csv"}
             for t in ("02", "03", "07", "08")]
     out += [{"name": f"mocap6 13_{t}", "path": m6 / f"13_{t}.csv", "labels": m6 / f"13_{t}.labels.csv",
-             "windows": None} for t in ("29", "30", "31")]
+             "windows": None, "group": GM6} for t in ("29", "30", "31")]
     for c in out:
         c["kind"] = "mocap"
     return [c for c in out if Path(c["path"]).exists()]
@@ -74,7 +90,8 @@ def sim_cases(which: str) -> list[dict]:
     if which == "none":
         return []
     orders = "ABC" if which == "full" else "A"
-    return [{"name": f"sim {o} {p:.1f}s {n:g}", "order": o, "period": p, "noise": n, "kind": "robot"}
+    return [{"name": f"sim {o} {p:.1f}s {n:g}", "order": o, "period": p, "noise": n, "kind": "robot",
+             "group": GSIM}
             for o in orders for p in PERIODS for n in NOISES]
 
 
@@ -101,7 +118,8 @@ def _config(kind: str):
 
 # ---------------------------------------------------------------------------------------------- one case
 def _segment(cfg, rec):
-    """The preset's preprocessing, reducer and segmenter on ``rec``: (Z, fitted segmenter, seconds)."""
+    """The preset's preprocessing, reducer and segmenter on ``rec``: (X the channels, Z, fitted segmenter,
+    runtime arguments, seconds)."""
     import torch
 
     from hoapexp.robot.registry import get_robot
@@ -115,7 +133,7 @@ def _segment(cfg, rec):
     runtime = {"rate_hz": rec.rate_hz, "seed": int(cfg.seed), "progress": False}
     Z = np.asarray(make_component("reducer", cfg.reducer, **runtime).fit(X).transform(X), float)
     seg = make_component("segmenter", cfg.segmenter, **runtime).fit(Z)
-    return Z, seg, runtime, time.perf_counter() - t0
+    return X, Z, seg, runtime, time.perf_counter() - t0
 
 
 def _score(segments, rec) -> dict:
@@ -138,7 +156,9 @@ def _score(segments, rec) -> dict:
     return out
 
 
-def _claspy(python: str, Z: np.ndarray, rate_hz: float) -> list[int] | str:
+def _claspy(python: str, Z: np.ndarray, rate_hz: float) -> dict | str:
+    """ClaSP on ``Z``, given every (rate / 15 Hz)-th sample: {"cuts": frames, "claspy": its version}; or
+    its last error line."""
     step = max(1, int(round(rate_hz / 15)))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "z.npy"
@@ -147,7 +167,42 @@ def _claspy(python: str, Z: np.ndarray, rate_hz: float) -> list[int] | str:
                            capture_output=True, text=True, timeout=3600)
     if r.returncode != 0:
         return (r.stderr.strip().splitlines() or ["failed"])[-1]
-    return json.loads(r.stdout.strip().splitlines()[-1])["cuts"]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def _error(exc: Exception) -> dict:
+    return {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+
+
+def _channel_peers(X: np.ndarray, rec, seed: int, claspy_python: str | None) -> dict:
+    """The peers on the z-scored channels: {method: scores}."""
+    import channel_peers as cp
+
+    from hoapexp.segment.base import Segment, from_bkps
+
+    out: dict = {}
+    t0 = time.perf_counter()
+    try:
+        cuts = cp.kernel_cpd(X, rec.rate_hz)
+        out["kernel_cpd_channels"] = {**_score(from_bkps(cuts + [rec.n_samples]), rec),
+                                      "seconds": time.perf_counter() - t0}
+    except Exception as exc:  # a peer that cannot segment this recording scores nothing
+        out["kernel_cpd_channels"] = _error(exc)
+    t0 = time.perf_counter()
+    try:
+        h = cp.hmm(X, rec.rate_hz, seed=seed)
+        segs = [Segment(a, b, k) for a, b, k in h["segments"]]
+        out["hmm_channels"] = {**_score(segs, rec), "seconds": time.perf_counter() - t0,
+                               "n_states": h["n_states"], "bic": h["bic"]}
+    except Exception as exc:
+        out["hmm_channels"] = _error(exc)
+    if claspy_python:
+        t0 = time.perf_counter()
+        c = _claspy(claspy_python, cp.channels_z(X), rec.rate_hz)
+        out["claspy_channels"] = {"error": c} if isinstance(c, str) else {
+            **_score(from_bkps(c["cuts"] + [rec.n_samples]), rec), "seconds": time.perf_counter() - t0,
+            "version": c["claspy"]}
+    return out
 
 
 def run_case(case: dict, claspy_python: str | None) -> dict:
@@ -158,9 +213,9 @@ def run_case(case: dict, claspy_python: str | None) -> dict:
 
     rec = _load(case)
     cfg = _config(case["kind"])
-    Z, seg, runtime, secs = _segment(cfg, rec)
-    res: dict = {"name": case["name"], "kind": case["kind"], "frames": rec.n_samples,
-                 "estimates": seg.estimates_, "methods": {}}
+    X, Z, seg, runtime, secs = _segment(cfg, rec)
+    res: dict = {"name": case["name"], "kind": case["kind"], "group": case["group"], "frames": rec.n_samples,
+                 "channels": int(X.shape[1]), "estimates": seg.estimates_, "methods": {}}
     res["methods"]["default"] = {**_score(seg.segments_, rec), "seconds": secs,
                                  "kinds": [seg.kinds_[s.action] for s in seg.segments_]}
     res["methods"]["default_before"] = _score(seg.segments_before_merge_, rec)
@@ -170,19 +225,20 @@ def run_case(case: dict, claspy_python: str | None) -> dict:
         try:
             b = make_component(f"baselines.{name}", baseline_node(cfg, name), **runtime).fit(Z)
         except Exception as exc:  # a peer that cannot segment this recording scores nothing
-            res["methods"][name] = {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+            res["methods"][name] = _error(exc)
             continue
         res["methods"][name] = {**_score(b.segments_, rec), "seconds": time.perf_counter() - t0}
         if name == "cnlpca":
             res["methods"]["cnlpca_before"] = _score(b.segments_before_merge_, rec)
     if claspy_python:
         t0 = time.perf_counter()
-        cuts = _claspy(claspy_python, Z, rec.rate_hz)
-        if isinstance(cuts, str):
-            res["methods"]["claspy"] = {"error": cuts}
+        c = _claspy(claspy_python, Z, rec.rate_hz)
+        if isinstance(c, str):
+            res["methods"]["claspy"] = {"error": c}
         else:
-            res["methods"]["claspy"] = {**_score(from_bkps(cuts + [rec.n_samples]), rec),
-                                        "seconds": time.perf_counter() - t0}
+            res["methods"]["claspy"] = {**_score(from_bkps(c["cuts"] + [rec.n_samples]), rec),
+                                        "seconds": time.perf_counter() - t0, "version": c["claspy"]}
+    res["methods"].update(_channel_peers(X, rec, int(cfg.seed), claspy_python))
     return res
 
 
@@ -202,12 +258,12 @@ def speed(shared: Path) -> dict:
     extra = rec.slice(0, 5000 - rec.n_samples)
     rec5 = replace(rec, q=np.concatenate([rec.q, extra.q]), t=np.arange(5000) / rec.rate_hz,
                    labels=np.concatenate([rec.labels, extra.labels]), base_pos=None, base_quat=None)
-    _, seg, _, _ = _segment(_config("mocap"), rec5)
+    _, _, seg, _, _ = _segment(_config("mocap"), rec5)
     _score(seg.segments_, rec5)
     out["trial_5000_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     rec = SoccerSession(progress=False).load()
-    _, seg, _, _ = _segment(_config("robot"), rec)
+    _, _, seg, _, _ = _segment(_config("robot"), rec)
     _score(seg.segments_, rec)
     out["default_session_s"] = time.perf_counter() - t0
     with warnings.catch_warnings():
@@ -232,33 +288,68 @@ def _mean(rows: list[dict], method: str, key: str) -> float | None:
     return float(np.mean(v)) if v else None
 
 
-def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, bool]]:
+def _scored(rows: list[dict], method: str) -> int:
+    return sum(1 for r in rows if "F1" in r["methods"].get(method, {}))
+
+
+def _print_group(title: str, rows: list[dict], methods: list[str]) -> None:
     from tabulate import tabulate
 
-    real = [r for r in results if r["kind"] == "mocap"]
-    sim = [r for r in results if r["kind"] == "robot"]
-    methods = [m for m in METHODS if any(m in r["methods"] for r in results)]
-    groups = (("real motion capture (segment_mocap)", real), ("simulated sessions (soccer_seg)", sim))
-    for title, rows in groups:
-        if not rows:
-            continue
-        table = []
-        for r in rows:
-            d = r["methods"]["default"]
-            mg = r["margins"]
-            table.append([r["name"], d["P"], d["R"], d["F1"], d["frame_accuracy"], d["ari"],
-                          f"{d['types_captured']}/{d['n_types']}", f"{d['n_cuts']}/{d['n_true_cuts']}",
-                          {True: "yes", False: "NO", None: "-"}[d["repeats_merged"]],
-                          mg["max_same"], mg["min_different"], r["estimates"]["period_s"], d["seconds"]]
-                         + [r["methods"].get(m, {}).get("F1") for m in methods if m != "default"])
-        print(f"\n== {title}: the default config")
-        print(tabulate(table, floatfmt=".2f", headers=[
-            "recording", "P", "R", "F1", "frame acc", "ARI", "types", "cuts", "repeats", "D same max",
-            "D diff min", "period s", "s"] + [f"F1 {m}" for m in methods if m != "default"]))
-        keys = ("P", "R", "F1", "frame_accuracy", "ari")
-        means = [[m] + [_mean(rows, m, k) for k in keys] for m in methods]
-        print(tabulate(means, headers=["mean of", "P", "R", "F1", "frame acc", "ARI"], floatfmt=".3f"))
-    checks: list[tuple[str, bool]] = []
+    others = [m for m in methods if m != "default"]
+    table = []
+    for r in rows:
+        d = r["methods"]["default"]
+        mg = r["margins"]
+        table.append([r["name"], r["channels"], d["P"], d["R"], d["F1"], d["frame_accuracy"], d["ari"],
+                      f"{d['types_captured']}/{d['n_types']}", f"{d['n_cuts']}/{d['n_true_cuts']}",
+                      {True: "yes", False: "NO", None: "-"}[d["repeats_merged"]],
+                      mg["max_same"], mg["min_different"], r["estimates"]["period_s"], d["seconds"]]
+                     + [r["methods"].get(m, {}).get("F1") for m in others])
+    print(f"\n== {title}: the default config on each recording (F1 of the others: "
+          + ", ".join(f"{SHORT[m]} = {m}" for m in others if m in SHORT) + ")")
+    print(tabulate(table, floatfmt=".2f", headers=[
+        "recording", "channels", "P", "R", "F1", "frame acc", "ARI", "types", "cuts", "repeats", "D same max",
+        "D diff min", "period s", "s"] + [f"F1 {SHORT.get(m, m)}" for m in others]))
+    keys = ("P", "R", "F1", "frame_accuracy", "ari")
+    means = [[m, ON[m], *[_mean(rows, m, k) for k in keys], f"{_scored(rows, m)}/{len(rows)}"]
+             for m in methods]
+    print(f"-- {title}: mean over the group")
+    print(tabulate(means, headers=["method", "on", "P", "R", "F1", "frame acc", "ARI", "scored"],
+                   floatfmt=".3f"))
+
+
+def _real_checks(group: str, rows: list[dict]) -> list[tuple[str, bool]]:
+    checks = []
+    p, r_, acc, ari = (_mean(rows, "default", k) for k in ("P", "R", "frame_accuracy", "ari"))
+    checks.append((f"{group}: mean P {p:.3f} >= 0.90", p >= 0.9))
+    checks.append((f"{group}: mean R {r_:.3f} >= 0.90 (inside the annotated window counts)", r_ >= 0.9))
+    checks.append((f"{group}: mean frame accuracy {acc:.3f} >= 0.85", acc >= 0.85))
+    if group == G4:
+        checks.append((f"{group}: mean ARI {ari:.3f} >= 0.85 (AutoPlait's published 0.81, over 9 trials of "
+                       "this protocol)", ari >= 0.85))
+    worst = min((x["methods"]["default"][k], x["name"]) for x in rows for k in ("P", "R", "frame_accuracy"))
+    checks.append((f"{group}: no recording below 0.75 on P, R or frame accuracy (worst {worst[0]:.2f}, "
+                   f"{worst[1]})", worst[0] >= 0.75))
+    uncut = [x["name"] for x in rows if x["methods"]["default"]["n_cuts"] == 0
+             and x["methods"]["default"]["n_true_cuts"] > 0]
+    checks.append((f"{group}: every recording of several behaviours cut at least once"
+                   + (f" (no cut: {', '.join(uncut)})" if uncut else ""), not uncut))
+    return checks
+
+
+def _f1_check(group: str, rows: list[dict], methods: list[str]) -> tuple[str, bool]:
+    f1 = _mean(rows, "default", "F1")
+    peers = {m: _mean(rows, m, "F1") for m in methods if m not in ("default", "default_before")}
+    scored = [(v, m) for m, v in peers.items() if v is not None]
+    if not scored:
+        return (f"{group}: mean F1 {f1:.3f}, no peer scored", True)
+    best = max(scored)
+    return (f"{group}: mean F1 {f1:.3f} ahead of every peer (best: {best[1]} on the {ON[best[1]]} "
+            f"{best[0]:.3f})", f1 > best[0])
+
+
+def _sim_checks(sim: list[dict]) -> list[tuple[str, bool]]:
+    checks = []
     for noise, lo in ((0.0, 0.95), (0.003, 0.95), (0.01, 0.90)):
         rows = [r for r in sim if abs(float(r["name"].split()[-1]) - noise) < 1e-12]
         if rows:
@@ -266,30 +357,39 @@ def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, 
             ok = all(x["precision"] >= lo and x["recall"] >= lo for x in d)
             ok_types = all(x["types_captured"] == x["n_types"] and x["repeats_merged"] is not False
                            for x in d)
-            checks.append((f"sim, noise {noise:g}: every session P and R >= {lo} (worst P "
+            checks.append((f"{GSIM}, noise {noise:g}: every session P and R >= {lo} (worst P "
                            f"{min(x['precision'] for x in d):.2f}, R {min(x['recall'] for x in d):.2f})", ok))
             if noise < 0.01:
-                checks.append((f"sim, noise {noise:g}: every session 6 of 6 types and repeats merged",
+                checks.append((f"{GSIM}, noise {noise:g}: every session 6 of 6 types and repeats merged",
                                ok_types))
     default = [r for r in sim if r["name"] == "sim A 0.6s 0"]
     if default:
         d = default[0]["methods"]["default"]
-        checks.append((f"default session: P {d['precision']:.2f}, R {d['recall']:.2f}, types "
+        checks.append((f"{GSIM}, the default session: P {d['precision']:.2f}, R {d['recall']:.2f}, types "
                        f"{d['types_captured']} of {d['n_types']}", d["precision"] == d["recall"] == 1.0
                        and d["types_captured"] == d["n_types"]))
-    if real:
-        p, r_, acc = (_mean(real, "default", k) for k in ("P", "R", "frame_accuracy"))
-        checks.append((f"real: mean P {p:.3f} >= 0.90", p >= 0.9))
-        checks.append((f"real: mean R {r_:.3f} >= 0.90 (inside the annotated window counts)", r_ >= 0.9))
-        checks.append((f"real: mean frame accuracy {acc:.3f} >= 0.85", acc >= 0.85))
-        worst = min(min(x["methods"]["default"][k] for k in ("P", "R", "frame_accuracy")) for x in real)
-        checks.append((f"real: no recording below 0.75 on P, R or frame accuracy (worst {worst:.2f})",
-                       worst >= 0.75))
-        f1 = _mean(real, "default", "F1")
-        peers = {m: _mean(real, m, "F1") for m in methods if m not in ("default", "default_before")}
-        best = max((v, m) for m, v in peers.items() if v is not None)
-        checks.append((f"real: mean F1 {f1:.3f} ahead of every peer (best: {best[1]} {best[0]:.3f})",
-                       f1 > best[0]))
+    return checks
+
+
+def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, bool]]:
+    """Print the tables per group and the targets; write ``recognition.json``, ``.csv`` and ``.png``."""
+    from tabulate import tabulate
+
+    methods = [m for m in METHODS if any(m in r["methods"] for r in results)]
+    groups = {g: [r for r in results if r["group"] == g] for g in GROUPS}
+    groups = {g: rows for g, rows in groups.items() if rows}
+    for g, rows in groups.items():
+        _print_group(g, rows, methods)
+    real = [r for r in results if r["kind"] == "mocap"]
+    if len([g for g in groups if g != GSIM]) > 1:
+        keys = ("P", "R", "F1", "frame_accuracy", "ari")
+        means = [[m, ON[m], *[_mean(real, m, k) for k in keys]] for m in methods]
+        print(f"\n== all {len(real)} real recordings: mean over the recordings")
+        print(tabulate(means, headers=["method", "on", "P", "R", "F1", "frame acc", "ARI"], floatfmt=".3f"))
+    checks: list[tuple[str, bool]] = []
+    for g, rows in groups.items():
+        checks += _sim_checks(rows) if g == GSIM else _real_checks(g, rows)
+        checks.append(_f1_check(g, rows, methods))
     if spd:
         checks.append((f"speed: a 5,000-frame 120 Hz trial in {spd['trial_5000_s']:.1f} s <= 30 s",
                        spd["trial_5000_s"] <= 30))
@@ -301,23 +401,27 @@ def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, 
     for text, ok in checks:
         print(f"  {'PASS' if ok else 'MISS'}  {text}")
     out.mkdir(parents=True, exist_ok=True)
+    from importlib.metadata import version
+
     from hoapexp.io import versions
 
-    summary = {"results": results, "speed": spd, "versions": versions(), "targets": checks}
+    summary = {"results": results, "speed": spd, "versions": {**versions(), "hmmlearn": version("hmmlearn")},
+               "targets": checks}
     (out / "recognition.json").write_text(json.dumps(summary, indent=1, default=float))
-    lines = ["recording,method,P,R,F1,frame_accuracy,ari,types,n_cuts,n_true_cuts"]
+    lines = ["recording,method,P,R,F1,frame_accuracy,ari,types,n_cuts,n_true_cuts,group,on"]
     for r in results:
         for m, v in r["methods"].items():
             if "F1" in v:
                 lines.append(f"{r['name']},{m},{v['P']:.4f},{v['R']:.4f},{v['F1']:.4f},{v['frame_accuracy']:.4f},"
-                             f"{v['ari']:.4f},{v['types_captured']}/{v['n_types']},{v['n_cuts']},{v['n_true_cuts']}")
+                             f"{v['ari']:.4f},{v['types_captured']}/{v['n_types']},{v['n_cuts']},{v['n_true_cuts']},"
+                             f"{r['group']},{ON[m]}")
     (out / "recognition.csv").write_text("\n".join(lines) + "\n")
-    _figure(results, methods, out / "recognition.png")
+    _figure(results, methods, groups, out / "recognition.png")
     print(f"\nwritten: {out}/recognition.json, recognition.csv, recognition.png")
     return checks
 
 
-def _figure(results: list[dict], methods: list[str], path: Path) -> None:
+def _figure(results: list[dict], methods: list[str], groups: dict[str, list[dict]], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -325,7 +429,7 @@ def _figure(results: list[dict], methods: list[str], path: Path) -> None:
 
     names = [r["name"] for r in results]
     F = np.array([[r["methods"].get(m, {}).get("F1", np.nan) for m in methods] for r in results])
-    fig, axes = plt.subplots(1, 2, figsize=(14, max(4.0, 0.28 * len(names) + 1.5)),
+    fig, axes = plt.subplots(1, 2, figsize=(16, max(4.0, 0.28 * len(names) + 1.5)),
                              gridspec_kw={"width_ratios": [3, 1.4]})
     im = axes[0].imshow(F, aspect="auto", cmap="viridis", vmin=0, vmax=1)
     axes[0].set_xticks(range(len(methods)), methods, rotation=30, ha="right", fontsize=8)
@@ -337,16 +441,15 @@ def _figure(results: list[dict], methods: list[str], path: Path) -> None:
                              color="w" if F[i, j] < 0.6 else "k")
     fig.colorbar(im, ax=axes[0], label="cut F1 (0.5 s, annotated windows count)")
     axes[0].set_title("cut F1 per recording and method")
-    for k, (kind, label) in enumerate((("mocap", "real"), ("robot", "simulated"))):
-        rows = [r for r in results if r["kind"] == kind]
-        if rows:
-            m = [_mean(rows, x, "F1") or 0.0 for x in methods]
-            axes[1].barh(np.arange(len(methods)) + 0.4 * k - 0.2, m, 0.4, label=label)
+    w = 0.8 / max(1, len(groups))
+    for k, (g, rows) in enumerate(groups.items()):
+        m = [_mean(rows, x, "F1") or 0.0 for x in methods]
+        axes[1].barh(np.arange(len(methods)) + w * k - 0.4 + w / 2, m, w, label=g)
     axes[1].set_yticks(range(len(methods)), methods, fontsize=8)
     axes[1].invert_yaxis()
     axes[1].set_xlim(0, 1)
-    axes[1].set_xlabel("mean cut F1")
-    axes[1].legend(fontsize=8, loc="lower right")
+    axes[1].set_xlabel("mean cut F1 over the group")
+    axes[1].legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
