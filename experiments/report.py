@@ -9,7 +9,7 @@ It reuses the runs it finds and runs what is missing, each into ``--out``:
   paper 1's own segmentation (incremental CNLPCA, Tables 1-2) inline in ``walk_opt/segmentation/``;
 - ``soccer_seg/``: the main job (the curve segmenter; about 30 s once the session is cached);
 - ``recognition/``: ``benchmarks/bench_recognition.py --sim none --no-speed`` on the labelled real
-  recordings in ``../shared/data`` (a minute; left out when the folder is not there).
+  recordings in ``../shared/data`` (about 3 minutes; left out when the folder is not there).
 
 ``--walk``, ``--seg`` and ``--recognition`` name finished folders to use instead; ``--no-run`` writes the
 report from what exists. A cold run takes about 15 minutes; a warm one (everything reused) a few seconds.
