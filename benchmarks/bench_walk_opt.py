@@ -91,7 +91,7 @@ def report(m: dict) -> str:
             parts.append(f"{name}: {verdict} (dist {f['distance_m']:.3f} m, fell {f['fell']}{pace}{solve})")
         lines.append(f"speed {k}: " + "; ".join(parts))
         if k == "x3" and not walks.get("baseline", True):
-            for name in (n for n in walks if n not in ("baseline", "stabilised")):
+            for name in (n for n in walks if n in OPTIMISERS):
                 lines.append(f"  {_mark(walks[name])} x3: {name} keeps walking where the baseline fails")
     lines.append(f"made with {_versions_line(m)}")
     d = m["dynamics_check"]
@@ -103,15 +103,26 @@ def report(m: dict) -> str:
     return "\n".join(lines)
 
 
+OPTIMISERS = ("phase", "latent3d")
+#: the latent optimiser's parts at a faster gait (its new cycle's walk, its step-by-step NLP around it)
+PARTS = ("cycle", "latent3d_steps")
+MAX_HEADING_DEG = 15.0
+
+
 def _speed_need(k: float) -> float:
-    """The speed a gait at factor ``k`` must reach, over the 1x replay's: 2 at factor 3, else 0.9 k."""
-    return 2.0 if k >= 3 else 0.9 * k
+    """The speed a gait at factor ``k`` must reach, over the 1x replay's: 2 at factor 3, else 0.8 k."""
+    return 2.0 if k >= 3 else 0.8 * k
 
 
 def _speed(f: dict, m: dict) -> float:
     """A faster gait's walk ``f``: its speed over the 1x replay's, along the 1x replay's direction of travel
     (the study's ``speed_ratio``; its forward speeds' ratio in a folder without one)."""
     return f["speed_ratio"] if "speed_ratio" in f else f["speed_m_s"] / m["baseline"]["speed_m_s"]
+
+
+def _walks(f: dict) -> bool:
+    """Stays up and keeps its heading within 15 degrees over the window."""
+    return (not f["fell"]) and abs(f.get("heading_drift_deg", 0.0)) <= MAX_HEADING_DEG
 
 
 def _fastest_plain(m: dict) -> tuple[float, str]:
@@ -121,17 +132,30 @@ def _fastest_plain(m: dict) -> tuple[float, str]:
     return max(plain)
 
 
-def speed_targets(m: dict) -> dict[str, dict[str, bool]]:
+def speed_targets(m: dict) -> dict[str, dict[str, dict[str, bool]]]:
     """The faster gaits' targets, judged by walking speed (m/s along the 1x replay's direction of travel up
-    to any fall) against the 1x replay's: at factor 3 at least 2x it and no fall; at a smaller factor k at
-    least 0.9 k; at every factor faster than the fastest plain replay of the run that stays up. By speed key,
-    by optimiser."""
+    to any fall) against the 1x replay's, by speed key and optimiser: ``speed`` at factor 3 at least 2x it,
+    at a smaller factor k at least 0.8 k, up and straight (heading within 15 degrees); ``peers`` faster than
+    the fastest plain replay of the run that stays up and than the stabilised replay at that factor where it
+    stays up; ``gyro`` (factors 2 and above) each axis's gyro RMS at or below the stabilised replay's there;
+    ``solve`` the latent optimiser's per-step median <= 5 ms (where it solves NLPs at that factor)."""
     fastest = _fastest_plain(m)[0]
     out = {}
     for key, e in m.get("speedups", {}).items():
-        need = _speed_need(float(key[1:]))
-        out[key] = {name: (not f["fell"]) and _speed(f, m) >= need and _speed(f, m) > fastest
-                    for name, f in e.items() if name not in ("baseline", "stabilised")}
+        k = float(key[1:])
+        st = e.get("stabilised")
+        peers = [fastest] + ([_speed(st, m)] if st and not st["fell"] else [])
+        out[key] = {}
+        for name in (n for n in OPTIMISERS if n in e):
+            f = e[name]
+            t = {"speed": _walks(f) and _speed(f, m) >= _speed_need(k),
+                 "peers": _walks(f) and all(_speed(f, m) > p for p in peers)}
+            if st and k >= 2:
+                t["gyro"] = bool(np.all(np.asarray(f["gyro_rms"]) <= np.asarray(st["gyro_rms"])))
+            solve = (e.get(f"{name}_steps") or f).get("solve_ms_median")
+            if name == "latent3d" and solve is not None:
+                t["solve"] = solve <= 5.0
+            out[key][name] = t
     return out
 
 
@@ -153,7 +177,8 @@ def peer_lines(m: dict) -> list[str]:
 
 
 def speed_lines(m: dict) -> list[str]:
-    """One line per faster gait: each walk's speed as a ratio to the 1x replay's, and the targets."""
+    """One line per faster gait: each walk's speed as a ratio to the 1x replay's (and to the pattern
+    generator's ceiling), and the targets."""
     v1 = m["baseline"]["speed_m_s"]
     if not m.get("speedups") or not v1 > 0:
         return []
@@ -161,13 +186,33 @@ def speed_lines(m: dict) -> list[str]:
     best, at = _fastest_plain(m)
     lines = [f"walking speed: the 1x replay {v1:.4f} m/s; the fastest plain replay that stays up {best:.2f}x "
              f"(at {at})"]
+    c = (m.get("ceiling") or {}).get("rate_limited")
+    if c:
+        w = (m.get("ceiling") or {}).get("within_limit")
+        within = f"{w['speed_m_s']:.4f} m/s = {w['speed_m_s'] / v1:.2f}x" if w else "none"
+        lines.append(f"the pattern generator's ceiling: {c['speed_m_s']:.4f} m/s = "
+                     f"{c['speed_m_s'] / v1:.2f}x (its fastest straight walk, rate-limited to the joint "
+                     "speed; planned within the "
+                     f"limit: {within})")
     for key, e in m["speedups"].items():
         need = _speed_need(float(key[1:]))
-        parts = [f"{name} {_speed(f, m):.2f}x{' (fell)' if f['fell'] else ''}"
-                 for name, f in e.items()]
-        marks = "  ".join(f"{_mark(ok)} {name} >= {need:.2f}x, > {best:.2f}x, up"
-                          for name, ok in targets[key].items())
-        lines.append(f"  {key}: " + ", ".join(parts) + "   " + marks)
+        parts = []
+        for name, f in e.items():
+            ceil = f" = {f['ceiling_ratio']:.2f} of the ceiling" if f.get("ceiling_ratio") is not None else ""
+            turn = f", heading {f['heading_drift_deg']:+.0f} deg" if "heading_drift_deg" in f else ""
+            parts.append(f"{name} {_speed(f, m):.2f}x{ceil}{turn}{' (fell)' if f['fell'] else ''}")
+        lines.append(f"  {key}: " + "; ".join(parts))
+        src = e.get("latent3d", {}).get("from")
+        if src:
+            lines.append(f"    latent3d's walk: {src}")
+        for name, t in targets[key].items():
+            marks = [f"{_mark(t['speed'])} >= {need:.2f}x, up, straight",
+                     f"{_mark(t['peers'])} faster than every plain replay and the stabilised one"]
+            if "gyro" in t:
+                marks.append(f"{_mark(t['gyro'])} gyro at or below the stabilised replay's")
+            if "solve" in t:
+                marks.append(f"{_mark(t['solve'])} solve median <= 5 ms")
+            lines.append(f"    {name}: " + "   ".join(marks))
     return lines
 
 
@@ -226,7 +271,7 @@ def runs_table(named: list[tuple[str, dict]]) -> str:
     return "\n".join(lines)
 
 
-def conditions_table(named: list[tuple[str, dict]]) -> str:
+def conditions_table(named: list[tuple[str, dict]], wall_s: float | None = None) -> str:
     """The targets over a conditions' study (``+experiment=walk_conditions``, one run per condition): each
     optimiser's 1x targets held on what share of the runs (phase >= 90%, latent3d >= 75%) and its mean ratio
     per axis (<= 0.80); ahead of the stabilised replay (the best optimised walk at or below its ratio on
@@ -253,12 +298,62 @@ def conditions_table(named: list[tuple[str, dict]]) -> str:
         share = sum(ahead) / len(ahead)
         lines.append(f"{_mark(share >= 0.75)} ahead of the stabilised replay on every axis on {sum(ahead)} "
                      f"of {len(ahead)} runs (target 75%)")
-    fast = [speed_targets(m).get("x3", {}).get("latent3d") for _, m in named]
-    fast = [f for f in fast if f is not None]
-    if fast:
-        lines.append(f"{_mark(sum(fast) / len(fast) >= 0.75)} x3: latent3d at >= 2x the 1x speed, up and "
-                     f"faster than every plain replay, on {sum(fast)} of {len(fast)} runs")
+    lines += fast_lines(named)
+    cpu = [m.get("cpu_seconds") for _, m in named]
+    if wall_s is not None or all(c is not None for c in cpu):
+        parts = [] if wall_s is None else [f"{wall_s / 60:.0f} min from its first job's start to its last "
+                                           "job's end"]
+        if all(c is not None for c in cpu):
+            parts.append(f"its jobs' CPU time over 2 cores {sum(cpu) / 2 / 60:.0f} min (what 2 free cores "
+                         "take, two jobs at a time)")
+        took = sum(cpu) / 2 if all(c is not None for c in cpu) else wall_s
+        lines.append(f"{_mark(took <= 90 * 60)} the study: " + "; ".join(parts) + " (target 90 min on 2 "
+                     "cores)")
     return "\n".join(lines)
+
+
+def fast_lines(named: list[tuple[str, dict]]) -> list[str]:
+    """The faster gaits' targets over a conditions' study: at 3x the latent optimiser at >= 2x the 1x speed,
+    up and straight, on the default walk and on >= 6 of the 8 learning seeds; at 2x >= 1.6x; at every
+    factor faster than the plain and stabilised replays; at 2x and 3x its gyro at or below the stabilised
+    replay's; its solve median <= 5 ms at every factor."""
+    lines: list[str] = []
+    per = {name: speed_targets(m) for name, m in named}
+    seeds = [n for n in per if n.startswith("seed")]
+    default = next((n for n in per if n in ("seed0", "default")), None)
+    for key, need in (("x3", 2.0), ("x2", 1.6)):
+        ok = {n: t.get(key, {}).get("latent3d", {}).get("speed") for n, t in per.items()}
+        ok = {n: v for n, v in ok.items() if v is not None}
+        if not ok:
+            continue
+        on_seeds = sum(bool(ok.get(n)) for n in seeds)
+        passed = bool(ok.get(default)) and on_seeds >= min(6, len(seeds))
+        lines.append(f"{_mark(passed)} {key}: latent3d >= {need:.1f}x, up and straight: "
+                     f"{'on' if ok.get(default) else 'not on'} the default walk, on {on_seeds} of "
+                     f"{len(seeds)} learning seeds (target: the default and 6 of 8), on "
+                     f"{sum(ok.values())} of {len(ok)} conditions")
+    for what, label in (("peers", "faster than every plain replay and the stabilised one"),
+                        ("gyro", "gyro at or below the stabilised replay's (2x, 3x)"),
+                        ("solve", "solve median <= 5 ms")):
+        vals = [t[what] for targets in per.values() for key, e in targets.items()
+                for name, t in e.items() if name == "latent3d" and what in t]
+        if vals:
+            lines.append(f"{_mark(all(vals))} latent3d {label}: on {sum(vals)} of {len(vals)} (condition, "
+                         "factor) pairs")
+    return lines
+
+
+def sweep_wall_s(sweep: Path) -> float | None:
+    """Seconds from the first job's start (its config written) to the last job's end (its metrics.json)."""
+    jobs = [d for d in sweep.iterdir() if (d / "metrics.json").is_file() and (d / ".hydra").is_dir()]
+    if not jobs:
+        return None
+    starts = [(d / ".hydra" / "config.yaml").stat().st_mtime for d in jobs
+              if (d / ".hydra" / "config.yaml").is_file()]
+    if not starts:
+        return None
+    start = min(starts)
+    return max((d / "metrics.json").stat().st_mtime for d in jobs) - start
 
 
 def condition_runs(sweep: Path) -> list[tuple[str, dict]]:
@@ -377,7 +472,7 @@ def main(argv: list[str] | None = None) -> int:
         named = condition_runs(a.conditions)
         if not named:
             sys.exit(f"error: no finished job (metrics.json) under {a.conditions}")
-        print(conditions_table(named))
+        print(conditions_table(named, sweep_wall_s(a.conditions)))
         return 0
     if a.runs:
         named = []

@@ -44,7 +44,9 @@ MISSING = "not in this run"
 PRODUCERS = {"baseline": "the plain replay (no feedback, no learning)",
              "stabilised": "the stabilised replay: the gyro-feedback stabiliser, a peer (no learning)",
              "phase": "the phase optimiser (1-D, theta per step)",
-             "latent3d": "the latent optimiser (3-D, z per step)"}
+             "latent3d": "the latent optimiser (3-D: z per step; at a faster gait its walk of the two below)",
+             "cycle": "the latent optimiser's new cycle at this gait (the cycle search, no step-by-step NLP)",
+             "latent3d_steps": "the latent optimiser's step-by-step NLP around its new cycle"}
 
 
 # ---------------------------------------------------------------------------------------------- reading

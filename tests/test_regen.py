@@ -200,6 +200,9 @@ def _cfg(folder, *extra):
             "regen.explore.runs=1",
             "regen.speedup.factors=[3]",
             "regen.speedup.duration_s=1",
+            "regen.speedup.ceiling=false",
+            "regen.speedup.cycle.generations=1",
+            "regen.speedup.cycle.population=2",
             "regen.check_every=25",
             "sensorimotor.n_centres=10",
             "optimiser.dense_grid=200",
@@ -269,7 +272,13 @@ def test_walk_opt_smoke(seg_run, tmp_path):
     assert len(it["gyro_rms"]) == 3
     assert it["dense_check"]["matches_dense"] == 1.0  # the phase NLP's answer is the interval's best
     assert metrics["dynamics_check"]["angmom_max_rel_diff"] < 1e-6
-    assert set(metrics["speedups"]["x3"]) == {"baseline", "phase", "latent3d"}
+    x3 = metrics["speedups"]["x3"]
+    # the latent optimiser's new cycle, its step-by-step walk around it, and the one of the two it keeps
+    assert set(x3) == {"baseline", "phase", "cycle", "latent3d_steps", "latent3d"}
+    assert x3["latent3d"]["from"] in ("the new cycle", "step-by-step on the new cycle")
+    kept = x3["cycle"] if x3["latent3d"]["from"] == "the new cycle" else x3["latent3d_steps"]
+    assert x3["latent3d"]["distance_m"] == kept["distance_m"]
+    assert x3["cycle"]["search"]["n_walks"] == 2 and len(x3["cycle"]["search"]["generations"]) == 1
     assert metrics["action"]["id"] == 0 and metrics["action"]["label"] == "walk"
     # the versions the figures depend on (a MuJoCo upgrade moves every walk)
     import mujoco
@@ -560,7 +569,7 @@ def test_latent_explore_hold_steps_gives_the_latent_F_its_own_exploration(seg_ru
         assert 0 < changes(b) <= len(b) / 5 + 2  # held 5 steps
     # the faster gait's two explorations differ in their interval too: walk_opt_paper's eps 0.021 and 0.017
     k3 = metrics["speedups"]["x3"]
-    assert k3["phase"]["eps_theta"] != pytest.approx(k3["latent3d"]["eps_theta"])
+    assert k3["phase"]["eps_theta"] != pytest.approx(k3["latent3d_steps"]["eps_theta"])
     # one setting for both: one set, as before
     metrics = run(_cfg(seg_run[0], "regen.explore.latent_hold_steps=1", "regen.speedup.factors=[]",
                        "regen.check_every=0"), tmp_path / "v")
@@ -1072,6 +1081,15 @@ def test_gyro_feedback_offsets_the_chosen_joints():
         GyroFeedback({"b": {"axis": "sideways", "gain": 1.0}})
     with pytest.raises(ConfigError, match="gains"):
         GyroFeedback({})
+    # the heading error turns the hip yaws back: added to the same joints' gyro feedback
+    held = GyroFeedback({"d": {"axis": "yaw", "gain": -2.0}}, heading={"c": 0.5, "d": 0.5}).bind(names)
+    np.testing.assert_allclose(held.offset([0.2, 9.0, 0.1], 0.4), [0.0, 0.0, 0.2, -0.2 + 0.2])
+    np.testing.assert_allclose(held.offset([0.2, 9.0, 0.1]), [0.0, 0.0, 0.0, -0.2])
+    assert held.describe()["heading"] == {"c": 0.5, "d": 0.5}
+    with pytest.raises(ConfigError, match="heading.e"):
+        GyroFeedback({"d": {"axis": "yaw", "gain": 1.0}}, heading={"e": 0.5}).bind(names)
+    with pytest.raises(ConfigError, match="heading.c"):
+        GyroFeedback({"d": {"axis": "yaw", "gain": 1.0}}, heading={"c": "much"})
 
 
 def test_walk_opt_with_the_stabiliser_as_a_peer_and_under_the_optimisers(seg_run, tmp_path):
@@ -1116,7 +1134,8 @@ def test_bench_walk_opt_conditions_and_speed_targets(tmp_path, capsys):
 
     def walk(g, speed=0.05, fell=False):
         return {"gyro_rms": g, "gyro_rms_ratio": [a / b for a, b in zip(g, base["gyro_rms"], strict=True)],
-                "distance_m": 1.01, "angmom_rms": 0.03, "fell": fell, "speed_m_s": speed}
+                "distance_m": 1.01, "angmom_rms": 0.03, "fell": fell, "speed_m_s": speed,
+                "heading_drift_deg": 2.0}
 
     def metrics(g, fast):
         return {"baseline": base, "optimisers": {"latent3d": {"final": walk(g)}},
@@ -1135,8 +1154,12 @@ def test_bench_walk_opt_conditions_and_speed_targets(tmp_path, capsys):
     assert "seed0" in out and "period_050" in out
     assert "latent3d: every 1x target on 1 of 2 runs" in out
     assert "ahead of the stabilised replay on every axis on 1 of 2 runs" in out
-    assert "x3: latent3d at >= 2x the 1x speed, up and faster than every plain replay, on 1 of 2 runs" in out
-    assert bench.speed_targets(metrics([0.1, 0.05, 0.04], 0.099))["x3"] == {"latent3d": False}  # 1.98x
+    assert "x3: latent3d >= 2.0x, up and straight: on the default walk, on 1 of 1 learning seeds" in out
+    assert "on 1 of 2 conditions" in out
+    assert bench.speed_targets(metrics([0.1, 0.05, 0.04], 0.099))["x3"]["latent3d"]["speed"] is False  # 1.98x
+    turned = metrics([0.1, 0.05, 0.04], 0.11)
+    turned["speedups"]["x3"]["latent3d"]["heading_drift_deg"] = 20.0
+    assert bench.speed_targets(turned)["x3"]["latent3d"] == {"speed": False, "peers": False}
 
 
 def test_followable_speed_and_the_faster_gaits_schedule():

@@ -205,3 +205,121 @@ def test_ceiling_counts_only_straight_walks_and_tells_the_limit_apart():
     best = max((t for t in trials if t.straight(15.0)), key=lambda t: t.speed_m_s)
     assert c["rate_limited"]["speed_m_s"] == best.speed_m_s
     assert ceiling(trials, 1.0)["within_limit"] is None
+
+
+# ---------------------------------------------------------------------------------------------- cycle
+def test_cycle_offset_numpy_and_casadi_agree_and_followed_recovers_a_deformation():
+    import casadi
+
+    from hoapexp.regen.replay.cycle import CycleOffset, check_harmonics, followed
+
+    off = CycleOffset(np.arange(15, dtype=float).reshape(3, 5) / 10, (2, 4))
+    th = np.linspace(0, 2 * np.pi, 7)
+    np.testing.assert_allclose(np.asarray(off.casadi(casadi.DM(th).T)), off.numpy(th).T, atol=1e-12)
+    # an even-harmonic deformation is the same on both steps of a cycle
+    np.testing.assert_allclose(off.numpy(th), off.numpy(th + np.pi), atol=1e-12)
+    assert CycleOffset.zero().size() == 0.0 and off.size() > 0
+    for bad in ([0], [2, 2], "2", [1.5]):
+        with pytest.raises(ConfigError, match="harmonics"):
+            check_harmonics(bad)
+    with pytest.raises(ConfigError, match="A"):
+        CycleOffset(np.zeros((3, 4)), (2, 4))
+
+    class Curve:
+        def z(self, th):
+            th = np.asarray(th, float)
+            return np.stack([np.cos(th), np.sin(th), 0 * th], axis=1)
+
+    from dataclasses import dataclass
+
+    @dataclass
+    class Rep:
+        curve: object
+        offset: object = None
+
+        def z_of_theta(self, th):
+            z = self.curve.z(th)
+            return z if self.offset is None else z + self.offset.numpy(th)
+
+    true = CycleOffset(np.random.default_rng(0).normal(size=(3, 9)) * 0.1, (1, 2, 3, 4))
+    th = np.linspace(0, 20, 400)
+    got = followed(Rep(Curve(), offset=CycleOffset.zero()), th, Rep(Curve(), true).z_of_theta(th))
+    np.testing.assert_allclose(got.A, true.A, atol=1e-10)
+
+
+def test_cycle_ranking_prefers_straight_walks_by_speed_then_turns_then_falls():
+    from hoapexp.regen.optimise.cycle import rank_key
+
+    walks = [
+        {"fell": True, "turned": False, "walked_s": 17.0, "travel_speed": 0.3, "heading_drift_deg": 0.0},
+        {"fell": False, "turned": True, "walked_s": 5.0, "travel_speed": 0.2, "heading_drift_deg": 50.0},
+        {"fell": False, "turned": True, "walked_s": 12.0, "travel_speed": 0.01, "heading_drift_deg": 50.0},
+        {"fell": False, "turned": False, "walked_s": 20.0, "travel_speed": 0.3, "heading_drift_deg": -30.0},
+        {"fell": False, "turned": False, "walked_s": 20.0, "travel_speed": 0.2, "heading_drift_deg": 20.0},
+        {"fell": False, "turned": False, "walked_s": 20.0, "travel_speed": 0.06, "heading_drift_deg": 3.0},
+        {"fell": False, "turned": False, "walked_s": 20.0, "travel_speed": 0.11, "heading_drift_deg": -14.0},
+    ]
+    order = sorted(range(7), key=lambda i: rank_key(walks[i], 15.0, 20.0), reverse=True)
+    assert order == [6, 5, 4, 3, 2, 1, 0]
+
+
+def test_cycle_search_climbs_a_known_landscape_and_is_seeded():
+    """A stand-in for walking: speed peaks at a known offset and pace, a walk turns where the first
+    offset is large and falls where the pace is high with a small offset. The search must find walks that
+    stay up and straight; the same seed gives the same answer."""
+    from hoapexp.regen.optimise.cycle import CycleSearch
+
+    target = np.zeros((3, 5))
+    target[1, 2] = 0.8
+
+    def walk(c):
+        A = c.offset.A
+        speed = 0.12 - 0.05 * np.sum((A - target) ** 2) - 0.05 * (c.pace - 0.9) ** 2
+        turn = 40.0 * abs(A[0, 0])
+        return {"fell": bool(c.pace > 0.97 and A[1, 2] < 0.2), "turned": turn > 45.0,
+                "walked_s": 20.0 * min(1.0, 45.0 / max(turn, 1e-9)), "travel_speed": speed,
+                "heading_drift_deg": turn}
+
+    cs = CycleSearch(generations=15, population=8, spread=0.2)
+    out = cs.search(walk, radius=1.0, floor=0.3, window_s=20.0, seed=3)
+    best = out["candidate"]
+    # the start (the recorded curve, A = 0, at the setting's pace) falls: the answer stays up, keeps its
+    # heading and walks
+    assert out["rank"][0] == 2 and out["final"]["travel_speed"] > 0.06 and 0.3 <= best.pace <= 1.0
+    assert out["generations"][0]["rank"] <= out["generations"][-1]["rank"] or out["rank"][0] == 2
+    assert walk(best)["travel_speed"] == out["final"]["travel_speed"]
+    assert out["n_walks"] == 15 * 8 and len(out["generations"]) == 15
+    again = cs.search(walk, radius=1.0, floor=0.3, window_s=20.0, seed=3)
+    np.testing.assert_array_equal(again["candidate"].offset.A, best.offset.A)
+    with pytest.raises(ConfigError, match="population"):
+        CycleSearch(population=0)
+
+
+def test_cycle_rate_sends_only_reachable_points():
+    from hoapexp.regen.control.explore import CycleRate
+    from hoapexp.regen.replay.limits import reacher
+
+    class Pipe:
+        def decode(self, z):
+            return np.asarray(z, float)[:, :2] * 3.0
+
+    class Replay:
+        pipeline = Pipe()
+
+        def channel_limits(self):
+            return np.full(2, -10.0), np.full(2, 10.0)
+
+    def curve(th):
+        th = np.asarray(th, float)
+        return np.stack([np.cos(th), np.sin(th), 0 * th], axis=1)
+
+    pol = CycleRate(0.3, curve, reacher(Replay(), 0.1))
+    pol.reset(0.0)
+    prev = curve([0.0])[0]
+    for k in range(50):
+        theta, z, _ = pol.command(None, k)
+        assert np.max(np.abs(3.0 * (z[:2] - prev[:2]))) <= 0.1 + 1e-6
+        prev = z
+    assert theta == pytest.approx(50 * 0.3)
+    # the point sent falls behind the curve's: the joint speed limit at work
+    assert np.linalg.norm(z - curve([theta])[0]) > 0.1

@@ -96,10 +96,13 @@ def replay_key(cfg: DictConfig, s, folder: Path, sim, rec) -> str:
 
 
 def run_regen(cfg: DictConfig, out: Path) -> dict:
+    import time
+
     from hoapexp.progress import bars_shown
     from hoapexp.regen.study.settings import learning_seed
     from hoapexp.regen.study.walk_opt import WalkStudy
 
+    t0, c0 = time.perf_counter(), time.process_time()
     # every component is built (and its config checked) before the heavy work
     s, specs = check_regen(cfg)
     if s.segmentation_run is not None:
@@ -148,5 +151,7 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     metrics["cost"] = {k: v.terms for k, v in specs.items()}
     metrics["versions"] = versions()
     metrics["stages"] = run_log()
+    metrics["seconds"] = time.perf_counter() - t0
+    metrics["cpu_seconds"] = time.process_time() - c0
     write_json(out / "metrics.json", metrics)
     return metrics

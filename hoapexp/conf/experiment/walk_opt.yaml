@@ -1,8 +1,10 @@
 # @package _global_
 # The walk study with the settings whose targets hold (docs/regeneration.md): F in the RBF-ARX form on gyro,
 # tilt and acc; the optimisers score F rolled out (10 and 5 steps) with a lag term (cost/walk) and learn on
-# top of the gyro-feedback stabiliser, whose stabilised replay is their peer; the faster gaits may slow down,
-# score each candidate rate held over 40 (20) steps, and lag behind the fastest followable schedule.
+# top of the gyro-feedback stabiliser, whose stabilised replay is their peer. At the faster gaits the phase
+# optimiser may slow down, scores each candidate rate held over 40 steps and lags behind the fastest
+# followable schedule; the latent optimiser finds the gait's new cycle (regen.speedup.cycle) and optimises
+# each step around it as around the recorded one at 1x.
 #   python -m hoapexp +experiment=walk_opt hydra.run.dir=DIR; python benchmarks/bench_walk_opt.py --run DIR
 defaults:
   - walk_opt_paper
@@ -20,7 +22,6 @@ regen:
   speedup:
     floor: 0.3
     phase: {horizon: 40, rollout_rate: held}
-    latent3d: {horizon: 20, rollout_rate: held}
     cost:
       phase: {gyro: {weights: [4.0, 2.0, 12.0], steps: null}}
 hydra:

@@ -25,7 +25,7 @@ from tqdm import tqdm
 from hoapexp.data.recording import Recording
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.io import save_npz
-from hoapexp.regen.model.sensors import check_sensors, observation_state
+from hoapexp.regen.model.sensors import check_sensors, observation_state, yaw_from_quat
 from hoapexp.regen.replay.action import ActionReplay
 from hoapexp.sim.simulator import Simulator
 
@@ -116,6 +116,7 @@ class _Recorder:
         self.rec = {k: [] for k in self.REC}
         self.ex = {k: [] for k in (*EXTRA_KEYS, *OPTIONAL_KEYS)}
         self.status: list[str] = []
+        self.turned = False
 
     def add(self, obs, d, cmd, angmom, theta, z, walking: bool, info: dict) -> None:
         for k, v in (("q", obs.q), ("q_cmd", cmd), ("gyro", obs.gyro), ("acc", obs.acc),
@@ -146,17 +147,22 @@ class _Recorder:
         extras = {k: np.array(v) for k, v in self.ex.items()}
         extras["walking"] = extras["walking"].astype(bool)
         extras.update(status=self.status, fell=bool(sim.fallen), fall_time=sim.fall_time)
+        if self.turned:
+            extras["turned"] = True
         return Run(name, recording, extras)
 
 
-def _command(replay: ActionReplay, policy: Policy, gyro_hist: list, k: int, obs, stabiliser):
-    """Walking step ``k``'s servo targets -> (targets, theta, z, the policy's info)."""
+def _command(replay: ActionReplay, policy: Policy, gyro_hist: list, k: int, obs, stabiliser,
+             heading0: float):
+    """Walking step ``k``'s servo targets -> (targets, theta, z, the policy's info); ``heading0``: the
+    torso's heading when the walk started (the stabiliser's heading error is taken from it)."""
     theta, z, info = policy.command(np.array(gyro_hist), k)
     if z is None:
         z = replay.z_of_theta([theta])[0]
     cmd = replay.targets_from_z(np.asarray(z, float)[None])[0]
     if stabiliser is not None:
-        cmd = np.clip(cmd + stabiliser.offset(obs.gyro), replay.q_lower, replay.q_upper)
+        err = float(np.angle(np.exp(1j * (yaw_from_quat(obs.base_quat)[0] - heading0))))
+        cmd = np.clip(cmd + stabiliser.offset(obs.gyro, err), replay.q_lower, replay.q_upper)
     return cmd, theta, z, info
 
 
@@ -171,12 +177,17 @@ def run_policy(
     max_joint_speed: float = 5.0,
     progress: bool = False,
     stabiliser=None,
+    stop_on_fall: bool = False,
+    stop_heading_deg: float | None = None,
 ) -> Run:
     """Execute ``policy`` for ``duration_s`` of walking (after a ``blend_s`` blend from home); a Run.
 
-    A fall does not stop the run (the simulator flags it); metrics cut at the fall time. ``stabiliser``: a
-    feedback on the servo targets while walking (:mod:`hoapexp.regen.control.stabiliser`, bound to the
-    robot's joints), added to each step's command (within the joint ranges); None: none.
+    A fall does not stop the run (the simulator flags it; ``stop_on_fall``: it does, the run ends there);
+    metrics cut at the fall time. ``stop_heading_deg``: the run also ends once the torso's heading has
+    turned farther than that from the walk's start heading (``extras['turned']`` says so). ``stabiliser``:
+    a feedback on the servo targets while walking (:mod:`hoapexp.regen.control.stabiliser`, bound to the
+    robot's joints), added to each step's command (within the joint ranges; its heading error from the
+    torso's heading when the walk starts); None: none.
     """
     n_sub = int(round(control_dt / sim.sim_dt))
     if n_sub < 1 or abs(n_sub * sim.sim_dt - control_dt) > 1e-9:
@@ -205,7 +216,9 @@ def run_policy(
             w = 0.5 - 0.5 * np.cos(np.pi * (k + 1) / n_blend)
             cmd, theta, z, info = (1 - w) * home + w * q_first, replay.theta0, z0, {}
         else:
-            cmd, theta, z, info = _command(replay, policy, gyro_hist, k - n_blend, obs, stabiliser)
+            if k == n_blend:
+                heading0 = float(yaw_from_quat(obs.base_quat)[0])
+            cmd, theta, z, info = _command(replay, policy, gyro_hist, k - n_blend, obs, stabiliser, heading0)
         if not np.isfinite(cmd).all():
             raise DataError(name, f"non-finite joint targets at control step {k}",
                             "check the action's models")
@@ -217,6 +230,13 @@ def run_policy(
         applied = targets[-1]
         prev_cmd = cmd
         angmom = sim.robot.angular_momentum_mj(d)
+        if stop_on_fall and sim.fallen:
+            break
+        if stop_heading_deg is not None and k >= n_blend:
+            turn = np.degrees(np.angle(np.exp(1j * (yaw_from_quat(obs.base_quat)[0] - heading0))))
+            if abs(turn) > stop_heading_deg:
+                out.turned = True
+                break
         vel = (obs.base_pos - out.rec["base_pos"][-1]) / control_dt
         gyro_hist = [observation_state(obs, sensors, angmom, vel)] + gyro_hist[:-1]
     return out.run(sim, name, control_dt)

@@ -103,3 +103,23 @@ class RandomReach(RandomLatent):
         theta, target, info = super().command(gyro_hist, k)
         self.z = self.reach(self.z, target)
         return theta, self.z, info
+
+
+class CycleRate(Policy):
+    """A faster gait's new cycle replayed: theta advances by ``step`` every control step, and the point sent
+    is the one towards the (deformed) curve's point ``curve(theta)`` that a step of the joint speed limit
+    reaches from the last one, ``reach(z_prev, z*)`` (:func:`hoapexp.regen.replay.limits.reacher`)."""
+
+    def __init__(self, step: float, curve, reach):
+        if not step > 0:
+            raise ConfigError("regen.speed", step, "a positive phase step")
+        self.step, self.curve, self.reach = float(step), curve, reach
+
+    def reset(self, theta0: float) -> None:
+        self.theta = float(theta0)
+        self.z = self.curve(np.array([theta0]))[0]
+
+    def command(self, gyro_hist, k):
+        self.theta += self.step
+        self.z = self.reach(self.z, self.curve(np.array([self.theta]))[0])
+        return self.theta, self.z, {}

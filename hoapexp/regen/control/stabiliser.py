@@ -26,7 +26,7 @@ class GyroFeedback:
 
     active = True
 
-    def __init__(self, gains: dict):
+    def __init__(self, gains: dict, heading: dict | None = None):
         if not isinstance(gains, Mapping) or not gains:
             raise ConfigError("gains", gains,
                               "a mapping of joint name -> {axis: roll|pitch|yaw, gain: number}")
@@ -37,28 +37,44 @@ class GyroFeedback:
             if axis not in AXES or not (is_number(gain) and np.isfinite(gain)):
                 raise ConfigError(f"gains.{joint}", g, "{axis: roll|pitch|yaw, gain: a finite number}")
             self.gains[str(joint)] = (AXES[axis], float(gain))
+        if heading is not None and not isinstance(heading, Mapping):
+            raise ConfigError("heading", heading, "null or a mapping of joint name -> gain (rad per rad)")
+        self.heading = {}
+        for joint, gain in (heading or {}).items():
+            if not (is_number(gain) and np.isfinite(gain)):
+                raise ConfigError(f"heading.{joint}", gain, "a finite gain (rad per rad of heading error)")
+            self.heading[str(joint)] = float(gain)
 
     def bind(self, joint_names) -> GyroFeedback:
         """Resolve the joints against a robot's joint order (ConfigError naming an unknown joint)."""
         names = list(joint_names)
-        unknown = [j for j in self.gains if j not in names]
-        if unknown:
-            raise ConfigError(f"gains.{unknown[0]}", unknown[0], "a joint of the robot: " + ", ".join(names))
+        for key, group in (("gains", self.gains), ("heading", self.heading)):
+            unknown = [j for j in group if j not in names]
+            if unknown:
+                raise ConfigError(f"{key}.{unknown[0]}", unknown[0],
+                                  "a joint of the robot: " + ", ".join(names))
+        self._hcols = np.array([names.index(j) for j in self.heading], dtype=int)
+        self._hk = np.array(list(self.heading.values()), dtype=float)
         self._cols = np.array([names.index(j) for j in self.gains])
         self._axes = np.array([a for a, _ in self.gains.values()])
         self._k = np.array([k for _, k in self.gains.values()])
         self._n = len(names)
         return self
 
-    def offset(self, gyro: np.ndarray) -> np.ndarray:
-        """(J,) target offsets for the gyro reading (3,)."""
+    def offset(self, gyro: np.ndarray, heading_error: float = 0.0) -> np.ndarray:
+        """(J,) target offsets for the gyro reading (3,) and the heading error (rad: the torso's yaw less
+        the walk's start heading)."""
         out = np.zeros(self._n)
         out[self._cols] = self._k * np.asarray(gyro, float)[self._axes]
+        out[self._hcols] += self._hk * float(heading_error)
         return out
 
     def describe(self) -> dict:
         """JSON-able settings (a stage key, metrics.json)."""
-        return {j: [a, k] for j, (a, k) in self.gains.items()}
+        out = {j: [a, k] for j, (a, k) in self.gains.items()}
+        if self.heading:
+            out["heading"] = dict(self.heading)
+        return out
 
 
 class NoFeedback:

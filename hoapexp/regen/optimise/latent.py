@@ -98,6 +98,7 @@ class Latent3DOptimiser(StepOptimiser):
     def setup(
         self, model, curve_params, decoder_params, x_mean, x_std, q_lower, q_upper,
         rollout_step: float = float("nan"), history_shift: float = 0.0, joint_step: float | None = None,
+        curve_offset=None,
     ) -> Latent3DOptimiser:
         """Build the CasADi objects once.
 
@@ -108,13 +109,16 @@ class Latent3DOptimiser(StepOptimiser):
         history_shift: the policy's floor delta, theta_prev = theta_{t-1} + delta (the phase terms and
         ``rollout_rate`` "held" need the true step theta_t - theta_{t-1}); joint_step: the largest change
         of a decoded joint from one step to the next (the joint speed limit times the control step, in the
-        joints' units; None: no such constraint).
+        joints' units; None: no such constraint); curve_offset: a deformation of the curve
+        (:class:`~hoapexp.regen.replay.cycle.CycleOffset`, a faster gait's new closed curve: the tube is
+        then around the deformed curve), None: the curve as it is.
         """
         if getattr(model, "input", None) != "z":
             raise ConfigError("sensorimotor.input", getattr(model, "input", None),
                               "'z' for optimiser=latent3d")
         self._setup_objective(model, rollout_step, history_shift)
         self._check_networks(curve_params, decoder_params, x_mean, x_std, q_lower, q_upper)
+        self.curve_offset_ = curve_offset
         if joint_step is not None and not (np.isfinite(joint_step) and joint_step > 0):
             raise ConfigError("joint_step", joint_step, "None or a positive change per control step")
         self.joint_step_ = None if joint_step is None else float(joint_step)
@@ -135,14 +139,13 @@ class Latent3DOptimiser(StepOptimiser):
         self._build_grids(p)
         self.nlp_ = None
         if self.solver != "grid":
-            g = [casadi.sumsqr(x[:3]), q]
+            # the decoded joints' rows carry both limits: the joint ranges and, with joint_step, the band
+            # q(z_{t-1}) +- joint_step, set per step (:meth:`_bounds`)
             self.lbg_ = np.concatenate([[-np.inf], self.q_lower_])
             self.ubg_ = np.concatenate([[1.0], self.q_upper_])
-            if self.joint_step_ is not None:
-                g.append(q - self._q_of(p[self.i_zprev_ : self.i_zprev_ + 3]))
-                r = np.full(len(self.q_lower_), self.joint_step_)
-                self.lbg_, self.ubg_ = np.concatenate([self.lbg_, -r]), np.concatenate([self.ubg_, r])
-            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(*g)}
+            zp = casadi.SX.sym("z_prev", 3)
+            self._qprev_call = BufferedCall(casadi.Function("q_prev", [zp], [self._q_of(zp)]))
+            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(x[:3]), q)}
             self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
                               self.qpsol)
             self._new_solver()
@@ -181,11 +184,21 @@ class Latent3DOptimiser(StepOptimiser):
         else:
             x, p = casadi.SX.sym("x", 4), casadi.SX.sym("p", self.n_p_)
             e, s = x[:3], x[3]
-            z = curve_casadi(self.curve_params_, p[0] + self.eps_theta * s) + self.tube_radius * e
+            z = self._curve(p[0] + self.eps_theta * s) + self.tube_radius * e
             w = model.to_casadi()(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
             gamma = self.objective_.step_cost(0, w)
         gamma = gamma + self._phase_cost(p[0] + self.eps_theta * s, p)
         return x, p, gamma, z, self._q_of(z)
+
+    def _curve(self, theta):
+        """(3, N) the curve's points (deformed by ``curve_offset``) at a (1, N) row of phases (SX or MX)."""
+        c = curve_casadi(self.curve_params_, theta)
+        return c if self.curve_offset_ is None else c + self.curve_offset_.casadi(theta)
+
+    def curve_point(self, theta: float) -> np.ndarray:
+        """(3,) the curve's point (deformed by ``curve_offset``) at the phase ``theta``."""
+        c = curve_numpy(self.curve_params_, theta)[0]
+        return c if self.curve_offset_ is None else c + self.curve_offset_.numpy([theta])[0]
 
     def _q_of(self, z):
         """The decoded joints (J, N) of latent points z (3, N), in the joints' units."""
@@ -214,7 +227,7 @@ class Latent3DOptimiser(StepOptimiser):
         point it gives), moved into the tube; e = 0 where the curve point is reachable (and always without
         ``joint_step``)."""
         n = theta.shape[1]
-        c = curve_casadi(self.curve_params_, theta)
+        c = self._curve(theta)
         if self.joint_step_ is None or self.tube_radius == 0:
             return casadi.MX.zeros(3, n) if isinstance(c, casadi.MX) else casadi.SX.zeros(3, n)
         zp = casadi.repmat(p[self.i_zprev_ : self.i_zprev_ + 3], 1, n)
@@ -243,7 +256,7 @@ class Latent3DOptimiser(StepOptimiser):
         th = casadi.SX.sym("theta")
         zp = casadi.SX.sym("z_prev", 3)
         qz = self._q_of(zq)
-        dist = casadi.norm_2(zq - curve_casadi(self.curve_params_, th))
+        dist = casadi.norm_2(zq - self._curve(th))
         step = casadi.mmax(casadi.fabs(qz - self._q_of(zp)))
         self.check_ = casadi.Function("latent_check", [zq, th, zp], [dist, qz, step])
         self._check_call = BufferedCall(self.check_)
@@ -288,7 +301,7 @@ class Latent3DOptimiser(StepOptimiser):
         # p[0] is theta_{t-1} + history_shift
         step = theta - p[0] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
         for h in range(self.horizon):
-            zk = curve_casadi(self.curve_params_, th) + off
+            zk = self._curve(th) + off
             z0 = zk if z0 is None else z0
             w = F(g, casadi.vertcat(zk, zp))
             total = total + self.objective_.step_cost(h, w)
@@ -349,7 +362,7 @@ class Latent3DOptimiser(StepOptimiser):
     def _point(self, p, x) -> tuple[np.ndarray, float]:
         """(z, theta) of the decision x = [e, s] at the step's parameters p."""
         theta = float(p[0] + self.eps_theta * x[3])
-        z = curve_numpy(self.curve_params_, theta)[0] + self.tube_radius * np.asarray(x[:3], float)
+        z = self.curve_point(theta) + self.tube_radius * np.asarray(x[:3], float)
         return z, theta
 
     def dense_search(self, gyro_hist, z_hist, theta_prev, extra=None) -> tuple[np.ndarray, float, float]:
@@ -380,7 +393,8 @@ class Latent3DOptimiser(StepOptimiser):
         nlp = self._nlp_call
         xo, f_o, z_o = np.full(4, np.nan), float("nan"), np.full(3, np.nan)
         try:
-            # nlpsol's inputs x0, p (the bounds and the zero multipliers' start set by _new_solver)
+            self._bounds(p)
+            # nlpsol's inputs x0, p (the box and the zero multipliers' start set by _new_solver)
             x, f = nlp.call([*e0, s0], p)[:2]
             st = nlp.stats()
             xo = x.copy()
@@ -430,6 +444,21 @@ class Latent3DOptimiser(StepOptimiser):
         info["objective"] = f_best
         self._finish(info, t0, "point")
         return z_best, theta, info
+
+    def _bounds(self, p) -> None:
+        """The constraint rows' bounds of this step: the tube, and each decoded joint within its range and,
+        with ``joint_step``, within joint_step of its value at z_{t-1} (where the two do not meet, e.g. the
+        last point outside a range, the nearest end of the range)."""
+        if self.joint_step_ is None:
+            return  # the ranges alone: set once by _new_solver
+        q0 = self._qprev_call.call(p[self.i_zprev_ : self.i_zprev_ + 3])[0]
+        lo = np.maximum(self.q_lower_, q0 - self.joint_step_)
+        hi = np.minimum(self.q_upper_, q0 + self.joint_step_)
+        lo = np.minimum(lo, self.q_upper_)
+        hi = np.maximum(hi, self.q_lower_)
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+        self._nlp_call.args[4][1:] = lo
+        self._nlp_call.args[5][1:] = hi
 
     def _refine(self, p, gam, k: int, z_best, x_best: np.ndarray, f_best: float, info: dict):
         """The NLP from the grid's best point ``k`` (once more with a new solver where qpOASES stalled) ->

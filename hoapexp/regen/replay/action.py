@@ -78,6 +78,8 @@ class ActionReplay:
         z_data: (N, 3) the action's latent points (for figures); theta_data (N,) their phases.
         frames: (N,) the recording frames of z_data when the curve was re-timed (its steady cycles;
             theta_data then holds their re-timed phases), else None.
+        offset: a deformation of the curve (:class:`~hoapexp.regen.replay.cycle.CycleOffset`: a faster
+            gait's new closed curve), added to every curve point; None: the curve as it is.
     """
 
     pipeline: Pipeline
@@ -91,6 +93,7 @@ class ActionReplay:
     z_data: np.ndarray
     theta_data: np.ndarray
     frames: np.ndarray | None = None
+    offset: object | None = None
 
     def __post_init__(self):
         missing = [c for c in self.pipeline.channels if c not in self.joint_names]
@@ -108,8 +111,10 @@ class ActionReplay:
         return self._cols
 
     def z_of_theta(self, theta: np.ndarray) -> np.ndarray:
-        """(N,) phases -> (N, 3) points on the action's curve."""
-        return self.curve.z(np.atleast_1d(np.asarray(theta, float)))
+        """(N,) phases -> (N, 3) points on the action's curve (deformed by ``offset``, if any)."""
+        th = np.atleast_1d(np.asarray(theta, float))
+        z = self.curve.z(th)
+        return z if self.offset is None else z + self.offset.numpy(th)
 
     def targets_from_z(self, z: np.ndarray) -> np.ndarray:
         """(N, 3) latent points -> (N, 25) joint targets (clipped to the joint ranges)."""

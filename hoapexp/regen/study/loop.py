@@ -158,7 +158,10 @@ def replay_joints(replay: ActionReplay):
 
     def joints(theta):
         n = theta.shape[1]
-        q = mlp_casadi(replay.decoder_layers(), curve_casadi(replay.curve_layers(), theta))
+        c = curve_casadi(replay.curve_layers(), theta)
+        if replay.offset is not None:
+            c = c + replay.offset.casadi(theta)
+        q = mlp_casadi(replay.decoder_layers(), c)
         return q * casadi.repmat(casadi.DM(p.std), 1, n) + casadi.repmat(casadi.DM(p.mean), 1, n)
 
     return joints
@@ -177,7 +180,8 @@ def make_policy(kind: str, optimiser, model, replay: ActionReplay, gait: Gait, c
     lo, hi = replay.channel_limits()
     p = replay.pipeline
     optimiser.setup(model, replay.curve_layers(), replay.decoder_layers(), p.mean, p.std, lo, hi,
-                    rollout_step=gait.step, history_shift=gait.floor, joint_step=step)
+                    rollout_step=gait.step, history_shift=gait.floor, joint_step=step,
+                    curve_offset=replay.offset)
     return LatentPolicy(optimiser, replay.z_of_theta, check_every, gait.floor, reference_step=gait.schedule)
 
 

@@ -50,8 +50,9 @@ def angular_momenta(sim: Simulator, run: Run, idx: np.ndarray) -> tuple[np.ndarr
     return h_pin, subtree_angmom(sim, qpos, qvel)
 
 
-def walk_metrics(sim: Simulator, run: Run) -> dict:
-    """The figures of the module docstring for one run, as a JSON-able dict."""
+def walk_summary(run: Run) -> dict:
+    """The figures of a run that need no dynamics (the module docstring's less the angular momenta and the
+    solve times): gyro RMS, distance, lateral drift, speed, heading change, fall, walked time, phase rate."""
     rec = run.recording
     idx = walking_window(run)
     g = rec.gyro[idx]
@@ -60,33 +61,37 @@ def walk_metrics(sim: Simulator, run: Run) -> dict:
     heading = np.array([np.cos(yaw[0]), np.sin(yaw[0])])
     disp = p[-1, :2] - p[0, :2]
     dist = float(disp @ heading)
-    lateral = float(disp @ np.array([-heading[1], heading[0]]))
     dur = float(rec.t[idx[-1]] - rec.t[idx[0]])
-    h_pin, h_mj = angular_momenta(sim, run, idx)
-    diff = np.linalg.norm(h_pin - h_mj, axis=1)
-    norm = np.linalg.norm(h_mj, axis=1)
-    rms = float(np.sqrt(np.mean(np.linalg.norm(h_pin, axis=1) ** 2)))
-    sig = norm >= 0.01 * max(rms, 1e-300)
-    rel = float(np.max(diff[sig] / norm[sig])) if sig.any() else 0.0
-    st = np.asarray(run.extras["solve_time_s"], float)[idx]
-    st = st[np.isfinite(st)]
     theta = np.asarray(run.extras["theta"], float)[idx]
-    out = {
+    return {
         "gyro_rms": np.sqrt(np.mean(g**2, axis=0)).tolist(),
         "distance_m": dist,
-        "lateral_drift_m": lateral,
+        "lateral_drift_m": float(disp @ np.array([-heading[1], heading[0]])),
         "speed_m_s": dist / dur if dur > 0 else 0.0,
         "heading_drift_deg": float(np.degrees(yaw[-1] - yaw[0])),
         "fell": bool(run.extras.get("fell", False)),
         "fall_time_s": run.extras.get("fall_time"),
         "walked_s": dur,
         "phase_rate_rad_s": float((theta[-1] - theta[0]) / dur) if dur > 0 else 0.0,
-        "angmom_rms": rms,
-        "angmom_rms_xyz": np.sqrt(np.mean(h_pin**2, axis=0)).tolist(),
-        "angmom_max_abs_diff": float(diff.max()),
-        "angmom_max_rel_diff": rel,
         "n_steps": int(len(idx)),
     }
+
+
+def walk_metrics(sim: Simulator, run: Run) -> dict:
+    """The figures of the module docstring for one run, as a JSON-able dict."""
+    idx = walking_window(run)
+    out = walk_summary(run)
+    h_pin, h_mj = angular_momenta(sim, run, idx)
+    diff = np.linalg.norm(h_pin - h_mj, axis=1)
+    norm = np.linalg.norm(h_mj, axis=1)
+    rms = float(np.sqrt(np.mean(np.linalg.norm(h_pin, axis=1) ** 2)))
+    sig = norm >= 0.01 * max(rms, 1e-300)
+    rel = float(np.max(diff[sig] / norm[sig])) if sig.any() else 0.0
+    n_steps = out.pop("n_steps")
+    out.update(angmom_rms=rms, angmom_rms_xyz=np.sqrt(np.mean(h_pin**2, axis=0)).tolist(),
+               angmom_max_abs_diff=float(diff.max()), angmom_max_rel_diff=rel, n_steps=n_steps)
+    st = np.asarray(run.extras["solve_time_s"], float)[idx]
+    st = st[np.isfinite(st)]
     if st.size:
         out.update(
             solve_ms_median=float(np.median(st) * 1e3),

@@ -131,11 +131,19 @@ def gait(s: Regen, phase_rate: float, speed: float = 1.0, followable: float = fl
                 float(s.speedup.duration_s or s.duration_s), schedule)
 
 
-def at_speed(template: OptimiserSpec, eps_1x: float, one: Gait, fast: Gait, s: Regen) -> OptimiserSpec:
+def around(one: Gait, step: float, duration_s: float) -> Gait:
+    """The 1x gait's interval moved to a new nominal ``step`` (a faster gait's new cycle's pace): floor and
+    schedule scaled with it, so that the optimiser works around the new cycle as around the recorded one."""
+    r = step / one.step
+    return Gait(r, step, one.floor * r, float(duration_s), step)
+
+
+def at_speed(template: OptimiserSpec, eps_1x: float, one: Gait, fast: Gait, s: Regen,
+             scaled: bool = False) -> OptimiserSpec:
     """The faster gait's optimiser: the interval (floor_k, floor_k + eps_k] whose upper end is the 1x one's
-    scaled by the speed (with regen.speedup.floor; else eps_theta scaled alike)."""
+    scaled by the speed (with regen.speedup.floor; else, or with ``scaled``, eps_theta scaled alike)."""
     k = fast.speed
-    width = eps_1x * k if s.speedup.floor is None else (eps_1x + one.floor) * k - fast.floor
+    width = eps_1x * k if s.speedup.floor is None or scaled else (eps_1x + one.floor) * k - fast.floor
     eps_k = min(width, 2 * math.pi - 1e-6)
     node = OmegaConf.create(OmegaConf.to_container(template.node, resolve=True))
     node.eps_theta = float(eps_k)

@@ -101,6 +101,35 @@ class Explore:
 
 
 @dataclass
+class Cycle:
+    """The faster gaits' cycle search for the latent optimiser (:mod:`hoapexp.regen.optimise.cycle`): a new
+    closed curve and its pace, found by walking candidates in MuJoCo (each the window's
+    regen.speedup.duration_s); the latent optimiser then learns F and optimises each step around it.
+    ``enabled`` false: the latent optimiser follows the recorded curve."""
+
+    enabled: bool = True
+    # the Fourier harmonics of the curve's deformation (even ones: the same on both steps of a cycle)
+    harmonics: list[int] = field(default_factory=lambda: [2, 4])
+    generations: int = 12
+    population: int = 8
+    # the first generation's spread of each offset, a fraction of the curve's mean radius
+    spread: float = 0.15
+    # a straight walk: its heading changes by at most this over the window (a candidate's walk stops there)
+    max_heading_deg: float = 15.0
+
+    def check(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ConfigError("enabled", self.enabled, "true or false")
+        self.build()
+
+    def build(self):
+        from hoapexp.regen.optimise.cycle import CycleSearch
+
+        return CycleSearch(list(self.harmonics), self.generations, self.population, self.spread,
+                           self.max_heading_deg)
+
+
+@dataclass
 class Speedup:
     """The faster gaits: the cycle period divided by each factor, an exploration run and ``iterations``
     learning iterations at each."""
@@ -118,6 +147,10 @@ class Speedup:
     latent3d: dict[str, Any] = field(default_factory=dict)
     # cost terms at the faster gaits, by optimiser, merged over regen.cost (a term set to null is dropped)
     cost: dict[str, Any] = field(default_factory=dict)
+    cycle: Cycle = field(default_factory=Cycle)
+    # measure the pattern generator's ceiling (hoapexp.gait.ceiling: a sweep of about 70 simulated walks,
+    # a stage of the cache, once per robot and gait) and give each speed as a fraction of it
+    ceiling: bool = True
 
     def check(self, phase_floor: float) -> None:
         if not all(is_number(k) and k > 0 for k in self.factors):
@@ -133,6 +166,12 @@ class Speedup:
         bad = sorted(set(self.cost) - set(OPTIMISERS))
         if bad:
             raise ConfigError(f"cost.{bad[0]}", self.cost[bad[0]], "keys: " + ", ".join(OPTIMISERS))
+        if not isinstance(self.ceiling, bool):
+            raise ConfigError("ceiling", self.ceiling, "true or false")
+        try:
+            self.cycle.check()
+        except ConfigError as exc:
+            raise _prefixed("cycle", exc) from None
 
 
 @dataclass

@@ -14,6 +14,7 @@ records them once.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Callable
 from pathlib import Path
@@ -21,20 +22,30 @@ from pathlib import Path
 import numpy as np
 
 from hoapexp.cache import code_hash, key_of, stage
-from hoapexp.regen.control.execute import Run
+from hoapexp.regen.control.execute import Run, run_policy
+from hoapexp.regen.control.explore import CycleRate
 from hoapexp.regen.objective.terms import Lag
-from hoapexp.regen.replay.limits import followable_speed
+from hoapexp.regen.replay.cycle import deformed, followed
+from hoapexp.regen.replay.limits import followable_speed, reacher
 from hoapexp.regen.study.loop import (
     Gait,
     OptimiserSpec,
     baseline_run,
     explore_run,
+    joint_step,
     latent_explore_run,
     learning_loop,
     reach_explore_run,
 )
-from hoapexp.regen.study.metrics import ratios, speed_ratio, walk_metrics
-from hoapexp.regen.study.plan import at_speed, gait, with_direction
+from hoapexp.regen.study.metrics import (
+    ratios,
+    speed_ratio,
+    travel_speed,
+    walk_metrics,
+    walk_summary,
+    walking_window,
+)
+from hoapexp.regen.study.plan import around, at_speed, gait, with_direction
 from hoapexp.regen.study.settings import Regen
 
 log = logging.getLogger("hoapexp")
@@ -129,14 +140,17 @@ class WalkStudy:
                          lambda: explore_run(self.sim, self.replay, self.s, g, eps, hold, seed, name,
                                              self.progress, self.under), self.under)
 
-    def reach_explore(self, g: Gait, spec: OptimiserSpec, seed: int, name: str) -> Run:
+    def reach_explore(self, g: Gait, spec: OptimiserSpec, seed: int, name: str, replay=None) -> Run:
         """A faster gait's exploration for the latent optimiser's F: random phase steps and target offsets
-        in its tube, each point sent the one the joint speed limit reaches (:func:`reach_explore_run`)."""
+        in its tube around ``replay``'s curve (default: the action's), each point sent the one the joint
+        speed limit reaches (:func:`reach_explore_run`)."""
+        replay = replay or self.replay
         radius = float(spec.node.tube_radius)
         policy = {"reach": spec.eps_theta + g.floor, "low": g.floor,
-                  "hold": self.s.explore.hold_of("latent3d"), "seed": seed, "radius": radius}
+                  "hold": self.s.explore.hold_of("latent3d"), "seed": seed, "radius": radius,
+                  "curve": None if replay.offset is None else replay.offset.describe()}
         return self._run(name, policy, self.s.explore.duration_s or g.duration_s,
-                         lambda: reach_explore_run(self.sim, self.replay, self.s, g, spec.eps_theta, radius,
+                         lambda: reach_explore_run(self.sim, replay, self.s, g, spec.eps_theta, radius,
                                                    seed, name, self.progress, self.under), self.under)
 
     def exploration(self) -> tuple[dict[int, list[Run]], list[Run]]:
@@ -165,41 +179,115 @@ class WalkStudy:
                                                self.progress, self.under), self.under))
         return by_hold, off_curve
 
-    def learn(self, spec: OptimiserSpec, g: Gait, data: list[Run], iterations: int, prefix: str
-              ) -> list[dict]:
-        """``iterations`` learning iterations of one optimiser at gait ``g`` on ``data`` (extended)."""
-        return learning_loop(self.sim, self.replay, spec, g, self.make_model, data, self.s, iterations,
-                             prefix, on_run=self.save, progress=self.progress, stabiliser=self.under)
+    def learn(self, spec: OptimiserSpec, g: Gait, data: list[Run], iterations: int, prefix: str,
+              replay=None) -> list[dict]:
+        """``iterations`` learning iterations of one optimiser at gait ``g`` on ``data`` (extended), on
+        ``replay``'s curve (default: the action's)."""
+        return learning_loop(self.sim, replay or self.replay, spec, g, self.make_model, data, self.s,
+                             iterations, prefix, on_run=self.save, progress=self.progress,
+                             stabiliser=self.under)
 
     def faster(self, k: float, final_data: dict[str, list[Run]]) -> tuple[dict, list[list]]:
-        """Gait ``k`` x: its plain replay, then per optimiser one exploration run in its interval and the
-        learning iterations on its 1x data plus that run -> (metrics entry, table rows). Each walk is judged
-        by its speed: ``speed_ratio``, its speed over the 1x replay's."""
+        """Gait ``k`` x: its plain (and stabilised) replay, then each optimiser's walk (:meth:`optimise_at`)
+        -> (metrics entry, table rows). Each walk is judged by its speed: ``speed_ratio``, its speed over
+        the 1x replay's."""
         g = gait(self.s, self.replay.phase_rate, k, self.followable)
         entry = {"baseline": self._speed(self.baseline(g, f"baseline_x{k:g}")[1])}
         if self.stabiliser is not None:
             entry["stabilised"] = self._speed(self.baseline(g, f"stabilised_x{k:g}", self.stabiliser)[1])
         for kind in self.kinds:
-            spec = at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one, g, self.s)
-            spec = with_direction(spec, self.travel)
-            data = list(final_data[kind])
-            name = f"explore_x{k:g}_{kind}_0"
-            if kind == "latent3d":
-                data.append(self.reach_explore(g, spec, self.seed + 1000, name))
-            else:
-                data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), self.seed + 1000,
-                                         name))
-            res = self.learn(spec, g, data, self.s.speedup.iterations, f"{kind}_x{k:g}")
-            ms = [self._speed(self._metrics(r["run"])) for r in res]
-            keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
-            per_it = [{key: mi[key] for key in keys} for mi in ms]
-            entry[kind] = {**ms[-1], "eps_theta": spec.eps_theta, "phase_floor_rad": g.floor,
-                           "iterations": per_it, "lag_cost": _lag(spec)[0],
-                           "schedule_speed": g.schedule / self.one.step}
+            entry.update(self.optimise_at(kind, k, g, final_data[kind]))
         rows = [[f"x{k:g}", name, m["distance_m"], m["speed_m_s"], m["speed_ratio"], m.get("ceiling_ratio"),
                  *m["gyro_rms"], m["heading_drift_deg"], "yes" if m["fell"] else "no"]
                 for name, m in entry.items()]
         return entry, rows
+
+    def optimise_at(self, kind: str, k: float, g: Gait, runs_1x: list[Run]) -> dict[str, dict]:
+        """One optimiser at gait ``g``: an exploration run in its interval and the learning iterations on
+        its 1x data plus that run -> its entries. The latent optimiser with regen.speedup.cycle first finds
+        the gait's new cycle (``cycle``: that cycle's own walk) and learns around it as it learns around the
+        recorded one at 1x (``latent3d_steps``); its walk (``latent3d``) is the step-by-step one where that
+        stays up, keeps its heading and is no slower than the cycle's, else the cycle's (``from``)."""
+        spec = with_direction(at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one, g,
+                                       self.s), self.travel)
+        data, replay, g_k, out = list(runs_1x), self.replay, g, {}
+        name = f"explore_x{k:g}_{kind}_0"
+        if kind == "latent3d" and self.s.speedup.cycle.enabled:
+            cycle_run, found = self.new_cycle(k, g)
+            out["cycle"] = {**self._speed(self._metrics(cycle_run)), "search": found["record"]}
+            # around the new cycle as around the recorded one at 1x: its pace the nominal step, the
+            # interval (phase_floor, phase_floor + eps_theta / step] of it, the lag term's schedule
+            replay, g_k = found["followed"], around(self.one, found["gait"].schedule, g.duration_s)
+            spec = with_direction(at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta,
+                                           self.one, g_k, self.s, scaled=True), self.travel)
+            data.append(cycle_run)
+        if kind == "latent3d":
+            data.append(self.reach_explore(g_k, spec, self.seed + 1000, name, replay))
+        else:
+            data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), self.seed + 1000, name))
+        res = self.learn(spec, g_k, data, self.s.speedup.iterations, f"{kind}_x{k:g}", replay)
+        ms = [self._speed(self._metrics(r["run"])) for r in res]
+        keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
+        steps = {**ms[-1], "eps_theta": spec.eps_theta, "phase_floor_rad": g_k.floor,
+                 "iterations": [{key: mi[key] for key in keys} for mi in ms], "lag_cost": _lag(spec)[0],
+                 "schedule_speed": g_k.schedule / self.one.step}
+        if "cycle" not in out:
+            return {kind: steps}
+        limit = self.s.speedup.cycle.max_heading_deg
+        kept = (not steps["fell"] and abs(steps["heading_drift_deg"]) <= limit
+                and steps["speed_ratio"] >= out["cycle"]["speed_ratio"])
+        best = steps if kept else out["cycle"]
+        out[f"{kind}_steps"] = steps
+        out[kind] = {**{k_: v for k_, v in best.items() if k_ != "search"},
+                     "from": "step-by-step on the new cycle" if kept else "the new cycle"}
+        return out
+
+    def new_cycle(self, k: float, g: Gait) -> tuple[Run, dict]:
+        """Gait ``k``'s new cycle (:mod:`hoapexp.regen.optimise.cycle`, a stage of the cache: ``walk_cycle``)
+        and its walk over the window (a ``walk_run``) -> (the run, {candidate, gait: its pace as the gait's
+        schedule, lag: how far the points sent fell behind the new curve, record: the search's})."""
+        s, c = self.s, self.s.speedup.cycle
+        reach = reacher(self.replay, joint_step(s))
+        ref = self.base_metrics
+
+        def walk(cand, name: str = "cycle_search", stop: bool = True) -> Run:
+            policy = CycleRate(cand.pace * g.step, deformed(self.replay, cand.offset).z_of_theta, reach)
+            return run_policy(self.sim, self.replay, policy, g.duration_s, name, s.control_dt, s.blend_s,
+                              s.max_joint_speed, stabiliser=self.under, stop_on_fall=stop,
+                              stop_heading_deg=3 * c.max_heading_deg if stop else None)
+
+        def measure(cand) -> dict:
+            run = walk(cand)
+            m = walk_summary(run)
+            return {**m, "travel_speed": travel_speed(m, ref), "turned": bool(run.extras.get("turned"))}
+
+        def compute() -> dict:
+            th = np.linspace(0.0, 2 * np.pi, 256, endpoint=False)
+            pts = self.replay.z_of_theta(th)
+            radius = float(np.mean(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
+            seed = np.random.SeedSequence([self.seed, int(round(1000 * k))])
+            return c.build().search(measure, radius, g.floor / g.step, g.duration_s, seed, self.progress)
+
+        stab = None if self.under is None else self.under.describe()
+        key = key_of("walk_cycle", self.replay_key, k, dataclasses.asdict(c), g, s.control_dt, s.blend_s,
+                     s.max_joint_speed, stab, self.seed, code_hash(*RUN_CODE, "hoapexp.regen.optimise.cycle"))
+        found = (compute() if self.replay_key is None else
+                 stage("walk_cycle", key, compute, self.cache_dir, label=f"walk_cycle x{k:g}"))
+        cand = found["candidate"]
+        run = self._run(f"cycle_x{k:g}", {"cycle": cand.describe(), "step": g.step}, g.duration_s,
+                        lambda: walk(cand, f"cycle_x{k:g}", False), self.under)
+        # the closed curve the robot followed (the joint speed limit keeps the points sent behind the new
+        # curve): the latent optimiser's curve at this gait, its tube around where the walk really went
+        idx = walking_window(run)
+        steady = idx[idx >= idx[0] + int(round(s.blend_s / s.control_dt))]
+        path = followed(self.replay, run.extras["theta"][steady], run.extras["z"][steady])
+        fit = deformed(self.replay, path)
+        resid = run.extras["z"][steady] - fit.z_of_theta(run.extras["theta"][steady])
+        pace = dataclasses.replace(g, schedule=cand.pace * g.step)
+        record = {k_: v for k_, v in found.items() if k_ != "candidate"}
+        return run, {"candidate": cand, "gait": pace, "followed": fit,
+                     "record": {**record, **cand.describe(), "followed": path.describe(),
+                                "followed_rms": float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))}}
 
     def _speed(self, m: dict) -> dict:
         """``m`` with its speed over the 1x replay's, both along the 1x replay's direction of travel
@@ -277,7 +365,7 @@ class WalkStudy:
         log.info("\n%s", tabulate(rows, headers=HEADER, floatfmt=".3f"))
         metrics["table"] = {"header": HEADER, "rows": rows}
         speed_rows = []
-        if self.s.speedup.factors and self._ceiling_of is not None:
+        if self.s.speedup.factors and self.s.speedup.ceiling and self._ceiling_of is not None:
             self.ceiling = self._ceiling_of()
             metrics["ceiling"] = {k: v for k, v in self.ceiling.items() if k != "trials"}
         for k in self.s.speedup.factors:
