@@ -84,7 +84,7 @@ def missing_extras(overrides: Iterable[str], installed: Callable[[str], bool] = 
 
 
 def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
-    """The options of a config group: the yaml files in ``hoapexp/conf/<group>/``."""
+    """The options of a config group: the yaml files in ``conf/<group>/``."""
     return sorted(p.stem for p in (conf_dir / group).glob("*.yaml"))
 
 
@@ -174,7 +174,7 @@ def _sweep_values(o, group: str | None) -> list[str]:
 
 
 def compose(overrides: list[str]) -> DictConfig:
-    """Compose the package config (``hoapexp/conf``) with overrides; Hydra's errors as one ConfigError."""
+    """Compose the project config (``conf/``) with overrides; Hydra's errors as one ConfigError."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra

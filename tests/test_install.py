@@ -1,5 +1,6 @@
-"""A built wheel, installed into a fresh virtual environment, runs from any folder: the configs and the
-robot files ship inside the package."""
+"""The configs and the robot files sit at the checkout's top level (``conf/``, ``robots/``); a built wheel
+carries them inside the package, and both a wheel in a fresh virtual environment and the editable install of
+the checkout run the CLI from any folder."""
 
 from __future__ import annotations
 
@@ -33,6 +34,36 @@ def test_the_wheel_holds_the_configs_and_the_robot(wheel):
               "hoapexp/robots/hoap2/hoap2.xml", "hoapexp/robots/hoap2/scene.xml"):
         assert f in names, f
     assert not any(n.startswith(("tests/", "benchmarks/", "conf/", "robots/")) for n in names)
+    # every module of the package (pyproject.toml lists the subpackages one by one)
+    modules = {p.relative_to(REPO).as_posix() for p in (REPO / "hoapexp").rglob("*.py")}
+    assert modules <= names, sorted(modules - names)[:5]
+
+
+def test_the_checkout_holds_conf_and_robots_at_its_top():
+    import hoapexp.paths as paths
+
+    assert (REPO / "conf" / "config.yaml").is_file() and (REPO / "robots" / "hoap2" / "hoap2.xml").is_file()
+    assert not (REPO / "hoapexp" / "conf").exists() and not (REPO / "hoapexp" / "robots").exists()
+    if paths.PACKAGE_DIR == REPO / "hoapexp":  # the package of this checkout: it finds them there
+        assert (paths.CONF_DIR, paths.ROBOTS_DIR) == (REPO / "conf", REPO / "robots")
+
+
+def test_the_editable_install_runs_the_cli_from_another_folder(tmp_path):
+    """The README's install (``pip install -e .`` in the clone) from a folder outside the checkout: the package
+    comes from the clone and finds the configs at the clone's top."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    probe = "import hoapexp.paths as p; print(p.PACKAGE_DIR); print(p.CONF_DIR)"
+    r = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    package, conf = r.stdout.split()
+    if Path(package) != REPO / "hoapexp":
+        pytest.skip(f"this environment's hoapexp is not an editable install of {REPO} ({package})")
+    assert Path(conf) == REPO / "conf"
+    r = subprocess.run([sys.executable, "-m", "hoapexp", "+experiment=soccer_seg", "--cfg", "job"], cwd=tmp_path,
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "CurveSegmenter" in r.stdout
 
 
 @pytest.mark.slow

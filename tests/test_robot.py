@@ -259,7 +259,7 @@ def test_scene_file_is_the_robot_file_plus_the_scene_and_loads_in_plain_pinocchi
 
     spec = get_robot("hoap2")
     assert spec.scene_file.read_text() == make_scene(spec.model_file.read_text(), spec.model_file.name), (
-        "hoapexp/robots/hoap2/scene.xml is stale: run `python -m hoapexp.robot.scene`")
+        "robots/hoap2/scene.xml is stale: run `python -m hoapexp.robot.scene`")
     pm = pin.buildModelFromMJCF(str(spec.scene_file))
     hinges = [pm.names[i] for i in range(1, pm.njoints) if pm.joints[i].shortname() != "JointModelFreeFlyer"]
     assert sorted(hinges) == sorted(spec.joints)

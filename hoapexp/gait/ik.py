@@ -1,6 +1,6 @@
 """Analytic inverse kinematics of a HOAP-2 leg: hip yaw, hip pitch, hip roll, knee, ankle pitch, ankle roll.
 
-Chain (hoapexp/robots/hoap2/README.md):
+Chain (robots/hoap2/README.md):
 ``R_foot = Rz(yaw) Ry(hip_pitch) Rx(hip_roll) Ry(knee + ankle_pitch) Rx(ankle_roll)``; the knee is ``thigh``
 below the hip centre, the ankle ``shank`` below the knee, the sole ``ankle_to_sole`` below the ankle.
 Seen from the foot, the hip lies in the plane of the ankle-pitch joints, so ankle roll, knee and ankle

@@ -24,7 +24,7 @@ from hoapexp.robot.registry import RobotSpec, get_robot
 
 def _check_file(path: Path, what: str) -> None:
     if not Path(path).is_file():
-        raise DataError(str(path), f"{what} not found", "check the robot registry and hoapexp/robots")
+        raise DataError(str(path), f"{what} not found", "check the robot registry and robots/")
 
 
 def _vec(x: np.ndarray, n: int, what: str) -> np.ndarray:
