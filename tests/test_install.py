@@ -49,8 +49,8 @@ def test_the_checkout_holds_conf_and_robots_at_its_top():
 
 
 def test_the_editable_install_runs_the_cli_from_another_folder(tmp_path):
-    """The README's install (``pip install -e .`` in the clone) from a folder outside the checkout: the package
-    comes from the clone and finds the configs at the clone's top."""
+    """The README's install (``pip install -e .`` in the clone) from a folder outside the checkout: the
+    package comes from the clone and finds the configs at the clone's top."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     probe = "import hoapexp.paths as p; print(p.PACKAGE_DIR); print(p.CONF_DIR)"
     r = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True,
@@ -60,8 +60,8 @@ def test_the_editable_install_runs_the_cli_from_another_folder(tmp_path):
     if Path(package) != REPO / "hoapexp":
         pytest.skip(f"this environment's hoapexp is not an editable install of {REPO} ({package})")
     assert Path(conf) == REPO / "conf"
-    r = subprocess.run([sys.executable, "-m", "hoapexp", "+experiment=soccer_seg", "--cfg", "job"], cwd=tmp_path,
-                       env=env, capture_output=True, text=True, timeout=300)
+    r = subprocess.run([sys.executable, "-m", "hoapexp", "+experiment=soccer_seg", "--cfg", "job"],
+                       cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "CurveSegmenter" in r.stdout
 
