@@ -96,7 +96,8 @@ def _config(kind: str):
 
     preset = "segment_mocap" if kind == "mocap" else "soccer_seg"
     over = ["data.path=unused"] if kind == "mocap" else []
-    return compose([f"+experiment={preset}", "progress=false", *over])
+    # paper 1's segmenter as a peer beside the preset's four (peers.cnlpca)
+    return compose([f"+experiment={preset}", "progress=false", "+segmenter@peers.cnlpca=cnlpca", *over])
 
 
 # ---------------------------------------------------------------------------------------------- one case
@@ -154,7 +155,7 @@ def run_case(case: dict, claspy_python: str | None) -> dict:
     """Every method on one recording: {method: scores}, plus the default's estimates and margins."""
     from hoapexp.evaluate.metrics import behaviour_margins
     from hoapexp.segment.base import from_bkps
-    from hoapexp.tasks.segment import baseline_node, make_component
+    from hoapexp.tasks.segment import make_component
 
     rec = _load(case)
     cfg = _config(case["kind"])
@@ -168,7 +169,7 @@ def run_case(case: dict, claspy_python: str | None) -> dict:
     for name in ("cnlpca", *PEERS):
         t0 = time.perf_counter()
         try:
-            b = make_component(f"baselines.{name}", baseline_node(cfg, name), **runtime).fit(Z)
+            b = make_component(f"peers.{name}", cfg.peers[name], **runtime).fit(Z)
         except Exception as exc:  # a peer that cannot segment this recording scores nothing
             res["methods"][name] = {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}
             continue

@@ -9,6 +9,12 @@ defaults:
   - preprocess: robot
   - reducer: nlpca
   - segmenter: cnlpca
+  # the peer segmenters, each a segmenter option composed at peers.<name> (peers.kernel_cpd.pen=40; another
+  # peer: +segmenter@peers.NAME=OPTION)
+  - segmenter@peers.barbic_pca: barbic_pca
+  - segmenter@peers.barbic_ppca: barbic_ppca
+  - segmenter@peers.barbic_gmm: barbic_gmm
+  - segmenter@peers.kernel_cpd: kernel_cpd
   - sensorimotor: rbf
   - optimiser: phase
   - stabiliser: none
@@ -29,7 +35,8 @@ figures: true
 # with task=data: also render an MP4 of the robot (offscreen MuJoCo)
 video: false
 
-# segmentation task: the segmenters run beside the main one on the same latent data
+# segmentation task: the peers (keys of peers) that run beside the main segmenter on the same latent data;
+# [] runs none
 baselines: [barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd]
 # cut tolerance of the evaluation, seconds
 tolerance_s: 0.5

@@ -261,14 +261,27 @@ def check_top_level(cfg: DictConfig) -> None:
     cache = cfg.get("cache_dir")
     require(cache is None or cache == "" or is_path(cache), "cache_dir", cache,
             "null (the default folder), '' (no cache) or a folder path")
+    check_baselines(cfg)
+
+
+def check_baselines(cfg: DictConfig) -> None:
+    """``baselines``: a list of keys of ``peers`` (each a composed segmenter config), each peer's config
+    checked. Raise ConfigError."""
     baselines = cfg.get("baselines")
-    allowed = group_options("segmenter")
+    peers = cfg.get("peers") or {}
+    if not isinstance(peers, DictConfig | dict):
+        raise ConfigError("peers", peers, "a mapping of peer segmenters, each a segmenter option composed at "
+                          "peers.<name> (+segmenter@peers.NAME=OPTION)")
+    allowed = ", ".join(map(str, peers))
     if baselines is not None and (isinstance(baselines, str) or not isinstance(baselines, Sequence)):
-        raise ConfigError("baselines", baselines, "a list of segmenter options, e.g. baselines=[barbic_pca,"
-                          "kernel_cpd] or baselines=[]; options: " + ", ".join(allowed))
+        raise ConfigError("baselines", baselines, f"a list of peers, e.g. baselines=[barbic_pca,kernel_cpd] or "
+                          f"baselines=[]; peers: {allowed}")
     for name in baselines or []:
-        if name not in allowed:
-            raise ConfigError("baselines", name, "segmenter options: " + ", ".join(allowed))
+        if name not in peers:
+            hint = f"; another segmenter option as a peer: +segmenter@peers.{name}={name}" \
+                if name in group_options("segmenter") else ""
+            raise ConfigError("baselines", name, f"a key of peers: {allowed}{hint}")
+        check_component(f"peers.{name}", peers[name])
 
 
 def check_config(cfg: DictConfig) -> None:

@@ -139,6 +139,33 @@ def test_unknown_robot_is_one_clear_line():
     assert "robot" in lines[0] and "nosuchrobot" in lines[0] and "hoap2" in lines[0]
 
 
+def test_the_peers_are_segmenter_options_composed_at_peers():
+    """Each peer is its segmenter option's config composed at peers.<name>, with the option file's values
+    (${seed} and ${progress} the run's), settable from the command line; baselines names the peers that
+    run."""
+    from omegaconf import OmegaConf
+
+    from hoapexp.paths import CONF_DIR
+
+    cfg = compose(["+experiment=soccer_seg", "seed=3", "progress=false", "peers.kernel_cpd.pen=40"])
+    assert list(cfg.baselines) == list(cfg.peers) == ["barbic_pca", "barbic_ppca", "barbic_gmm", "kernel_cpd"]
+    for name in cfg.peers:
+        root = OmegaConf.create({"seed": 3, "progress": False})
+        root.node = OmegaConf.load(CONF_DIR / "segmenter" / f"{name}.yaml")
+        want = OmegaConf.to_container(root.node, resolve=True)
+        if name == "kernel_cpd":
+            want["pen"] = 40
+        assert OmegaConf.to_container(cfg.peers[name], resolve=True) == want, name
+    cfg = compose(["+experiment=soccer_seg", "+segmenter@peers.cnlpca=cnlpca", "baselines=[cnlpca]"])
+    assert cfg.peers.cnlpca._target_.endswith("CNLPCASegmenter")
+    assert cfg.segmenter._target_.endswith("CurveSegmenter")
+    check_config(cfg)
+    with pytest.raises(ConfigError, match=r"'baselines' = 'cnlpca'.*\+segmenter@peers.cnlpca=cnlpca"):
+        precheck_command_line(["+experiment=soccer_seg", "baselines=[cnlpca]"])
+    with pytest.raises(ConfigError, match="did you mean peers.kernel_cpd.pen\\?"):
+        precheck_command_line(["+experiment=soccer_seg", "peers.kernel_cpd.penn=3"])
+
+
 def test_misspelled_key_names_it_and_what_is_allowed():
     with pytest.raises(ConfigError) as e:
         precheck_command_line(["segmenter.alhpa=0.1"])

@@ -46,7 +46,8 @@ def test_soccer_data_preset(tmp_path):
 
 
 def test_soccer_seg_preset_writes_every_output(tmp_path):
-    cfg = compose(["+experiment=soccer_seg", *SMALL, "baselines=[kernel_cpd]"])
+    # a peer's setting from the command line reaches it: two cuts asked for, three segments
+    cfg = compose(["+experiment=soccer_seg", *SMALL, "baselines=[kernel_cpd]", "peers.kernel_cpd.n_bkps=2"])
     metrics = run(cfg, tmp_path)
     for name in ("segments.csv", "segments_before_merge.csv", "latent.npz", "models.npz", "metrics.json",
                  "latent_actions.png", "allocation.png", "distance.png", "before_merge_allocation.png",
@@ -67,7 +68,8 @@ def test_soccer_seg_preset_writes_every_output(tmp_path):
     on_disk = json.loads((tmp_path / "metrics.json").read_text())
     for part in ("before_merge", "after_merge"):
         assert 0 <= on_disk[part]["precision"] <= 1 and 0 <= on_disk[part]["recall"] <= 1
-    assert "kernel_cpd" in on_disk["baselines"]
+    assert list(on_disk["baselines"]) == ["kernel_cpd"]
+    assert on_disk["baselines"]["kernel_cpd"]["n_segments"] == 3
     import torch
 
     assert on_disk["versions"]["torch"] == torch.__version__ and on_disk["versions"]["mujoco"]

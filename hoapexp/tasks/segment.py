@@ -21,7 +21,6 @@ from hoapexp.components import instantiate_checked
 from hoapexp.data.recording import Recording
 from hoapexp.evaluate.metrics import behaviour_margins, evaluate_segmentation, frame_actions, matched_names
 from hoapexp.io import save_npz, versions, write_csv, write_json
-from hoapexp.paths import CONF_DIR
 from hoapexp.reduce.report import joint_space_rmse
 from hoapexp.segment.base import Segment
 from hoapexp.segment.cnlpca import CNLPCA
@@ -63,13 +62,6 @@ def segments_rows(segments: list[Segment], kinds: list[str] | None = None,
     names = names or {}
     return [(s.start, s.end, s.action, kinds[s.action] if kinds and s.action < len(kinds) else "",
              names.get(s.action, "")) for s in segments]
-
-
-def baseline_node(cfg: DictConfig, name: str) -> DictConfig:
-    """A segmenter option's config, its ``${seed}``-style interpolations resolved against ``cfg``."""
-    root = OmegaConf.create({"seed": cfg.seed, "progress": cfg.progress})
-    root.node = OmegaConf.load(CONF_DIR / "segmenter" / f"{name}.yaml")
-    return root.node
 
 
 def _plain(node) -> dict:
@@ -153,9 +145,8 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
             metrics["after_merge"]["margins"] = behaviour_margins(seg.segment_distances(), after, rec.labels)
         metrics["baselines"] = {}
         for name in cfg.baselines or []:
-            node = baseline_node(cfg, name)
             t0 = time.perf_counter()
-            b = make_component(f"baselines.{name}", node, **runtime).fit(Z)
+            b = make_component(f"peers.{name}", cfg.peers[name], **runtime).fit(Z)
             res = evaluate_segmentation(list(b.segments_), rec.labels, rec.label_names, **ev)
             res["seconds"] = time.perf_counter() - t0
             metrics["baselines"][name] = res
