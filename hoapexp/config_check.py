@@ -274,8 +274,8 @@ def check_baselines(cfg: DictConfig) -> None:
                           "peers.<name> (+segmenter@peers.NAME=OPTION)")
     allowed = ", ".join(map(str, peers))
     if baselines is not None and (isinstance(baselines, str) or not isinstance(baselines, Sequence)):
-        raise ConfigError("baselines", baselines, f"a list of peers, e.g. baselines=[barbic_pca,kernel_cpd] or "
-                          f"baselines=[]; peers: {allowed}")
+        raise ConfigError("baselines", baselines, "a list of peers, e.g. baselines=[barbic_pca,kernel_cpd] "
+                          f"or baselines=[]; peers: {allowed}")
     for name in baselines or []:
         if name not in peers:
             hint = f"; another segmenter option as a peer: +segmenter@peers.{name}={name}" \
