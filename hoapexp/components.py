@@ -5,6 +5,7 @@ own ``check_params``, and every ConfigError it raises named under its group (``a
 from __future__ import annotations
 
 import inspect
+from contextlib import contextmanager
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -53,19 +54,28 @@ def _prefixed(group: str, exc: ConfigError) -> ConfigError:
     return ConfigError(key, exc.value, exc.allowed)
 
 
+@contextmanager
+def named_under(group: str):
+    """A ConfigError raised inside (a component's ``fit`` finding a value wrong for the data) with its key
+    under the group (``n_components`` -> ``reducer.n_components``)."""
+    try:
+        yield
+    except ConfigError as exc:
+        raise _prefixed(group, exc) from None
+
+
 def instantiate_checked(group: str, node: DictConfig, **kwargs) -> object:
     """``hydra.utils.instantiate`` with the component's ConfigError keys prefixed by the group."""
     from hydra.errors import InstantiationException
     from hydra.utils import instantiate
 
     try:
-        obj = instantiate(node, **kwargs)
-        check = getattr(obj, "check_params", None)
-        if callable(check):
-            check()
-        return obj
-    except ConfigError as exc:
-        raise _prefixed(group, exc) from None
+        with named_under(group):
+            obj = instantiate(node, **kwargs)
+            check = getattr(obj, "check_params", None)
+            if callable(check):
+                check()
+            return obj
     except InstantiationException as exc:
         cause = exc.__cause__
         if isinstance(cause, ConfigError):

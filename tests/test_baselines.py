@@ -104,7 +104,7 @@ def test_kernel_cpd_with_known_number_of_cuts():
 @pytest.mark.parametrize("make", ALL, ids=["pca", "ppca", "gmm", "kcpd"])
 def test_too_short_input_raises(make):
     seg = make(rate_hz=RATE)
-    with pytest.raises(DataError, match=r"input: too short to segment: 20 samples, at least \d+"):
+    with pytest.raises(DataError, match=r"input: too short to segment: 20 samples \(0.67 s\), at least \d+"):
         seg.fit(np.random.default_rng(0).normal(size=(20, 3)))
 
 
@@ -112,7 +112,7 @@ def test_too_short_input_raises(make):
 def test_bad_values_raise(make):
     Z, _, _ = switching_curves(0)
     Z[100, 1] = np.nan
-    with pytest.raises(DataError, match=r"NaN or infinite value at sample 100, dim 1"):
+    with pytest.raises(DataError, match=r"1 NaN or infinite values \(first at sample 100, dim 1\)"):
         make(rate_hz=RATE).fit(Z)
     with pytest.raises(ConfigError, match="rate_hz"):
         make(rate_hz=0.0).fit(Z)

@@ -102,7 +102,7 @@ def test_without_merging_every_segment_is_its_own_action():
 
 @pytest.mark.parametrize(
     "kw, match",
-    [({"alpha": 0.0}, "alpha"), ({"alpha": 1.5}, "alpha"), ({"n": 0}, "'segmenter.n'"),
+    [({"alpha": 0.0}, "alpha"), ({"alpha": 1.5}, "alpha"), ({"n": 0}, "'n'"),
      ({"n_init": 3}, "n_init"), ({"symmetrise": "avg"}, "symmetrise")],
 )
 def test_bad_parameters(kw, match):

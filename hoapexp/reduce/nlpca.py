@@ -13,14 +13,15 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from hoapexp.errors import ConfigError
+from hoapexp.params import Flag, Number
 from hoapexp.progress import progress_bar
+from hoapexp.reduce.base import Reducer
 from hoapexp.reduce.pca import check_X
 
 Layers = list[tuple[np.ndarray, np.ndarray, str]]
 
 
-class NLPCA:
+class NLPCA(Reducer):
     """Nonlinear PCA reducer (T, D) -> (T, n_components).
 
     Args:
@@ -36,6 +37,10 @@ class NLPCA:
     input space), ``pca_mse_`` (MSE of the linear start), ``n_iter_``, ``loss_curve_``.
     """
 
+    params = {"hidden": Number(1, integer=True), "n_components": Number(1, integer=True),
+              "max_iter": Number(1, integer=True), "weight_decay": Number(0.0),
+              "init_scale": Number(0.0, low_open=True), "seed": Number(0, integer=True), "progress": Flag()}
+
     def __init__(self, hidden: int = 25, n_components: int = 3, max_iter: int = 1000,
                  weight_decay: float = 1e-5, init_scale: float = 1.0, seed: int = 0, progress: bool = True):
         self.hidden = hidden
@@ -45,20 +50,6 @@ class NLPCA:
         self.init_scale = init_scale
         self.seed = seed
         self.progress = progress
-
-    def check_params(self) -> None:
-        """Raise :class:`ConfigError` for a bad hyper-parameter (the runner calls this before any work)."""
-        self._validate(D=None)
-
-    def _validate(self, D: int | None) -> None:
-        for key, v, lo in (("hidden", self.hidden, 1), ("n_components", self.n_components, 1),
-                           ("max_iter", self.max_iter, 1)):
-            if not (isinstance(v, int | np.integer) and v >= lo):
-                raise ConfigError(f"reducer.{key}", v, f"an integer >= {lo}")
-        if D is not None and self.n_components > D:
-            raise ConfigError("reducer.n_components", self.n_components, f"at most the {D} input channels")
-        if not self.weight_decay >= 0:
-            raise ConfigError("reducer.weight_decay", self.weight_decay, "a number >= 0")
 
     # ------------------------------------------------------------------ network
     @staticmethod
@@ -98,8 +89,9 @@ class NLPCA:
     # ------------------------------------------------------------------ fit / transform
     def fit(self, X: np.ndarray) -> NLPCA:
         """Train on X (T, D) (z-scored joint angles)."""
+        self.check_params()
         X = check_X(X, "NLPCA input", 4)
-        self._validate(X.shape[1])
+        self.check_components(X.shape[1])
         self.n_features_in_ = X.shape[1]
         Xt = torch.from_numpy(np.ascontiguousarray(X))
         W = [w.clone().requires_grad_(True) for w in self._init(X)]

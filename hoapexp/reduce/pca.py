@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 from sklearn.decomposition import PCA
 
-from hoapexp.errors import ConfigError, DataError
+from hoapexp.errors import DataError
+from hoapexp.params import Number
+from hoapexp.reduce.base import Reducer
 
 
 def check_X(X: np.ndarray, what: str, min_samples: int = 2) -> np.ndarray:
@@ -23,16 +25,18 @@ def check_X(X: np.ndarray, what: str, min_samples: int = 2) -> np.ndarray:
     return X
 
 
-class PCAReducer:
+class PCAReducer(Reducer):
     """(T, D) -> (T, n_components) by principal components; ``pca_`` is the fitted sklearn PCA."""
+
+    params = {"n_components": Number(1, integer=True)}
 
     def __init__(self, n_components: int = 3):
         self.n_components = n_components
 
     def fit(self, X: np.ndarray) -> PCAReducer:
+        self.check_params()
         X = check_X(X, "PCA input")
-        if not (isinstance(self.n_components, int | np.integer) and 1 <= self.n_components <= X.shape[1]):
-            raise ConfigError("reducer.n_components", self.n_components, f"an integer in [1, {X.shape[1]}]")
+        self.check_components(X.shape[1])
         self.pca_ = PCA(n_components=int(self.n_components)).fit(X)
         self.reconstruction_error_ = float(np.mean((self.inverse_transform(self.transform(X)) - X) ** 2))
         return self

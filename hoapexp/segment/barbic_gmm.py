@@ -18,12 +18,12 @@ from sklearn.decomposition import PCA
 from sklearn.mixture import GaussianMixture
 from threadpoolctl import threadpool_limits
 
-from hoapexp.errors import ConfigError
+from hoapexp.params import Number, OneOf
 from hoapexp.segment.base import Segment, merge_adjacent
-from hoapexp.segment.baseline_common import check_input, check_rate, energy_rank, frames
+from hoapexp.segment.baseline_common import ENERGY, RATE, SECONDS, BaselineSegmenter, energy_rank, frames
 
 
-class BarbicGMM:
+class BarbicGMM(BaselineSegmenter):
     """Gaussian-mixture frame clustering segmenter (Barbic et al. 2004, section 3.3).
 
     Args:
@@ -36,6 +36,11 @@ class BarbicGMM:
         n_init: EM restarts.
         seed: random state of EM.
     """
+
+    params = {"rate_hz": RATE, "n_components": Number(1, integer=True, none="chosen by BIC"),
+              "max_components": Number(2, integer=True), "energy": ENERGY,
+              "covariance_type": OneOf("full", "tied", "diag", "spherical"), "min_segment_s": SECONDS,
+              "n_init": Number(1, integer=True), "seed": Number(0, integer=True)}
 
     def __init__(self, rate_hz: float = 120.0, n_components: int | None = None, max_components: int = 8,
                  energy: float = 0.9, covariance_type: str = "full", min_segment_s: float = 1.0,
@@ -50,33 +55,15 @@ class BarbicGMM:
         self.seed = seed
 
     def min_samples(self) -> int:
-        return 2 * frames(self.min_segment_s, check_rate(self.rate_hz), "segmenter.min_segment_s")
+        return 2 * frames(self.min_segment_s, float(self.rate_hz), "min_segment_s")
 
-    def fit(self, Z: np.ndarray) -> BarbicGMM:
-        """Z: (T, d) -> self with ``segments_``, ``actions_`` (None per cluster), ``frame_clusters_`` (T,)."""
-        if self.n_components is not None and int(self.n_components) < 1:
-            raise ConfigError("segmenter.n_components", self.n_components, "an integer >= 1 or null (BIC)")
-        if not 0 < self.energy <= 1:
-            raise ConfigError("segmenter.energy", self.energy, "a fraction in (0, 1]")
-        min_len = frames(self.min_segment_s, check_rate(self.rate_hz), "segmenter.min_segment_s")
-        Z = check_input(type(self).__name__, Z, self.min_samples())
+    def _fit_checked(self, Z: np.ndarray) -> None:
+        """Sets ``segments_``, ``actions_`` (None per cluster) and ``frame_clusters_`` (T,)."""
+        min_len = frames(self.min_segment_s, float(self.rate_hz), "min_segment_s")
         pca = PCA().fit(Z)
         r = energy_rank(pca.explained_variance_ratio_, self.energy) if self.energy < 1 else Z.shape[1]
         Y = pca.transform(Z)[:, :r]
-        candidates = ([int(self.n_components)] if self.n_components is not None
-                      else list(range(2, max(2, int(self.max_components)) + 1)))
-        best, best_bic = None, np.inf
-        for k in candidates:
-            gm = GaussianMixture(k, covariance_type=self.covariance_type, n_init=self.n_init,
-                                 random_state=self.seed, reg_covar=1e-6 * float(Y.var(axis=0).sum()) + 1e-9)
-            # EM on (T, r <= ~20) data is small work: thread pools (k-means init, BLAS) made it 10-40x slower
-            # on a busy 2-core machine than one thread
-            with threadpool_limits(limits=1):
-                gm.fit(Y)
-            bic = gm.bic(Y) if len(candidates) > 1 else 0.0
-            if bic < best_bic:
-                best, best_bic = gm, bic
-        assert best is not None
+        best = self._mixture(Y)
         lab = best.predict(Y)
         runs = _smooth_runs(lab, best.predict_proba(Y), min_len)
         # renumber clusters in order of first appearance, so action ids read left to right
@@ -90,7 +77,23 @@ class BarbicGMM:
         self.frame_clusters_ = lab
         self.segments_: list[Segment] = segs
         self.actions_ = [None] * len(order)
-        return self
+
+    def _mixture(self, Y: np.ndarray) -> GaussianMixture:
+        """The fitted mixture: ``n_components`` of them, or the lowest BIC over 2..``max_components``."""
+        candidates = ([int(self.n_components)] if self.n_components is not None
+                      else list(range(2, max(2, int(self.max_components)) + 1)))
+        best, best_bic = None, np.inf
+        for k in candidates:
+            gm = GaussianMixture(k, covariance_type=self.covariance_type, n_init=self.n_init,
+                                 random_state=self.seed, reg_covar=1e-6 * float(Y.var(axis=0).sum()) + 1e-9)
+            # EM on (T, r) data of a few dimensions: one thread (a thread pool costs more than the work)
+            with threadpool_limits(limits=1):
+                gm.fit(Y)
+            bic = gm.bic(Y) if len(candidates) > 1 else 0.0
+            if bic < best_bic:
+                best, best_bic = gm, bic
+        assert best is not None
+        return best
 
 
 def _smooth_runs(lab: np.ndarray, proba: np.ndarray, min_len: int) -> list[tuple[int, int, int]]:

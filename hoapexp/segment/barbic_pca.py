@@ -22,11 +22,20 @@ import numpy as np
 from sklearn.decomposition import PCA
 from threadpoolctl import threadpool_limits
 
+from hoapexp.params import Number
 from hoapexp.segment.base import Segment
-from hoapexp.segment.baseline_common import check_input, check_rate, energy_rank, frames, segments_from_cuts
+from hoapexp.segment.baseline_common import (
+    ENERGY,
+    RATE,
+    SECONDS,
+    BaselineSegmenter,
+    energy_rank,
+    frames,
+    segments_from_cuts,
+)
 
 
-class BarbicPCA:
+class BarbicPCA(BaselineSegmenter):
     """PCA projection-error segmenter (Barbic et al. 2004, section 3.1).
 
     Args:
@@ -36,9 +45,12 @@ class BarbicPCA:
         energy: fraction of variance the rank keeps (paper: 0.9).
         k_sigma: threshold in standard deviations of the derivative (paper: 3).
         warmup_s: derivatives seen before the test starts (the paper's i0, "to avoid the initial oscillation
-            of the average"; its value here is ours: as long as the window, since Barbic et al. assume each
-            behaviour lasts that long, and 0.5-1 s made more false cuts on synthetic curves).
+            of the average"; the default is as long as the window, since Barbic et al. assume each behaviour
+            lasts that long).
     """
+
+    params = {"rate_hz": RATE, "window_s": SECONDS, "lag_s": SECONDS, "energy": ENERGY,
+              "k_sigma": Number(0.0, low_open=True, note="standard deviations"), "warmup_s": SECONDS}
 
     def __init__(self, rate_hz: float = 120.0, window_s: float = 2.0, lag_s: float = 0.5, energy: float = 0.9,
                  k_sigma: float = 3.0, warmup_s: float = 2.0):
@@ -49,25 +61,24 @@ class BarbicPCA:
         self.k_sigma = k_sigma
         self.warmup_s = warmup_s
 
+    def _frames(self) -> tuple[int, int, int]:
+        """(window, lag, warm-up) in frames."""
+        rate = float(self.rate_hz)
+        return (frames(self.window_s, rate, "window_s", 2), frames(self.lag_s, rate, "lag_s"),
+                frames(self.warmup_s, rate, "warmup_s"))
+
     def min_samples(self) -> int:
-        rate = check_rate(self.rate_hz)
-        k = frames(self.window_s, rate, "segmenter.window_s", 2)
-        lag = frames(self.lag_s, rate, "segmenter.lag_s")
-        return k + lag + frames(self.warmup_s, rate, "segmenter.warmup_s") + 1
+        k, lag, warm = self._frames()
+        return k + lag + warm + 1
 
-    def fit(self, Z: np.ndarray) -> BarbicPCA:
-        """Z: (T, d) -> self (see :meth:`_fit`)."""
-        # hundreds of small PCA fits: thread pools only add overhead (several times slower on 2 busy cores)
+    def _fit_checked(self, Z: np.ndarray) -> None:
+        """Sets ``segments_``, ``actions_``, ``errors_`` (T,) and ``ranks_`` per segment."""
+        # hundreds of small PCA fits: one thread each (a thread pool costs more than the fits)
         with threadpool_limits(limits=1):
-            return self._fit(Z)
+            self._segment(Z)
 
-    def _fit(self, Z: np.ndarray) -> BarbicPCA:
-        """Z: (T, d) -> self with ``segments_``, ``actions_``, ``errors_`` (T,) and ``ranks_`` per segment."""
-        rate = check_rate(self.rate_hz)
-        Z = check_input(type(self).__name__, Z, self.min_samples())
-        k = frames(self.window_s, rate, "segmenter.window_s", 2)
-        lag = frames(self.lag_s, rate, "segmenter.lag_s")
-        warm = frames(self.warmup_s, rate, "segmenter.warmup_s")
+    def _segment(self, Z: np.ndarray) -> None:
+        k, lag, warm = self._frames()
         X = Z - Z.mean(axis=0)  # centring once keeps the running sums well conditioned
         T, d = X.shape
         cuts: list[int] = []
@@ -77,26 +88,7 @@ class BarbicPCA:
         while T - s >= k + lag + warm + 1:
             r = energy_rank(PCA().fit(X[s:s + k]).explained_variance_ratio_, self.energy, max_rank=d - 1)
             ranks.append(r)
-            cut = None
-            e = np.full(T - s + 1, np.nan)  # e[n]: error of frames [s, s + n)
-            ds: list[float] = []
-            s1 = X[s:s + k - 1].sum(axis=0)
-            s2 = X[s:s + k - 1].T @ X[s:s + k - 1]
-            for n in range(k, T - s + 1):
-                x = X[s + n - 1]
-                s1 = s1 + x
-                s2 = s2 + np.outer(x, x)
-                e[n] = _rank_r_error(s1, s2, n, r)
-                errors[s + n - 1] = e[n]
-                if n - lag < k:
-                    continue
-                di = e[n] - e[n - lag]
-                if len(ds) >= warm:  # enough history for a stable mean and std
-                    mu, sd = float(np.mean(ds)), float(np.std(ds))
-                    if di > mu + self.k_sigma * sd and s + n < T:
-                        cut = s + n
-                        break
-                ds.append(di)
+            cut = self._first_cut(X, s, r, errors)
             if cut is None:
                 break
             cuts.append(cut)
@@ -105,7 +97,30 @@ class BarbicPCA:
         self.errors_ = errors
         self.segments_: list[Segment] = segments_from_cuts(cuts, T)
         self.actions_ = [None] * len(self.segments_)
-        return self
+
+    def _first_cut(self, X: np.ndarray, s: int, r: int, errors: np.ndarray) -> int | None:
+        """The cut of the segment starting at s (steps 2-4 of the module doc), or None; fills ``errors``."""
+        k, lag, warm = self._frames()
+        T = len(X)
+        e = np.full(T - s + 1, np.nan)  # e[n]: error of frames [s, s + n)
+        ds: list[float] = []
+        s1 = X[s:s + k - 1].sum(axis=0)
+        s2 = X[s:s + k - 1].T @ X[s:s + k - 1]
+        for n in range(k, T - s + 1):
+            x = X[s + n - 1]
+            s1 = s1 + x
+            s2 = s2 + np.outer(x, x)
+            e[n] = _rank_r_error(s1, s2, n, r)
+            errors[s + n - 1] = e[n]
+            if n - lag < k:
+                continue
+            di = e[n] - e[n - lag]
+            if len(ds) >= warm:  # enough history for a stable mean and std
+                mu, sd = float(np.mean(ds)), float(np.std(ds))
+                if di > mu + self.k_sigma * sd and s + n < T:
+                    return s + n
+            ds.append(di)
+        return None
 
 
 def _rank_r_error(s1: np.ndarray, s2: np.ndarray, n: int, r: int) -> float:

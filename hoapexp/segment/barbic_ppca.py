@@ -23,15 +23,24 @@ import numpy as np
 from sklearn.decomposition import PCA
 from threadpoolctl import threadpool_limits
 
+from hoapexp.params import Number
 from hoapexp.segment.base import Segment
-from hoapexp.segment.baseline_common import check_input, check_rate, energy_rank, frames, segments_from_cuts
+from hoapexp.segment.baseline_common import (
+    ENERGY,
+    RATE,
+    SECONDS,
+    BaselineSegmenter,
+    energy_rank,
+    frames,
+    segments_from_cuts,
+)
 
 #: the PPCA noise variance is kept above this fraction of the total variance (a flat direction would
 #: otherwise make C singular)
 _NOISE_FLOOR = 1e-6
 
 
-class BarbicPPCA:
+class BarbicPPCA(BaselineSegmenter):
     """Probabilistic-PCA Mahalanobis-peak segmenter (Barbic et al. 2004, section 3.2).
 
     Args:
@@ -43,6 +52,9 @@ class BarbicPPCA:
         peak_rise: R, the rise and fall that make a peak (paper: 15).
     """
 
+    params = {"rate_hz": RATE, "window_s": SECONDS, "step_s": SECONDS, "initial_s": SECONDS, "energy": ENERGY,
+              "peak_rise": Number(0.0, low_open=True, note="a squared Mahalanobis distance")}
+
     def __init__(self, rate_hz: float = 120.0, window_s: float = 1.25, step_s: float = 1.0 / 12.0,
                  initial_s: float = 1.25, energy: float = 0.95, peak_rise: float = 15.0):
         self.rate_hz = rate_hz
@@ -53,47 +65,30 @@ class BarbicPPCA:
         self.peak_rise = peak_rise
 
     def _frames(self) -> tuple[int, int, int]:
-        rate = check_rate(self.rate_hz)
-        return (frames(self.window_s, rate, "segmenter.window_s", 2), frames(self.step_s, rate,
-                "segmenter.step_s"), frames(self.initial_s, rate, "segmenter.initial_s", 2))
+        """(window, step, initial K) in frames."""
+        rate = float(self.rate_hz)
+        return (frames(self.window_s, rate, "window_s", 2), frames(self.step_s, rate, "step_s"),
+                frames(self.initial_s, rate, "initial_s", 2))
 
     def min_samples(self) -> int:
         win, step, k0 = self._frames()
         return k0 + win + 2 * step
 
-    def fit(self, Z: np.ndarray) -> BarbicPPCA:
-        """Z: (T, d) -> self (see :meth:`_fit`)."""
-        # hundreds of small PCA fits: thread pools only add overhead (several times slower on 2 busy cores)
+    def _fit_checked(self, Z: np.ndarray) -> None:
+        """Sets ``segments_``, ``actions_`` and ``distance_`` ((K, H) pairs per segment)."""
+        # hundreds of small PCA fits: one thread each (a thread pool costs more than the fits)
         with threadpool_limits(limits=1):
-            return self._fit(Z)
+            self._segment(Z)
 
-    def _fit(self, Z: np.ndarray) -> BarbicPPCA:
-        """Z: (T, d) -> self with ``segments_``, ``actions_`` and ``distance_`` ((K, H) pairs per segment)."""
+    def _segment(self, Z: np.ndarray) -> None:
         win, step, k0 = self._frames()
-        Z = check_input(type(self).__name__, Z, self.min_samples())
         T, d = Z.shape
-        rise = float(self.peak_rise)
         cuts: list[int] = []
         curves: list[tuple[np.ndarray, np.ndarray]] = []
         s = 0
         while T - s >= k0 + win + 2 * step:
             r = energy_rank(PCA().fit(Z[s:s + k0]).explained_variance_ratio_, self.energy, max_rank=d - 1)
-            Ks, Hs = [], []
-            valley, peak, peak_at, cut = np.inf, -np.inf, None, None
-            for K in range(k0, T - s - win + 1, step):
-                H = _mean_mahalanobis(Z[s:s + K], Z[s + K:s + K + win], r)
-                Ks.append(s + K)
-                Hs.append(H)
-                if peak_at is None:
-                    valley = min(valley, H)
-                    if H - valley >= rise:
-                        peak, peak_at = H, s + K
-                else:
-                    if H > peak:
-                        peak, peak_at = H, s + K
-                    elif peak - H >= rise:
-                        cut = peak_at
-                        break
+            cut, Ks, Hs = self._peak(Z, s, r)
             curves.append((np.asarray(Ks), np.asarray(Hs)))
             if cut is None or cut >= T or cut <= s:
                 break
@@ -102,7 +97,26 @@ class BarbicPPCA:
         self.distance_ = curves
         self.segments_: list[Segment] = segments_from_cuts(cuts, T)
         self.actions_ = [None] * len(self.segments_)
-        return self
+
+    def _peak(self, Z: np.ndarray, s: int, r: int) -> tuple[int | None, list[int], list[float]]:
+        """The cut of the segment starting at s (steps 2-4 of the module doc) or None, and its (K, H)."""
+        win, step, k0 = self._frames()
+        rise = float(self.peak_rise)
+        Ks, Hs = [], []
+        valley, peak, peak_at = np.inf, -np.inf, None
+        for K in range(k0, len(Z) - s - win + 1, step):
+            H = _mean_mahalanobis(Z[s:s + K], Z[s + K:s + K + win], r)
+            Ks.append(s + K)
+            Hs.append(H)
+            if peak_at is None:
+                valley = min(valley, H)
+                if H - valley >= rise:
+                    peak, peak_at = H, s + K
+            elif H > peak:
+                peak, peak_at = H, s + K
+            elif peak - H >= rise:
+                return peak_at, Ks, Hs
+        return None, Ks, Hs
 
 
 def _mean_mahalanobis(fit_part: np.ndarray, test_part: np.ndarray, r: int) -> float:

@@ -1,21 +1,46 @@
-"""The one format every segmenter returns, and the phase-model protocol of an abstract action.
+"""The contract every segmenter keeps, the one format of its segments, and the phase-model protocol.
 
-A segmenter follows the scikit-learn contract: ``__init__`` stores hyper-parameters only, ``fit(Z)``
-returns ``self``, and learned state ends in ``_``:
+A segmenter (a subclass of :class:`Segmenter`) follows scikit-learn's contract: ``__init__`` stores its
+hyper-parameters only (each declared in ``params``, :mod:`hoapexp.params`), ``fit(Z)`` checks them and the
+input once (:meth:`Segmenter.check_input`) and returns ``self``, and what it learned ends in ``_``:
 
-- ``segments_``: list of :class:`Segment` in time order, covering ``[0, T)`` without gaps or overlaps;
-- ``actions_``: list indexed by action id; for CNLPCA each is a :class:`PhaseModel`, for baselines that have
-  no phase model the list holds ``None`` entries (one per action id);
-- ``segments_before_merge_`` (segmenters that merge redundant segments): the segments before merging,
-  each its own action id.
+- ``segments_``: list of :class:`Segment` in time order, tiling ``[0, T)`` without gaps or overlaps;
+- ``actions_``: list indexed by action id: the action's model (a :class:`PhaseModel` with a ``kind``) or
+  None where the segmenter has no model;
+- ``segments_before_merge_``: the segments before redundant ones merge, each its own action id (a segmenter
+  without a merging step: ``segments_``);
+- ``nets_before_merge_``: the model of each segment before merging (``[]`` without models);
+- ``kinds_``: each action's kind (cycle, stroke, still): its model's ``kind`` (``[]`` without models);
+- ``estimates_``: the scales the segmenter took from the recording (None without);
+- :meth:`Segmenter.segment_distances`: the same-behaviour distance between the final segments (None
+  without).
+
+Each optional output has its default here; a segmenter that has the output sets it in ``fit``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
+
+from hoapexp.errors import DataError
+from hoapexp.params import Component
+
+
+class _Default:
+    """An optional output: what ``fit`` set on the instance, else the default ``fn(self)`` (computed on each
+    access, from the outputs every segmenter has)."""
+
+    def __init__(self, fn):
+        self.fn, self.__doc__ = fn, fn.__doc__
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else self.fn(obj)
 
 
 @dataclass(frozen=True)
@@ -82,3 +107,87 @@ def check_segments(segments: list[Segment], n_samples: int) -> None:
     assert segments[-1].end == n_samples, (segments[-1], n_samples)
     for a, b in zip(segments[:-1], segments[1:], strict=True):
         assert a.end == b.start and a.start < a.end, (a, b)
+
+
+class Segmenter(Component):
+    """The base of every segmenter (the module doc): ``fit`` checks the parameters and the input, then
+    :meth:`_fit_checked` segments; the optional outputs have their defaults here."""
+
+    #: the latent dimensions the segmenter takes (None: any number)
+    n_dims: ClassVar[int | None] = None
+    #: what to do about a recording too short for it
+    too_short_hint: ClassVar[str] = "give a longer recording, a few cycles of each behaviour"
+    #: what its segments before merging are, said beside their scores
+    before_merge_note: ClassVar[str] = ""
+
+    def fit(self, Z: np.ndarray) -> Segmenter:
+        """Segment Z (T, d): the outputs of the module doc; returns self."""
+        self.check_params()
+        self._fit_checked(self.check_input(Z))
+        return self
+
+    def _fit_checked(self, Z: np.ndarray) -> None:
+        """Segment Z (T, d), already checked: set ``segments_``, ``actions_`` and any optional output."""
+        raise NotImplementedError
+
+    def min_samples(self) -> int:
+        """The fewest samples the segmenter can work on with its parameters."""
+        return 2
+
+    # ------------------------------------------------------------------ the input check
+    def _source(self) -> str:
+        return f"{type(self).__name__} input"
+
+    def check_input(self, Z: np.ndarray) -> np.ndarray:
+        """Z as a (T, d) float array; raise :class:`DataError` when it has another shape, a NaN or an infinite
+        value, or fewer than :meth:`min_samples` samples."""
+        Z = np.asarray(Z, dtype=np.float64)
+        d = self.n_dims
+        if Z.ndim != 2 or Z.shape[1] < 1 or (d is not None and Z.shape[1] != d):
+            raise DataError(self._source(), f"expected latent points of shape (T, {d or 'd'}), got {Z.shape}",
+                            f"reduce the data to {d}-D first" if d else "")
+        bad = ~np.isfinite(Z)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise DataError(self._source(), f"{int(bad.sum())} NaN or infinite values (first at sample {r}, "
+                            f"dim {c})", "clean the data first")
+        self.require_samples(len(Z), self.min_samples())
+        return Z
+
+    def require_samples(self, n: int, need: int, why: str = "") -> None:
+        """Raise :class:`DataError` when ``n`` samples are fewer than ``need`` (``why``: what sets it)."""
+        if n >= need:
+            return
+        rate = getattr(self, "rate_hz", None)
+        secs = (lambda k: f" ({k / rate:.2f} s)") if isinstance(rate, int | float) and rate > 0 else \
+            (lambda k: "")
+        raise DataError(self._source(), f"too short to segment: {n} samples{secs(n)}, at least {need}"
+                        f"{secs(need)} are needed{f' ({why})' if why else ''}", self.too_short_hint)
+
+    # ------------------------------------------------------------------ the optional outputs' defaults
+    @_Default
+    def segments_before_merge_(self) -> list[Segment]:
+        """The segments before merging: without a merging step, the segments themselves."""
+        return list(self.segments_)
+
+    @_Default
+    def nets_before_merge_(self) -> list:
+        """The model of each segment before merging: none."""
+        return []
+
+    @_Default
+    def kinds_(self) -> list[str]:
+        """Each action's kind: its model's ``kind`` where every action has a model, else none."""
+        actions = list(self.actions_)
+        if actions and all(getattr(a, "kind", None) for a in actions):
+            return [a.kind for a in actions]
+        return []
+
+    @_Default
+    def estimates_(self) -> dict | None:
+        """The scales taken from the recording: none."""
+        return None
+
+    def segment_distances(self) -> np.ndarray | None:
+        """(S, S) same-behaviour distance between the final segments: None without one."""
+        return None

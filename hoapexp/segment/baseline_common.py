@@ -1,28 +1,28 @@
-"""What the baseline segmenters share: input checks, seconds to frames, the energy rule, cuts to segments."""
+"""What the baseline segmenters share: their input rule, seconds to frames, the energy rule, cuts to
+segments."""
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from hoapexp.errors import ConfigError, DataError
-from hoapexp.segment.base import Segment
+from hoapexp.errors import ConfigError
+from hoapexp.params import Number
+from hoapexp.segment.base import Segment, Segmenter
+
+#: a duration in seconds
+SECONDS = Number(0.0, low_open=True, note="seconds")
+#: a sample rate
+RATE = Number(0.0, low_open=True, note="samples per second")
+#: a fraction of variance kept
+ENERGY = Number(0.0, 1.0, low_open=True, note="a fraction of the variance")
 
 
-def check_input(name: str, Z: np.ndarray, min_samples: int) -> np.ndarray:
-    """(T, d) float array of ``Z``; raise :class:`DataError` when not 2-D, not finite or too short."""
-    Z = np.asarray(Z, dtype=float)
-    src = f"{name} input"
-    if Z.ndim == 1:
-        Z = Z[:, None]
-    if Z.ndim != 2 or Z.shape[1] == 0:
-        raise DataError(src, f"expected a (samples, dims) array, got shape {Z.shape}")
-    if not np.all(np.isfinite(Z)):
-        r, c = np.argwhere(~np.isfinite(Z))[0]
-        raise DataError(src, f"NaN or infinite value at sample {r}, dim {c}")
-    if len(Z) < min_samples:
-        raise DataError(src, f"too short to segment: {len(Z)} samples, at least {min_samples} are needed "
-                        "for these windows", "use a longer recording or shorter windows (in seconds)")
-    return Z
+class BaselineSegmenter(Segmenter):
+    """A segmenter whose windows are set in seconds: a recording shorter than them is refused."""
+
+    too_short_hint: ClassVar[str] = "use a longer recording or shorter windows, in seconds"
 
 
 def frames(seconds: float, rate_hz: float, key: str, minimum: int = 1) -> int:
@@ -30,12 +30,6 @@ def frames(seconds: float, rate_hz: float, key: str, minimum: int = 1) -> int:
     if not (np.isfinite(seconds) and seconds > 0):
         raise ConfigError(key, seconds, "a positive duration in seconds")
     return max(minimum, int(round(seconds * rate_hz)))
-
-
-def check_rate(rate_hz: float) -> float:
-    if not (np.isfinite(rate_hz) and rate_hz > 0):
-        raise ConfigError("segmenter.rate_hz", rate_hz, "a positive sample rate in Hz")
-    return float(rate_hz)
 
 
 def energy_rank(explained_variance_ratio: np.ndarray, energy: float, max_rank: int | None = None) -> int:

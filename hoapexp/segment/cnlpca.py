@@ -17,7 +17,8 @@ import functools
 import numpy as np
 import torch
 
-from hoapexp.errors import ConfigError, DataError
+from hoapexp.errors import DataError
+from hoapexp.params import Component, Number, OneOf
 from hoapexp.segment.lbfgs import lbfgs
 
 _EPS_R = 1e-12  # guards r = |(p0, q0)| against 0 (a point exactly at the encoder's centre)
@@ -101,7 +102,7 @@ def _flat_start(parts, rng: np.random.Generator, jitter: float) -> np.ndarray:
     return flat
 
 
-class CNLPCA:
+class CNLPCA(Component):
     """Circular NLPCA network for one closed curve in 3-D.
 
     Args:
@@ -116,6 +117,11 @@ class CNLPCA:
         backend: "torch" (float64 tensors) or "numpy" for the training passes; the same arithmetic, numpy
             has less overhead per operation at these sizes (about 2x faster on this machine).
     """
+
+    params = {"hidden": Number(1, integer=True), "weight_decay": Number(0.0),
+              "max_iter": Number(1, integer=True), "warm_iter": Number(1, integer=True),
+              "restarts": Number(1, integer=True), "seed": Number(0, integer=True),
+              "backend": OneOf("torch", "numpy")}
 
     def __init__(
         self,
@@ -152,17 +158,6 @@ class CNLPCA:
     @property
     def n_params(self) -> int:
         return self._layout()[-1][1]
-
-    def _validate(self) -> None:
-        if not (isinstance(self.hidden, int | np.integer) and self.hidden >= 1):
-            raise ConfigError("cnlpca.hidden", self.hidden, "an integer >= 1")
-        if not self.weight_decay >= 0:
-            raise ConfigError("cnlpca.weight_decay", self.weight_decay, "a number >= 0")
-        if not (self.restarts >= 1 and self.max_iter >= 1 and self.warm_iter >= 1):
-            raise ConfigError("cnlpca.restarts/max_iter/warm_iter", (self.restarts, self.max_iter,
-                                                                      self.warm_iter), "integers >= 1")
-        if self.backend not in ("torch", "numpy"):
-            raise ConfigError("cnlpca.backend", self.backend, "torch or numpy")
 
     def _loss_grad(self, flat_np: np.ndarray, xt) -> tuple[float, np.ndarray]:
         """Loss and gradient at the flat parameters; ``xt`` (d, N) is a torch tensor or a numpy array."""
@@ -208,7 +203,7 @@ class CNLPCA:
         With ``warm_start=True`` (and a fitted net) training continues from the current weights and the
         current normalisation, for ``warm_iter`` iterations (or ``max_iter``): one increment of Table 1.
         """
-        self._validate()
+        self.check_params()
         Z = _check_z(Z, "CNLPCA.fit input", None)
         if len(Z) < 4:
             raise DataError("CNLPCA.fit input", f"only {len(Z)} points; a curve needs at least 4")

@@ -49,9 +49,10 @@ import numpy as np
 import ruptures as rpt
 from scipy.ndimage import uniform_filter1d
 
-from hoapexp.errors import ConfigError, DataError, is_number
+from hoapexp.errors import DataError
+from hoapexp.params import Flag, Names, Number, OneOf
 from hoapexp.progress import progress_bar
-from hoapexp.segment.base import Segment, merge_adjacent
+from hoapexp.segment.base import Segment, Segmenter, merge_adjacent
 from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.incremental import _noise_variance
 from hoapexp.segment.models import KINDS, OpenCurve, fit_segment_model
@@ -75,7 +76,7 @@ def same_behaviour_distance(m_a, X_a: np.ndarray, e_a: float, m_b, X_b: np.ndarr
     return float(0.5 * (d_ab + d_ba))
 
 
-class CurveSegmenter:
+class CurveSegmenter(Segmenter):
     """Segment a latent sequence Z (T, d) into behaviours and abstract actions (see the module doc).
 
     Args:
@@ -93,7 +94,17 @@ class CurveSegmenter:
         seed, progress: seeds of the nets; a progress bar.
     """
 
-    #: what its segments before merging are, said beside their scores
+    params = {"rate_hz": Number(0.0, low_open=True, note="samples per second"),
+              "samples_per_cycle": Number(8, integer=True),
+              "merge_ratio": Number(1.0, low_open=True, note="a ratio of errors"),
+              "transition_ratio": Number(1.0, low_open=True, note="a ratio of errors"),
+              "min_cycles": Number(0.0, low_open=True, note="cycle periods"),
+              "kinds": Names(KINDS, "cycle"),
+              "default_period_s": Number(0.0, low_open=True, note="seconds"),
+              "hidden": Number(1, integer=True), "max_iter": Number(1, integer=True),
+              "restarts": Number(1, integer=True), "weight_decay": Number(0.0),
+              "backend": OneOf("torch", "numpy"), "max_train": Number(20, integer=True),
+              "seed": Number(0, integer=True), "progress": Flag()}
     before_merge_note = ("its candidate cuts: a change of behaviour passes through a transition (stopping, "
                          "setting off) that is a segment of its own until transitions are shared between "
                          "their neighbours, so its two cuts sit either side of the labelled cut")
@@ -118,35 +129,6 @@ class CurveSegmenter:
         self.max_train = max_train
         self.seed = seed
         self.progress = progress
-
-    # ------------------------------------------------------------------ checks
-    def check_params(self) -> None:
-        """Raise :class:`ConfigError` for a bad hyper-parameter (the runner calls this before any work)."""
-        p = "segmenter."
-        if not (is_number(self.rate_hz) and self.rate_hz > 0):
-            raise ConfigError(p + "rate_hz", self.rate_hz, "a positive sample rate")
-        if not (isinstance(self.samples_per_cycle, int) and self.samples_per_cycle >= 8):
-            raise ConfigError(p + "samples_per_cycle", self.samples_per_cycle, "an integer >= 8")
-        for key in ("merge_ratio", "transition_ratio"):
-            v = getattr(self, key)
-            if not (is_number(v) and v > 1):
-                raise ConfigError(p + key, v, "a number > 1 (a ratio of errors)")
-        if not (is_number(self.min_cycles) and self.min_cycles > 0):
-            raise ConfigError(p + "min_cycles", self.min_cycles, "a number > 0 (cycle periods)")
-        kinds = list(self.kinds)
-        if not kinds or any(k not in KINDS for k in kinds) or len(set(kinds)) != len(kinds) or \
-                "cycle" not in kinds:
-            raise ConfigError(p + "kinds", self.kinds, f"distinct kinds from {list(KINDS)}, cycle among them")
-        if not (is_number(self.default_period_s) and self.default_period_s > 0):
-            raise ConfigError(p + "default_period_s", self.default_period_s, "a positive number of seconds")
-        if self.backend not in ("torch", "numpy"):
-            raise ConfigError(p + "backend", self.backend, "torch or numpy")
-        for key, lo in (("max_train", 20), ("hidden", 1), ("max_iter", 1), ("restarts", 1), ("seed", 0)):
-            v = getattr(self, key)
-            if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= lo):
-                raise ConfigError(p + key, v, f"an integer >= {lo}")
-        if not (is_number(self.weight_decay) and self.weight_decay >= 0):
-            raise ConfigError(p + "weight_decay", self.weight_decay, "a number >= 0")
 
     def min_samples(self) -> int:
         """Samples below which no segmentation is attempted: two default periods at ``rate_hz``."""
@@ -315,27 +297,39 @@ class CurveSegmenter:
         return [groups[g] for g in order], [gp[g] for g in order]
 
     # ------------------------------------------------------------------ fit
-    def _check_input(self, Z: np.ndarray) -> np.ndarray:
-        Z = np.asarray(Z, dtype=np.float64)
-        if Z.ndim != 2 or Z.shape[1] < 1:
-            raise DataError("segmenter input", f"expected latent points of shape (T, d), got {Z.shape}")
-        bad = ~np.isfinite(Z)
-        if bad.any():
-            raise DataError("segmenter input", f"{int(bad.sum())} NaN or infinite values (first at sample "
-                            f"{int(np.argwhere(bad)[0, 0])})", "clean the data first")
-        need = self.min_samples()
-        if len(Z) < need:
-            raise DataError("segmenter input", f"only {len(Z)} samples ({len(Z) / self.rate_hz:.2f} s); at "
-                            f"least {need} ({need / self.rate_hz:.2f} s, two cycles) are needed",
-                            "give a longer recording, a few cycles of each behaviour")
-        return Z
-
-    def fit(self, Z: np.ndarray) -> CurveSegmenter:
-        """Segment Z (T, d) sampled at ``rate_hz``; see the module doc for the results."""
-        self.check_params()
-        Z = self._check_input(Z)
+    def _fit_checked(self, Z: np.ndarray) -> None:
+        """The outputs of the module doc, from Z (T, d) sampled at ``rate_hz``."""
         t0 = time.perf_counter()
-        T, r = len(Z), float(self.rate_hz)
+        Zw, P, periodic = self._scales(Z)
+        thr = float(np.log10(self.merge_ratio))
+        min_len = max(int(round(self.min_cycles * P)), 2)
+        with progress_bar(total=4, desc="curve segmentation", unit="steps", progress=self.progress) as bar:
+            bounds = [0] + self._candidates(Zw, P) + [len(Zw)]
+            parts = [self._fit(Zw[a:b], a) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+            self.segments_before_merge_ = self._to_full([p.a for p in parts], list(range(len(parts))), len(Z))
+            self.nets_before_merge_ = [p.model for p in parts]
+            bar.update()
+            parts = self._merge_neighbours(Zw, parts, thr)
+            self._place_cuts(Zw, parts, max(int(round(P / 2)), 1))
+            bar.update()
+            parts, transitions = self._transitions(Zw, parts, min_len, float(np.log10(self.transition_ratio)))
+            bar.update()
+            groups, gparts = self._actions(Zw, parts, thr)
+            bar.update()
+        self._set_actions(parts, groups, gparts, transitions, len(Z))
+        self._Zw = Zw
+        r = float(self.rate_hz)
+        self.estimates_ = {
+            "period_s": self.period_ / r, "periodic": periodic, "working_rate_hz": r / self.step_,
+            "noise_std": float(np.sqrt(self.noise_var_)), "candidate_penalty": self.penalty_,
+            "min_behaviour_s": min_len * self.step_ / r, "same_behaviour_D": thr,
+            "transition_D": float(np.log10(self.transition_ratio))}
+        self.timings_ = {"total_s": time.perf_counter() - t0}
+
+    def _scales(self, Z: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        """Steps 1-2 of the module doc: the working-rate latent, the period in its samples, and whether the
+        recording repeats at all; sets ``period_``, ``step_``, ``noise_var_``."""
+        r = float(self.rate_hz)
         self._k = 0
         try:
             period = estimate_period(Z, window=int(round(10 * r)), min_lag=max(int(round(0.2 * r)), 2),
@@ -350,21 +344,11 @@ class CurveSegmenter:
         self._edge = max(1, int(round(P / 8)))
         # white noise of the recording's own samples, averaged over blocks of step_ samples
         self.noise_var_ = max(_noise_variance(Z) / self.step_, 1e-12 * float(Zw.var(0).sum()))
-        thr = float(np.log10(self.merge_ratio))
-        min_len = max(int(round(self.min_cycles * P)), 2)
-        with progress_bar(total=4, desc="curve segmentation", unit="steps", progress=self.progress) as bar:
-            bounds = [0] + self._candidates(Zw, P) + [len(Zw)]
-            parts = [self._fit(Zw[a:b], a) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-            self.segments_before_merge_ = self._to_full([p.a for p in parts], list(range(len(parts))), T)
-            self.nets_before_merge_ = [p.model for p in parts]
-            bar.update()
-            parts = self._merge_neighbours(Zw, parts, thr)
-            self._place_cuts(Zw, parts, max(int(round(P / 2)), 1))
-            bar.update()
-            parts, transitions = self._transitions(Zw, parts, min_len, float(np.log10(self.transition_ratio)))
-            bar.update()
-            groups, gparts = self._actions(Zw, parts, thr)
-            bar.update()
+        return Zw, P, periodic
+
+    def _set_actions(self, parts: list[_Part], groups: list[list[int]], gparts: list[_Part],
+                     transitions: list[tuple[int, int]], T: int) -> None:
+        """The final outputs: each action's model of its best kind, the segments, D between the actions."""
         action_of = {i: a for a, g in enumerate(groups) for i in g}
         kinded = [self._kind_model(X) for X in self._gX]
         self.actions_ = [m for m, _ in kinded]
@@ -381,14 +365,6 @@ class CurveSegmenter:
                 self.D_[i, j] = self.D_[j, i] = same_behaviour_distance(
                     gparts[i].model, self._gX[i], gparts[i].err, gparts[j].model, self._gX[j], gparts[j].err,
                     self.noise_var_)
-        self._Zw = Zw
-        self.estimates_ = {
-            "period_s": self.period_ / r, "periodic": periodic, "working_rate_hz": r / self.step_,
-            "noise_std": float(np.sqrt(self.noise_var_)), "candidate_penalty": self.penalty_,
-            "min_behaviour_s": min_len * self.step_ / r, "same_behaviour_D": thr,
-            "transition_D": float(np.log10(self.transition_ratio))}
-        self.timings_ = {"total_s": time.perf_counter() - t0}
-        return self
 
     def segment_distances(self) -> np.ndarray:
         """(S, S) D between the final segments (each fitted its own best-kind model now)."""

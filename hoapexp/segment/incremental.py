@@ -4,11 +4,12 @@ Table 1: a CNLPCA net starts on the first ``n_init`` points (1.5-2 cycles, from 
 length); the next ``n`` points are assigned, the net trains on its whole segment, warm-started from its
 current weights, and the points are kept while ``MSE_new < (1 + alpha) * MSE_old + floor``. Otherwise they
 are rejected: the segment closes (its net goes back to the weights before the rejected points) and a new net
-starts on them. ``floor`` is an absolute MSE near the noise level: without it, a fresh net on a short arc has
-a tiny MSE and the relative test fires too early (segmentation-notes.md). The cut is then refined inside
-the last few increments: the relative test needs a few increments of new points to fire. A new net skips the
-transition points at the head of its segment (they fit neither behaviour's curve and bend a fresh net into a
-poor minimum): it first learns the points a quarter of n_init later, then trains from where its errors settle.
+starts on them. ``floor`` is an absolute MSE near the noise level: a fresh net on a short arc has a tiny MSE,
+and the floor keeps the relative test from firing on the noise of the next increment. The cut is then refined
+inside the last few increments: the relative test needs a few increments of new points to fire. A new net
+skips the transition points at the head of its segment (they fit neither behaviour's curve and bend a fresh
+net into a poor minimum): it first learns the points a quarter of n_init later, then trains from where its
+errors settle.
 
 Pauses (additions to the paper, ``pauses=True``): a Table 1 segment in which the robot stands between two
 behaviours is no motion pattern; it is split between its neighbours at the end of its longest still run
@@ -23,16 +24,19 @@ import time
 
 import numpy as np
 
-from hoapexp.errors import ConfigError, DataError
+from hoapexp.errors import ConfigError
+from hoapexp.params import Flag, Number, OneOf
 from hoapexp.progress import progress_bar
-from hoapexp.segment.base import Segment, merge_adjacent
+from hoapexp.segment.base import Segment, Segmenter, merge_adjacent
 from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.pauses import absorb_pauses
 from hoapexp.segment.period import estimate_period
 from hoapexp.segment.redundancy import distance_matrix, inv_sq, minimise_redundancy
 
+_COUNT = Number(1, integer=True)
 
-class CNLPCASegmenter:
+
+class CNLPCASegmenter(Segmenter):
     """Segment a latent sequence Z (T, 3) into abstract actions, each a CNLPCA closed curve.
 
     Args:
@@ -60,10 +64,43 @@ class CNLPCASegmenter:
         max_train: most points a net trains on per increment (older points are subsampled evenly, the new
             ones always kept); bounds the cost of long segments so time grows linearly with T.
         hidden, warm_iter, max_iter, restarts, weight_decay, backend: of each CNLPCA net (backend "numpy"
-            runs the same hand-written passes about 2-3x faster than "torch" at these sizes).
+            runs the same hand-written passes as "torch", with less overhead per operation).
         seed: seeds the nets' restarts.
         progress: show progress (a bar on a terminal, else one log line: :mod:`hoapexp.progress`).
     """
+
+    params = {
+        "n": Number(1, integer=True, note="points assigned per increment"),
+        "alpha": Number(0.0, 1.0, low_open=True, high_open=True, note="paper 1: small and positive"),
+        "n_init": Number(8, integer=True, none="from the cycle length"),
+        "init_cycles": Number(0.0, low_open=True, note="cycles; 1.5-2 works"),
+        "floor": Number(0.0, none="estimate the noise level"),
+        "floor_factor": Number(0.0),
+        "fit_floor": Number(0.0),
+        "refine": Flag(),
+        "refine_back": Number(0, integer=True, note="increments"),
+        "trim_head": Flag(),
+        "pauses": Flag(),
+        "pause_speed": Number(0.0, low_open=True, note="times the median speed"),
+        "pause_cycles": Number(0.0, low_open=True, note="cycles"),
+        "pause_end_frac": Number(0.0, 1.0),
+        "merge": Flag(),
+        "merge_threshold": Number(0.0, low_open=True, note="median fit RMS errors"),
+        "symmetrise": OneOf("mean", "min", "max"),
+        "merge_veto": Number(0.0),
+        "merge_iter": _COUNT,
+        "max_train": _COUNT,
+        "hidden": _COUNT,
+        "warm_iter": _COUNT,
+        "max_iter": _COUNT,
+        "restarts": _COUNT,
+        "weight_decay": Number(0.0),
+        "backend": OneOf("torch", "numpy"),
+        "seed": Number(0, integer=True),
+        "progress": Flag(),
+    }
+    n_dims = 3
+    too_short_hint = "give a longer recording (a few cycles)"
 
     def __init__(
         self,
@@ -126,43 +163,15 @@ class CNLPCASegmenter:
         self.progress = progress
 
     # ------------------------------------------------------------------ checks
-    def check_params(self) -> None:
-        """Raise :class:`ConfigError` for a bad hyper-parameter (the runner calls this before any work)."""
-        self._validate()
+    def _check_together(self) -> None:
+        if self.max_train < 2 * self.n:
+            raise ConfigError("max_train", self.max_train, f"an integer >= 2 * n = {2 * self.n}")
 
-    def _validate(self) -> None:
-        p = "segmenter."
-        if not (isinstance(self.n, int | np.integer) and self.n >= 1):
-            raise ConfigError(p + "n", self.n, "an integer >= 1 (points assigned per increment)")
-        if not (isinstance(self.alpha, float | int) and 0.0 < self.alpha < 1.0):
-            raise ConfigError(p + "alpha", self.alpha, "a number in (0, 1) (paper 1: small and positive)")
-        if self.n_init is not None and not (isinstance(self.n_init, int | np.integer) and self.n_init >= 8):
-            raise ConfigError(p + "n_init", self.n_init, "null (from the cycle length) or an integer >= 8")
-        if not self.init_cycles > 0:
-            raise ConfigError(p + "init_cycles", self.init_cycles, "a number > 0 (1.5-2 works)")
-        if self.floor is not None and not self.floor >= 0:
-            raise ConfigError(p + "floor", self.floor, "null (estimate the noise level) or a number >= 0")
-        if not self.merge_threshold > 0:
-            raise ConfigError(p + "merge_threshold", self.merge_threshold, "a number > 0")
-        if not (isinstance(self.seed, int | np.integer) and self.seed >= 0):
-            raise ConfigError(p + "seed", self.seed, "an integer >= 0")
-        if self.backend not in ("torch", "numpy"):
-            raise ConfigError(p + "backend", self.backend, "torch or numpy")
-        if self.symmetrise not in ("mean", "min", "max"):
-            raise ConfigError(p + "symmetrise", self.symmetrise, "one of mean, min, max")
-        if not (isinstance(self.max_train, int | np.integer) and self.max_train >= 2 * self.n):
-            raise ConfigError(p + "max_train", self.max_train, f"an integer >= 2 * n = {2 * self.n}")
-
-    def _check_input(self, Z: np.ndarray) -> np.ndarray:
-        Z = np.asarray(Z, dtype=np.float64)
-        if Z.ndim != 2 or Z.shape[1] != 3:
-            raise DataError("segmenter input", f"expected latent points of shape (T, 3), got {Z.shape}",
-                            "reduce the data to 3-D first")
-        bad = ~np.isfinite(Z)
-        if bad.any():
-            raise DataError("segmenter input", f"{int(bad.sum())} NaN or infinite values "
-                            f"(first at sample {int(np.argwhere(bad)[0, 0])})", "clean the data first")
-        return Z
+    def min_samples(self) -> int:
+        """The first fit and one increment: ``n_init`` points (at least 8 when it comes from the cycle length,
+        a longer cycle asks for more once its length is known) and ``n``."""
+        n_init = 8 if self.n_init is None else int(self.n_init)
+        return max(n_init + self.n, 3 * n_init // 2)
 
     def _net(self, k: int) -> CNLPCA:
         return CNLPCA(hidden=self.hidden, weight_decay=self.weight_decay, max_iter=self.max_iter,
@@ -286,10 +295,8 @@ class CNLPCASegmenter:
         return kept, spans
 
     # ------------------------------------------------------------------ fit
-    def fit(self, Z: np.ndarray) -> CNLPCASegmenter:
+    def _fit_checked(self, Z: np.ndarray) -> None:
         """Segment Z (T, 3); see the class doc for the results (attributes ending in ``_``)."""
-        self._validate()
-        Z = self._check_input(Z)
         t0 = time.perf_counter()
         T = len(Z)
         self.period_ = estimate_period(Z) if self.n_init is None else float("nan")
@@ -297,20 +304,11 @@ class CNLPCASegmenter:
             self.n_init_ = int(self.n_init)
         else:
             self.n_init_ = max(int(round(self.init_cycles * self.period_)), 8)
-        need = max(self.n_init_ + self.n, 3 * self.n_init_ // 2)
-        if T < need:
-            raise DataError("segmenter input", f"only {T} samples; at least {need} are needed "
-                            f"(n_init={self.n_init_} + increments)", "give a longer recording (a few cycles)")
+        self.require_samples(T, max(self.n_init_ + self.n, 3 * self.n_init_ // 2),
+                             f"n_init={self.n_init_} + increments")
         self.n_fits_ = 0
         self.noise_var_ = _noise_variance(Z)
-        if self.floor is not None:
-            self.floor_ = float(self.floor)
-        else:
-            # real recordings (motion capture): the closed-curve misfit, not the noise, sets the level
-            self.fit_level_ = self._fit_level(Z) if self.fit_floor > 0 else float("nan")
-            self.floor_ = self.floor_factor * self.noise_var_
-            if self.fit_floor > 0:
-                self.floor_ = max(self.floor_, self.fit_floor * self.fit_level_)
+        self.floor_ = self._floor(Z)
         self.trace_: list[tuple[int, int, float, float]] = []
         with progress_bar(total=T, desc="cnlpca segmentation", unit="pt", progress=self.progress) as bar:
             raw = self._segment(Z, self.floor_, bar)
@@ -319,6 +317,24 @@ class CNLPCASegmenter:
         raw, spans = self._absorb_pauses(Z, raw) if self.pauses else (raw, [(s, e) for s, e, *_ in raw])
         self.segments_before_merge_ = [Segment(s, e, i) for i, (s, e) in enumerate(spans)]
         self.nets_before_merge_ = [r[2] for r in raw]
+        self._merge(Z, raw, spans)
+        t2 = time.perf_counter()
+        self.timings_ = {"segment_s": t1 - t0, "merge_s": t2 - t1, "total_s": t2 - t0}
+
+    def _floor(self, Z: np.ndarray) -> float:
+        """The test's absolute slack: ``floor``, or the larger of ``floor_factor`` noise variances and
+        ``fit_floor`` times the fit level (sets ``fit_level_``)."""
+        if self.floor is not None:
+            return float(self.floor)
+        # real recordings (motion capture): the closed-curve misfit, not the noise, sets the level
+        self.fit_level_ = self._fit_level(Z) if self.fit_floor > 0 else float("nan")
+        floor = self.floor_factor * self.noise_var_
+        if self.fit_floor > 0:
+            floor = max(floor, self.fit_floor * self.fit_level_)
+        return floor
+
+    def _merge(self, Z: np.ndarray, raw: list, spans: list[tuple[int, int]]) -> None:
+        """Table 2 on the segments: ``actions_`` (one net per group), ``segments_``, ``D_`` and the log."""
         res = minimise_redundancy(
             Z, [r[2] for r in raw], [(ts, e) for _, e, _, ts in raw], self.floor_, self.noise_var_, self._net,
             merge=self.merge, threshold=self.merge_threshold, symmetrise=self.symmetrise,
@@ -335,9 +351,6 @@ class CNLPCASegmenter:
         self.actions_ = [groups[g].net for g in first]
         self.D_ = inv_sq(distance_matrix([groups[g] for g in first], self.symmetrise))
         self.segments_ = merge_adjacent([Segment(s, e, action_of[i]) for i, (s, e) in enumerate(spans)])
-        t2 = time.perf_counter()
-        self.timings_ = {"segment_s": t1 - t0, "merge_s": t2 - t1, "total_s": t2 - t0}
-        return self
 
 
 def _noise_variance(Z: np.ndarray) -> float:

@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 import ruptures as rpt
 
-from hoapexp.errors import ConfigError
+from hoapexp.params import Flag, Number, OneOf
 from hoapexp.segment.base import Segment, from_bkps
-from hoapexp.segment.baseline_common import check_input, check_rate, frames
+from hoapexp.segment.baseline_common import RATE, SECONDS, BaselineSegmenter, frames
 
 
-class KernelCPD:
+class KernelCPD(BaselineSegmenter):
     """Penalised kernel change-point detection (ruptures.KernelCPD).
 
     Args:
@@ -31,6 +31,12 @@ class KernelCPD:
         jump_s: spacing of candidate cuts, seconds.
         standardize: z-score each dimension first (the rbf kernel's one width then suits every dimension).
     """
+
+    params = {"rate_hz": RATE, "kernel": OneOf("rbf", "linear", "cosine"),
+              "pen_per_log": Number(0.0, low_open=True),
+              "pen": Number(0.0, low_open=True, none="pen_per_log * log(T)"),
+              "n_bkps": Number(0, integer=True, none="penalised"), "min_size_s": SECONDS, "jump_s": SECONDS,
+              "standardize": Flag()}
 
     def __init__(self, rate_hz: float = 120.0, kernel: str = "rbf", pen_per_log: float = 2.0,
                  pen: float | None = None, n_bkps: int | None = None, min_size_s: float = 1.0,
@@ -45,18 +51,13 @@ class KernelCPD:
         self.standardize = standardize
 
     def min_samples(self) -> int:
-        return 2 * frames(self.min_size_s, check_rate(self.rate_hz), "segmenter.min_size_s", 2)
+        return 2 * frames(self.min_size_s, float(self.rate_hz), "min_size_s", 2)
 
-    def fit(self, Z: np.ndarray) -> KernelCPD:
-        """Z: (T, d) -> self with ``segments_`` and ``actions_`` (one None per segment) and ``penalty_``."""
-        if self.kernel not in ("rbf", "linear", "cosine"):
-            raise ConfigError("segmenter.kernel", self.kernel, "rbf | linear | cosine")
-        if self.n_bkps is not None and int(self.n_bkps) < 0:
-            raise ConfigError("segmenter.n_bkps", self.n_bkps, "an integer >= 0 or null (penalised)")
-        rate = check_rate(self.rate_hz)
-        min_size = frames(self.min_size_s, rate, "segmenter.min_size_s", 2)
-        jump = frames(self.jump_s, rate, "segmenter.jump_s")
-        Z = check_input(type(self).__name__, Z, self.min_samples())
+    def _fit_checked(self, Z: np.ndarray) -> None:
+        """Sets ``segments_``, ``actions_`` (one None per segment) and ``penalty_``."""
+        rate = float(self.rate_hz)
+        min_size = frames(self.min_size_s, rate, "min_size_s", 2)
+        jump = frames(self.jump_s, rate, "jump_s")
         T = len(Z)
         if self.standardize:
             sd = Z.std(axis=0)
@@ -68,10 +69,7 @@ class KernelCPD:
             self.penalty_ = None
         else:
             pen = float(self.pen) if self.pen is not None else float(self.pen_per_log) * float(np.log(T))
-            if not pen > 0:
-                raise ConfigError("segmenter.pen", pen, "a positive penalty")
             bk = algo.predict(pen=pen)
             self.penalty_ = pen
         self.segments_: list[Segment] = from_bkps([int(b) for b in bk])
         self.actions_ = [None] * len(self.segments_)
-        return self

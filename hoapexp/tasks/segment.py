@@ -17,13 +17,12 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.cache import code_hash, key_of, recording_key, run_log, stage
-from hoapexp.components import instantiate_checked
+from hoapexp.components import instantiate_checked, named_under
 from hoapexp.data.recording import Recording
 from hoapexp.evaluate.metrics import behaviour_margins, evaluate_segmentation, frame_actions, matched_names
 from hoapexp.io import save_npz, versions, write_csv, write_json
 from hoapexp.reduce.report import joint_space_rmse
-from hoapexp.segment.base import Segment
-from hoapexp.segment.cnlpca import CNLPCA
+from hoapexp.segment.base import Segment, Segmenter, check_segments
 from hoapexp.tasks.data import load_recording
 
 log = logging.getLogger("hoapexp")
@@ -71,55 +70,24 @@ def _plain(node) -> dict:
 
 
 def run_segment(cfg: DictConfig, out: Path) -> dict:
+    """The task: the outputs of the module doc in ``out``; returns the metrics."""
     from hoapexp.data.checks import check_segmentable
-    from hoapexp.segment.base import check_segments
 
     robot = instantiate_checked("robot", cfg.robot)
     rec = load_recording(cfg)
     pre, X = preprocess(cfg, rec, list(robot.motion_joints))
     runtime = {"rate_hz": rec.rate_hz, "seed": int(cfg.seed), "progress": bool(cfg.progress)}
     seg = make_component("segmenter", cfg.segmenter, **runtime)
-    if hasattr(seg, "min_samples"):  # a recording too short to segment stops here, named, before any work
-        check_segmentable(rec, seg.min_samples())
-
-    # the reduction and the segmentation are stages of the cache (hoapexp.cache): keyed by the recording's
-    # content, their own config and the source of the code they run, so a sweep computes each once
-    cache_dir = cfg.get("cache_dir")
-    node = {k: _plain(cfg[k]) for k in ("preprocess", "reducer", "segmenter")}
-    import torch
-
-    red_key = key_of("reduce", recording_key(rec), node["preprocess"], pre.channels_, node["reducer"],
-                     int(cfg.seed), torch.__version__, np.__version__, code_hash("hoapexp.reduce"))
-
-    def fit_reducer():
-        t0 = time.perf_counter()
-        red = make_component("reducer", cfg.reducer, **runtime)
-        red.fit(X)
-        return red, np.asarray(red.transform(X), float), time.perf_counter() - t0
-
-    reducer, Z, t_reduce = stage("reduce", red_key, fit_reducer, cache_dir)
+    check_segmentable(rec, seg.min_samples())  # a recording too short to segment stops here, before any work
+    red_key, reducer, Z, t_reduce = _reduce(cfg, rec, pre, X, runtime)
     recon_rms = joint_space_rmse(pre, reducer, X) if pre.invertible else None
     rms = f", joint-space reconstruction RMS {recon_rms:.4f} {pre.unit_}" if recon_rms is not None else ""
     log.info("reducer %s: %d -> %d dims in %.1f s%s", type(reducer).__name__, X.shape[1], Z.shape[1],
              t_reduce, rms)
-
-    def fit_segmenter():
-        t0 = time.perf_counter()
-        seg.fit(Z)
-        return seg, time.perf_counter() - t0
-
-    seg_key = key_of("segment", red_key, node["segmenter"], rec.rate_hz, int(cfg.seed),
-                     code_hash("hoapexp.segment"))
-    seg, t_segment = stage("segment", seg_key, fit_segmenter, cache_dir)
-    after = list(seg.segments_)
-    before = list(getattr(seg, "segments_before_merge_", after))
-    check_segments(after, len(Z))
-    kinds = list(getattr(seg, "kinds_", []))
-    if not kinds and seg.actions_ and all(isinstance(a, CNLPCA) for a in seg.actions_):
-        kinds = ["cycle"] * len(seg.actions_)  # paper 1's Table 1: every action a closed curve
+    seg, t_segment = _segment(cfg, seg, Z, red_key, rec.rate_hz)
+    after, before = list(seg.segments_), list(seg.segments_before_merge_)
     log.info("segmenter %s: %d segments before merging, %d after, %d actions, in %.1f s",
              type(seg).__name__, len(before), len(after), len({s.action for s in after}), t_segment)
-
     metrics: dict = {
         "recording": {"samples": rec.n_samples, "seconds": rec.n_samples * rec.dt, "rate_hz": rec.rate_hz,
                       "channels": pre.channels_, "features": pre.feature_names_, "angle_unit": pre.unit_,
@@ -128,53 +96,108 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
                     "seconds": t_reduce},
         "segmenter": {"name": type(seg).__name__, "seconds": t_segment, "n_before_merge": len(before),
                       "n_after_merge": len(after), "n_actions": len({s.action for s in after}),
-                      "kinds": kinds, "estimates": getattr(seg, "estimates_", None)},
+                      "kinds": list(seg.kinds_), "estimates": seg.estimates_},
     }
-    action_labels: dict[int, str] = {}
     peers: dict[str, list[Segment]] = {}
     if rec.labels is not None:
-        ev = {"tolerance_s": float(cfg.tolerance_s), "rate_hz": rec.rate_hz, "windows": rec.windows}
-        models = list(getattr(seg, "actions_", []))
-        metrics["after_merge"] = evaluate_segmentation(after, rec.labels, rec.label_names, Z=Z,
-                                                       models=models if all(models) else None, **ev)
-        nets_before = list(getattr(seg, "nets_before_merge_", []))
-        metrics["before_merge"] = evaluate_segmentation(before, rec.labels, rec.label_names, Z=Z,
-                                                        models=nets_before if nets_before and all(nets_before)
-                                                        else None, **ev)
-        if hasattr(seg, "segment_distances"):
-            metrics["after_merge"]["margins"] = behaviour_margins(seg.segment_distances(), after, rec.labels)
-        metrics["baselines"] = {}
-        for name in cfg.baselines or []:
-            t0 = time.perf_counter()
-            b = make_component(f"peers.{name}", cfg.peers[name], **runtime).fit(Z)
-            res = evaluate_segmentation(list(b.segments_), rec.labels, rec.label_names, **ev)
-            res["seconds"] = time.perf_counter() - t0
-            metrics["baselines"][name] = res
-            peers[name] = list(b.segments_)
-        _log_table(metrics, getattr(type(seg), "before_merge_note", ""))
-        action_labels = matched_names(metrics["after_merge"])
+        peers = _evaluate(cfg, metrics, seg, Z, rec, runtime)
+    _write(out, metrics, seg, Z, rec, pre, reducer, peers, bool(cfg.figures))
+    return metrics
 
+
+def _reduce(cfg: DictConfig, rec: Recording, pre, X: np.ndarray, runtime: dict):
+    """The reducer fitted on X, a stage of the cache (hoapexp.cache): keyed by the recording's content, the
+    preprocessing, the reducer's config and the source of the code it runs, so a sweep computes it once.
+    Returns (its key, the reducer, the latent Z, seconds)."""
+    import torch
+
+    red_key = key_of("reduce", recording_key(rec), _plain(cfg.preprocess), pre.channels_, _plain(cfg.reducer),
+                     int(cfg.seed), torch.__version__, np.__version__, code_hash("hoapexp.reduce"))
+
+    def fit_reducer():
+        t0 = time.perf_counter()
+        red = make_component("reducer", cfg.reducer, **runtime)
+        with named_under("reducer"):
+            red.fit(X)
+        return red, np.asarray(red.transform(X), float), time.perf_counter() - t0
+
+    reducer, Z, t_reduce = stage("reduce", red_key, fit_reducer, cfg.get("cache_dir"))
+    return red_key, reducer, Z, t_reduce
+
+
+def _segment(cfg: DictConfig, seg: Segmenter, Z: np.ndarray, red_key: str, rate_hz: float):
+    """The segmenter fitted on Z, a stage of the cache keyed by the reduction, its config and its code;
+    (the fitted segmenter, seconds)."""
+    def fit_segmenter():
+        t0 = time.perf_counter()
+        with named_under("segmenter"):
+            seg.fit(Z)
+        return seg, time.perf_counter() - t0
+
+    seg_key = key_of("segment", red_key, _plain(cfg.segmenter), rate_hz, int(cfg.seed),
+                     code_hash("hoapexp.segment"))
+    seg, t_segment = stage("segment", seg_key, fit_segmenter, cfg.get("cache_dir"))
+    check_segments(list(seg.segments_), len(Z))
+    return seg, t_segment
+
+
+def _evaluate(cfg: DictConfig, metrics: dict, seg: Segmenter, Z: np.ndarray, rec: Recording,
+              runtime: dict) -> dict[str, list[Segment]]:
+    """The segmentation before and after merging and each peer against the labels, into ``metrics``; the
+    table logged; returns each peer's segments."""
+    after, before = list(seg.segments_), list(seg.segments_before_merge_)
+    ev = {"tolerance_s": float(cfg.tolerance_s), "rate_hz": rec.rate_hz, "windows": rec.windows}
+    models = list(seg.actions_)
+    metrics["after_merge"] = evaluate_segmentation(after, rec.labels, rec.label_names, Z=Z,
+                                                   models=models if all(models) else None, **ev)
+    nets_before = list(seg.nets_before_merge_)
+    metrics["before_merge"] = evaluate_segmentation(before, rec.labels, rec.label_names, Z=Z,
+                                                    models=nets_before if nets_before and all(nets_before)
+                                                    else None, **ev)
+    D = seg.segment_distances()
+    if D is not None:
+        metrics["after_merge"]["margins"] = behaviour_margins(D, after, rec.labels)
+    metrics["baselines"] = {}
+    peers: dict[str, list[Segment]] = {}
+    for name in cfg.baselines or []:
+        t0 = time.perf_counter()
+        b = make_component(f"peers.{name}", cfg.peers[name], **runtime)
+        with named_under(f"peers.{name}"):
+            b.fit(Z)
+        res = evaluate_segmentation(list(b.segments_), rec.labels, rec.label_names, **ev)
+        res["seconds"] = time.perf_counter() - t0
+        metrics["baselines"][name] = res
+        peers[name] = list(b.segments_)
+    _log_table(metrics, type(seg).before_merge_note)
+    return peers
+
+
+def _write(out: Path, metrics: dict, seg: Segmenter, Z: np.ndarray, rec: Recording, pre, reducer,
+           peers: dict[str, list[Segment]], figures: bool) -> None:
+    """segments.csv, segments_before_merge.csv, latent.npz, models.npz, the figures and metrics.json."""
+    from hoapexp.models_io import save_models
+
+    after, before = list(seg.segments_), list(seg.segments_before_merge_)
+    action_labels = matched_names(metrics["after_merge"]) if "after_merge" in metrics else {}
     header = ["start", "end", "action", "kind", "behaviour"]
     # before merging each segment is its own action: its kind is the model it has then (the curve and the
     # incremental segmenter give every candidate a closed curve), its behaviour the label most of its frames
     # carry (several segments of one behaviour each name it)
-    kinds_before = [getattr(net, "kind", "") or "" for net in getattr(seg, "nets_before_merge_", [])]
+    kinds_before = [getattr(net, "kind", "") or "" for net in seg.nets_before_merge_]
     names_before = matched_names(metrics["before_merge"], by="majority") if "before_merge" in metrics else {}
+    kinds = list(seg.kinds_)
     write_csv(out / "segments_before_merge.csv", header, segments_rows(before, kinds_before, names_before))
     write_csv(out / "segments.csv", header, segments_rows(after, kinds, action_labels))
     save_npz(out / "latent.npz", t=rec.t, Z=Z, labels=rec.labels if rec.labels is not None else
              np.full(len(Z), -1), label_names=np.asarray(rec.label_names or [], dtype=str),
              action=frame_actions(after, len(Z)), action_before_merge=frame_actions(before, len(Z)))
-    from hoapexp.models_io import save_models
-
-    save_models(out / "models.npz", pre, reducer, getattr(seg, "actions_", []), after,
-                joint_names=rec.joint_names, rate_hz=rec.rate_hz, action_labels=action_labels)
-    if cfg.figures:
+    save_models(out / "models.npz", pre, reducer, list(seg.actions_), after, joint_names=rec.joint_names,
+                rate_hz=rec.rate_hz, action_labels=action_labels)
+    if figures:
         _figures(metrics, out, Z, rec, after, action_labels, kinds, before, peers, names_before)
     metrics["versions"] = versions()
     metrics["stages"] = run_log()
     write_json(out / "metrics.json", metrics)
-    return metrics
 
 
 def _figures(metrics: dict, out: Path, Z: np.ndarray, rec: Recording, after: list[Segment],
