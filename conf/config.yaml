@@ -75,16 +75,11 @@ hydra:
 
       Tasks (task=..., set by the presets): info (load the robot, the default), data, segment, regen.
 
-      Config groups (choose with group=option; keys with group.key=value):
-        robot         hoap2
-        data          soccer (the simulated session), file (npz, csv, npy, CMU amc)
-        preprocess    robot (20 motion joints, z-scored), mocap (angles less the root, radians)
-        reducer       nlpca (20-25-3-25-20 torch net), pca
-        segmenter     curves, cnlpca (paper 1, Tables 1-2), barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd
-        sensorimotor  rbf (time-delay RBF model F as a casadi.Function)
-        optimiser     phase (theta per step), latent3d (a 3-D latent point per step)
-        cost          paper (Gamma on the predicted gyro), walk (the walk_opt preset's terms)
-        stabiliser    none, gyro_feedback (gyro feedback on the leg servos: a peer of the optimisers)
+      Config groups (choose with group=option; keys with group.key=value; each option a file of conf/GROUP/):
+      ${hoapexp.groups:}
+
+      Peers of the segmentation: baselines=[...] names them, each a segmenter option composed at peers.NAME
+        (peers.kernel_cpd.pen=40; +segmenter@peers.cnlpca=cnlpca baselines=[cnlpca] adds paper 1's).
 
       Examples:
         hoapexp +experiment=soccer_seg hydra.run.dir=out/seg

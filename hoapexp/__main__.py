@@ -15,12 +15,13 @@ import hydra
 from omegaconf import DictConfig
 
 from hoapexp.app import objective_value, run
-from hoapexp.config_check import precheck_command_line
+from hoapexp.config_check import precheck_command_line, register_help
 from hoapexp.errors import HoapexpError
 from hoapexp.paths import CONF_DIR, check_install
 from hoapexp.regen.study.settings import register
 
 register()  # the typed schema of the regen block, before Hydra composes
+register_help()  # the help's list of config groups
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")

@@ -88,6 +88,41 @@ def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
     return sorted(p.stem for p in (conf_dir / group).glob("*.yaml"))
 
 
+def listed_groups(conf_dir: Path = CONF_DIR) -> list[str]:
+    """The config groups a user chooses options of: the component groups in the runner's order, then the
+    other folders of ``conf/`` (the presets and Hydra's own left out)."""
+    found = sorted(p.name for p in conf_dir.iterdir() if p.is_dir() and p.name not in ("experiment", "hydra"))
+    return [g for g in GROUPS if g in found] + [g for g in found if g not in GROUPS]
+
+
+def groups_help(conf_dir: Path = CONF_DIR) -> str:
+    """The help's lines of config groups and their options, from the config tree."""
+    import textwrap
+
+    return "\n".join(textwrap.fill(", ".join(group_options(g, conf_dir)), width=110,
+                                   initial_indent=f"  {g:<14}", subsequent_indent=" " * 16)
+                     for g in listed_groups(conf_dir))
+
+
+def groups_markdown(conf_dir: Path = CONF_DIR) -> str:
+    """The README's paragraph of config groups and their options, from the config tree."""
+    import textwrap
+
+    text = "Config groups (`conf/`, a yaml file per option): " + ", ".join(
+        f"`{g}` ({', '.join(group_options(g, conf_dir))})" for g in listed_groups(conf_dir)) + "."
+    return textwrap.fill(text, width=110, break_long_words=False, break_on_hyphens=False)
+
+
+#: the lines around the README's config groups
+README_START = "<!-- config groups: python -m hoapexp.config_check --readme writes them from conf/ -->"
+README_END = "<!-- end of config groups -->"
+
+
+def register_help() -> None:
+    """The resolver ``${hoapexp.groups:}`` of the help template (``conf/config.yaml``)."""
+    OmegaConf.register_new_resolver("hoapexp.groups", groups_help, replace=True)
+
+
 def _split_args(argv: Iterable[str]) -> tuple[list[str], bool]:
     """Overrides of a command line (flags and their values dropped) and whether it is a --multirun."""
     overrides, multirun, skip = [], False, False
@@ -173,8 +208,9 @@ def _sweep_values(o, group: str | None) -> list[str]:
     return list(o.sweep_string_iterator())
 
 
-def compose(overrides: list[str]) -> DictConfig:
-    """Compose the project config (``conf/``) with overrides; Hydra's errors as one ConfigError."""
+def compose(overrides: list[str], hydra_config: bool = False) -> DictConfig:
+    """Compose the project config (``conf/``) with overrides (``hydra_config``: with Hydra's own node);
+    Hydra's errors as one ConfigError."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
@@ -182,10 +218,11 @@ def compose(overrides: list[str]) -> DictConfig:
     from hoapexp.regen.study.settings import register
 
     register()
+    register_help()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(version_base="1.3", config_dir=str(CONF_DIR), job_name="hoapexp"):
-            return hydra_compose(config_name="config", overrides=overrides)
+            return hydra_compose(config_name="config", overrides=overrides, return_hydra_config=hydra_config)
     except Exception as exc:
         raise _explain_compose_error(exc, overrides) from None
     finally:
@@ -195,22 +232,10 @@ def compose(overrides: list[str]) -> DictConfig:
 def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError:
     msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
     full = str(exc)
-    # a misspelled key: name it and list the keys that exist at that level
     for ov in overrides:
         key = ov.split("=")[0].lstrip("+~")
         if f"'{key}'" in full and ("not in struct" in full or "Could not override" in full):
-            parent, _, leaf = key.rpartition(".")
-            allowed = _keys_at(parent, overrides) or []
-            inner = _keys_at(key, overrides) if leaf in allowed else None
-            if inner is not None:  # a mapping given keys it lacks
-                return ConfigError(key, ov.split("=", 1)[-1], "a mapping" + (
-                    f" with the keys {', '.join(inner)}" if inner else " (empty here)")
-                    + f": add a key with +{key}.NAME=VALUE, or give the whole mapping with ++{key}={{...}}")
-            close = difflib.get_close_matches(leaf, allowed, n=1)
-            hint = f"no such key; did you mean {parent + '.' if parent else ''}{close[0]}? " if close else \
-                "no such key; "
-            return ConfigError(key, ov.split("=", 1)[-1], hint + "keys here: " + ", ".join(allowed)
-                               + f" (use +{key}=... to add a new key on purpose)")
+            return _unknown_key(key, ov.split("=", 1)[-1], overrides)
     # a value of the wrong type for the typed regen schema: the key and OmegaConf's reason
     if "Error merging override" in msg:
         key_line = msg.split("Error merging override", 1)[1].strip()
@@ -219,6 +244,59 @@ def _explain_compose_error(exc: Exception, overrides: list[str]) -> HoapexpError
         key, _, value = key_line.partition("=")
         return ConfigError(key.lstrip("+~"), value, why)
     return ConfigError("command line", " ".join(overrides), msg)
+
+
+def _unknown_key(key: str, value: str, overrides: list[str]) -> ConfigError:
+    """A key the composed config lacks: a mapping given a key it lacks (how to add one), a key of another
+    option of the group (which option has it), or a misspelling (the near key and the keys there)."""
+    parent, _, leaf = key.rpartition(".")
+    allowed = _keys_at(parent, overrides) or []
+    inner = _keys_at(key, overrides) if leaf in allowed else None
+    if inner is not None:
+        keys = f" with the keys {', '.join(inner)}" if inner else " (empty here)"
+        return ConfigError(key, value, f"a mapping{keys}: add a key with +{key}.NAME=VALUE, or give the "
+                           f"whole mapping with ++{key}={{...}}")
+    owners = _options_with(parent, leaf)
+    if owners and leaf not in allowed:
+        group, choice = _group_at(parent)
+        chosen = _chosen(choice, overrides)
+        have = ", ".join(f"{choice}={o}" for o in owners)
+        return ConfigError(key, value, f"a key of {have}, not of {choice}={chosen} chosen here: choose "
+                           f"{choice}={owners[0]} first")
+    close = difflib.get_close_matches(leaf, allowed, n=1)
+    hint = f"no such key; did you mean {parent + '.' if parent else ''}{close[0]}? " if close else \
+        "no such key; "
+    return ConfigError(key, value, hint + "keys here: " + ", ".join(allowed)
+                       + f" (use +{key}=... to add a new key on purpose)")
+
+
+def _group_at(parent: str) -> tuple[str | None, str]:
+    """The config group whose option is composed at ``parent`` and the key that chooses it
+    (``segmenter`` -> segmenter, segmenter; ``peers.kernel_cpd`` -> segmenter, segmenter@peers.kernel_cpd);
+    (None, parent) where no group's option is."""
+    if parent in GROUPS:
+        return parent, parent
+    if parent.startswith("peers.") and parent.count(".") == 1:
+        return "segmenter", f"segmenter@{parent}"
+    return None, parent
+
+
+def _options_with(parent: str, leaf: str) -> list[str]:
+    """The options of the group composed at ``parent`` whose file has the key ``leaf``."""
+    group, _ = _group_at(parent)
+    if group is None or not (CONF_DIR / group).is_dir():
+        return []
+    return [o for o in group_options(group) if leaf in (OmegaConf.load(CONF_DIR / group / f"{o}.yaml") or {})]
+
+
+def _chosen(choice: str, overrides: list[str]) -> str:
+    """The option the overrides' config chooses with ``choice`` (``segmenter``, ``segmenter@peers.x``)."""
+    keep = [o for o in overrides if "." not in o.split("=")[0].lstrip("+~").split("@")[0] or
+            o.split("=")[0].lstrip("+~") == choice]
+    try:
+        return str(compose(keep, hydra_config=True).hydra.runtime.choices.get(choice, "?"))
+    except HoapexpError:
+        return "?"
 
 
 def _keys_at(parent: str, overrides: list[str]) -> list[str] | None:
@@ -294,3 +372,16 @@ def check_config(cfg: DictConfig) -> None:
             raise ConfigError(group, None, "a config group option: " + ", ".join(group_options(group)))
         check_component(group, node)
     get_task(cfg.get("task")).check(cfg)
+
+
+if __name__ == "__main__":  # python -m hoapexp.config_check --readme: the README's config groups, rewritten
+    import sys
+
+    from hoapexp.paths import PROJECT_ROOT
+
+    if sys.argv[1:] != ["--readme"]:
+        sys.exit("usage: python -m hoapexp.config_check --readme")
+    readme = PROJECT_ROOT / "README.md"
+    text = readme.read_text()
+    start, end = text.index(README_START) + len(README_START), text.index(README_END)
+    readme.write_text(text[:start] + "\n" + groups_markdown() + "\n" + text[end:])

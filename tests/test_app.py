@@ -164,6 +164,8 @@ def test_the_peers_are_segmenter_options_composed_at_peers():
         precheck_command_line(["+experiment=soccer_seg", "baselines=[cnlpca]"])
     with pytest.raises(ConfigError, match="did you mean peers.kernel_cpd.pen\\?"):
         precheck_command_line(["+experiment=soccer_seg", "peers.kernel_cpd.penn=3"])
+    with pytest.raises(ConfigError, match="'peers.kernel_cpd.kernel' = 'x'"):
+        precheck_command_line(["+experiment=soccer_seg", "peers.kernel_cpd.kernel=x"])
 
 
 def test_misspelled_key_names_it_and_what_is_allowed():
@@ -175,6 +177,21 @@ def test_misspelled_key_names_it_and_what_is_allowed():
         precheck_command_line(["+experiment=soccer_seg", "segmenter=cnlpca", "segmenter.alpa=0.1"])
     with pytest.raises(ConfigError, match="did you mean segmenter.merge_ratio\\?"):
         precheck_command_line(["+experiment=soccer_seg", "segmenter.merge_ration=3"])
+
+
+def test_a_key_of_another_option_names_the_option_that_has_it(monkeypatch, capsys):
+    """alpha is paper 1's incremental segmenter's (segmenter=cnlpca): on the curve segmenter's preset the
+    error says so in one line, sweep or not."""
+    with pytest.raises(ConfigError, match="'segmenter.alpha' = '0.1'.*a key of segmenter=cnlpca, not of "
+                       "segmenter=curves chosen here: choose segmenter=cnlpca first"):
+        precheck_command_line(["+experiment=soccer_seg", "segmenter.alpha=0.1"])
+    with pytest.raises(ConfigError, match="a key of segmenter=curves, not of segmenter=cnlpca"):
+        precheck_command_line(["+experiment=soccer_seg", "segmenter=cnlpca", "segmenter.merge_ratio=3"])
+    with pytest.raises(ConfigError, match="a key of segmenter@peers.kernel_cpd=barbic_gmm, "):
+        precheck_command_line(["+experiment=soccer_seg", "peers.kernel_cpd.covariance_type=full"])
+    code, lines = _main(monkeypatch, capsys, "+experiment=soccer_seg", "--multirun",
+                        "segmenter.alpha=0.03,0.05")
+    assert code == 2 and len(lines) == 1 and "choose segmenter=cnlpca first" in lines[0], lines
 
 
 def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():
@@ -269,6 +286,9 @@ def test_help_names_every_preset_and_group_option():
     assert text.startswith("hoapexp: motion recognition and regeneration")
     for name in group_options("experiment"):
         assert f"+experiment={name} " in text, name
+    from hoapexp.config_check import groups_help
+
+    assert groups_help() in text  # every group's options, from the config tree
     for group in GROUPS:
         line = next((ln for ln in text.splitlines() if ln.strip().startswith(group + " ")), "")
         for option in group_options(group):

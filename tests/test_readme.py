@@ -72,3 +72,22 @@ def test_the_one_command_and_each_format_load_as_the_readme_shows(examples):
     amc = _load("segment_mocap", [f"data.path={examples / 'tiny_01.amc'}"])
     assert amc.joint_names == ["lfemur_rx", "lfemur_ry", "lfemur_rz"] and amc.rate_hz == 120.0
     np.testing.assert_allclose(amc.q[0], np.deg2rad([-10, 2, 5]))
+
+
+def test_the_config_groups_are_the_config_tree():
+    """The README's list of config groups and their options is the one the config tree gives."""
+    from hoapexp.config_check import README_END, README_START, groups_markdown
+
+    text = README.read_text()
+    block = text[text.index(README_START) + len(README_START):text.index(README_END)].strip()
+    assert block == groups_markdown(), "README.md's config groups are stale: run python -m " \
+        "hoapexp.config_check --readme"
+
+
+def test_every_sweep_the_readme_shows_passes_the_checks():
+    """Each ``hoapexp ... --multirun ...`` of the README composes and passes the config checks for every
+    value it sweeps (the alpha sweep with the segmenter that has alpha)."""
+    commands = re.findall(r"`(hoapexp [^`]*--multirun[^`]*)`", README.read_text())
+    assert any("segmenter.alpha=" in c for c in commands), commands
+    for command in commands:
+        precheck_command_line(shlex.split(command)[1:])
