@@ -234,38 +234,66 @@ def _mean(rows: list[dict], method: str, key: str) -> float | None:
 
 
 def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, bool]]:
-    from tabulate import tabulate
-
+    """Print each group's table and the targets; write recognition.json, .csv and .png; the targets."""
     real = [r for r in results if r["kind"] == "mocap"]
     sim = [r for r in results if r["kind"] == "robot"]
     methods = [m for m in METHODS if any(m in r["methods"] for r in results)]
     groups = (("real motion capture (segment_mocap)", real), ("simulated sessions (soccer_seg)", sim))
     for title, rows in groups:
-        if not rows:
-            continue
-        table = []
-        for r in rows:
-            d = r["methods"]["default"]
-            mg = r["margins"]
-            table.append([r["name"], d["P"], d["R"], d["F1"], d["frame_accuracy"], d["ari"],
-                          f"{d['types_captured']}/{d['n_types']}", f"{d['n_cuts']}/{d['n_true_cuts']}",
-                          {True: "yes", False: "NO", None: "-"}[d["repeats_merged"]],
-                          mg["max_same"], mg["min_different"], r["estimates"]["period_s"], d["seconds"]]
-                         + [r["methods"].get(m, {}).get("F1") for m in methods if m != "default"])
-        print(f"\n== {title}: the default config")
-        print(tabulate(table, floatfmt=".2f", headers=[
-            "recording", "P", "R", "F1", "frame acc", "ARI", "types", "cuts", "repeats", "D same max",
-            "D diff min", "period s", "s"] + [f"F1 {m}" for m in methods if m != "default"]))
-        print("  P, R, F1: cut precision, recall and F1 within 0.5 s (a cut inside an annotated window "
-              "counts); frame acc, ARI: of the frames' actions against their labels; types: behaviours "
-              "with an action of their own / labelled behaviours; cuts: found / labelled; repeats: a "
-              "behaviour met twice is one action; D same max, D diff min: the largest same-behaviour and "
-              "smallest different-behaviour distance between segments (merging joins below "
-              "log10(merge_ratio)); period s: the estimated cycle period; s: the segmentation's seconds; "
-              "F1 <method>: each peer's F1")
-        keys = ("P", "R", "F1", "frame_accuracy", "ari")
-        means = [[m] + [_mean(rows, m, k) for k in keys] for m in methods]
-        print(tabulate(means, headers=["mean of", "P", "R", "F1", "frame acc", "ARI"], floatfmt=".3f"))
+        if rows:
+            _print_table(title, rows, methods)
+    checks = _sim_targets(sim) + _real_targets(real, methods) + _speed_targets(spd)
+    print("\n== targets")
+    for text, ok in checks:
+        print(f"  {'PASS' if ok else 'MISS'}  {text}")
+    out.mkdir(parents=True, exist_ok=True)
+    from hoapexp.io import versions
+
+    summary = {"results": results, "speed": spd, "versions": versions(), "targets": checks}
+    (out / "recognition.json").write_text(json.dumps(summary, indent=1, default=float))
+    lines = ["recording,method,P,R,F1,frame_accuracy,ari,types,n_cuts,n_true_cuts"]
+    for r in results:
+        for m, v in r["methods"].items():
+            if "F1" in v:
+                lines.append(f"{r['name']},{m},{v['P']:.4f},{v['R']:.4f},{v['F1']:.4f},{v['frame_accuracy']:.4f},"
+                             f"{v['ari']:.4f},{v['types_captured']}/{v['n_types']},{v['n_cuts']},{v['n_true_cuts']}")
+    (out / "recognition.csv").write_text("\n".join(lines) + "\n")
+    _figure(results, methods, out / "recognition.png")
+    print(f"\nwritten: {out}/recognition.json, recognition.csv, recognition.png")
+    return checks
+
+
+def _print_table(title: str, rows: list[dict], methods: list[str]) -> None:
+    """One group's table of the default config, its columns explained, and the means of every method."""
+    from tabulate import tabulate
+
+    table = []
+    for r in rows:
+        d = r["methods"]["default"]
+        mg = r["margins"]
+        table.append([r["name"], d["P"], d["R"], d["F1"], d["frame_accuracy"], d["ari"],
+                      f"{d['types_captured']}/{d['n_types']}", f"{d['n_cuts']}/{d['n_true_cuts']}",
+                      {True: "yes", False: "NO", None: "-"}[d["repeats_merged"]],
+                      mg["max_same"], mg["min_different"], r["estimates"]["period_s"], d["seconds"]]
+                     + [r["methods"].get(m, {}).get("F1") for m in methods if m != "default"])
+    print(f"\n== {title}: the default config")
+    print(tabulate(table, floatfmt=".2f", headers=[
+        "recording", "P", "R", "F1", "frame acc", "ARI", "types", "cuts", "repeats", "D same max",
+        "D diff min", "period s", "s"] + [f"F1 {m}" for m in methods if m != "default"]))
+    print("  P, R, F1: cut precision, recall and F1 within 0.5 s (a cut inside an annotated window "
+          "counts); frame acc, ARI: of the frames' actions against their labels; types: behaviours "
+          "with an action of their own / labelled behaviours; cuts: found / labelled; repeats: a "
+          "behaviour met twice is one action; D same max, D diff min: the largest same-behaviour and "
+          "smallest different-behaviour distance between segments (merging joins below "
+          "log10(merge_ratio)); period s: the estimated cycle period; s: the segmentation's seconds; "
+          "F1 <method>: each peer's F1")
+    keys = ("P", "R", "F1", "frame_accuracy", "ari")
+    means = [[m] + [_mean(rows, m, k) for k in keys] for m in methods]
+    print(tabulate(means, headers=["mean of", "P", "R", "F1", "frame acc", "ARI"], floatfmt=".3f"))
+
+
+def _sim_targets(sim: list[dict]) -> list[tuple[str, bool]]:
+    """The simulated sessions' targets at each noise level, and the default session's."""
     checks: list[tuple[str, bool]] = []
     for noise, lo in ((0.0, 0.95), (0.003, 0.95), (0.01, 0.90)):
         rows = [r for r in sim if abs(float(r["name"].split()[-1]) - noise) < 1e-12]
@@ -285,44 +313,39 @@ def report(results: list[dict], spd: dict | None, out: Path) -> list[tuple[str, 
         checks.append((f"default session: P {d['precision']:.2f}, R {d['recall']:.2f}, types "
                        f"{d['types_captured']} of {d['n_types']}", d["precision"] == d["recall"] == 1.0
                        and d["types_captured"] == d["n_types"]))
-    if real:
-        p, r_, acc = (_mean(real, "default", k) for k in ("P", "R", "frame_accuracy"))
-        checks.append((f"real: mean P {p:.3f} >= 0.90", p >= 0.9))
-        checks.append((f"real: mean R {r_:.3f} >= 0.90 (inside the annotated window counts)", r_ >= 0.9))
-        checks.append((f"real: mean frame accuracy {acc:.3f} >= 0.85", acc >= 0.85))
-        worst = min(min(x["methods"]["default"][k] for k in ("P", "R", "frame_accuracy")) for x in real)
-        checks.append((f"real: no recording below 0.75 on P, R or frame accuracy (worst {worst:.2f})",
-                       worst >= 0.75))
-        f1 = _mean(real, "default", "F1")
-        peers = {m: _mean(real, m, "F1") for m in methods if m not in ("default", "default_before")}
-        best = max((v, m) for m, v in peers.items() if v is not None)
-        checks.append((f"real: mean F1 {f1:.3f} ahead of every peer (best: {best[1]} {best[0]:.3f})",
-                       f1 > best[0]))
-    if spd:
-        checks.append((f"speed: a 5,000-frame 120 Hz trial in {spd['trial_5000_s']:.1f} s <= 30 s",
-                       spd["trial_5000_s"] <= 30))
-        checks.append((f"speed: the default session in {spd['default_session_s']:.1f} s <= 40 s",
-                       spd["default_session_s"] <= 40))
-        checks.append((f"speed: time(4T) / time(T) = {spd['ratio_4T_T']:.2f} <= 4.5 (T = {spd['T_frames']} "
-                       f"frames: {spd['T_s']:.1f} s against {spd['4T_s']:.1f} s)", spd["ratio_4T_T"] <= 4.5))
-    print("\n== targets")
-    for text, ok in checks:
-        print(f"  {'PASS' if ok else 'MISS'}  {text}")
-    out.mkdir(parents=True, exist_ok=True)
-    from hoapexp.io import versions
-
-    summary = {"results": results, "speed": spd, "versions": versions(), "targets": checks}
-    (out / "recognition.json").write_text(json.dumps(summary, indent=1, default=float))
-    lines = ["recording,method,P,R,F1,frame_accuracy,ari,types,n_cuts,n_true_cuts"]
-    for r in results:
-        for m, v in r["methods"].items():
-            if "F1" in v:
-                lines.append(f"{r['name']},{m},{v['P']:.4f},{v['R']:.4f},{v['F1']:.4f},{v['frame_accuracy']:.4f},"
-                             f"{v['ari']:.4f},{v['types_captured']}/{v['n_types']},{v['n_cuts']},{v['n_true_cuts']}")
-    (out / "recognition.csv").write_text("\n".join(lines) + "\n")
-    _figure(results, methods, out / "recognition.png")
-    print(f"\nwritten: {out}/recognition.json, recognition.csv, recognition.png")
     return checks
+
+
+def _real_targets(real: list[dict], methods: list[str]) -> list[tuple[str, bool]]:
+    """The real recordings' targets: means, the worst recording, the default ahead of every peer."""
+    if not real:
+        return []
+    checks: list[tuple[str, bool]] = []
+    p, r_, acc = (_mean(real, "default", k) for k in ("P", "R", "frame_accuracy"))
+    checks.append((f"real: mean P {p:.3f} >= 0.90", p >= 0.9))
+    checks.append((f"real: mean R {r_:.3f} >= 0.90 (inside the annotated window counts)", r_ >= 0.9))
+    checks.append((f"real: mean frame accuracy {acc:.3f} >= 0.85", acc >= 0.85))
+    worst = min(min(x["methods"]["default"][k] for k in ("P", "R", "frame_accuracy")) for x in real)
+    checks.append((f"real: no recording below 0.75 on P, R or frame accuracy (worst {worst:.2f})",
+                   worst >= 0.75))
+    f1 = _mean(real, "default", "F1")
+    peers = {m: _mean(real, m, "F1") for m in methods if m not in ("default", "default_before")}
+    best = max((v, m) for m, v in peers.items() if v is not None)
+    checks.append((f"real: mean F1 {f1:.3f} ahead of every peer (best: {best[1]} {best[0]:.3f})",
+                   f1 > best[0]))
+    return checks
+
+
+def _speed_targets(spd: dict | None) -> list[tuple[str, bool]]:
+    """The speed targets, when the speed was measured."""
+    if not spd:
+        return []
+    return [(f"speed: a 5,000-frame 120 Hz trial in {spd['trial_5000_s']:.1f} s <= 30 s",
+             spd["trial_5000_s"] <= 30),
+            (f"speed: the default session in {spd['default_session_s']:.1f} s <= 40 s",
+             spd["default_session_s"] <= 40),
+            (f"speed: time(4T) / time(T) = {spd['ratio_4T_T']:.2f} <= 4.5 (T = {spd['T_frames']} "
+             f"frames: {spd['T_s']:.1f} s against {spd['4T_s']:.1f} s)", spd["ratio_4T_T"] <= 4.5)]
 
 
 def _figure(results: list[dict], methods: list[str], path: Path) -> None:

@@ -161,6 +161,19 @@ def precheck_command_line(argv: list[str]) -> None:
         parsed = OverridesParser.create().parse_overrides(overrides)
     except Exception as exc:  # Hydra's grammar error: say which argument
         raise ConfigError("command line", " ".join(overrides), f"Hydra override syntax ({exc})") from None
+    base, sweeps = _base_and_sweeps(parsed)
+    combos = [base]
+    for prefix, key, vals in sweeps:
+        for v in vals[1:]:
+            combos.append([f"{prefix}{key}={v}" if a.split("=")[0].lstrip("+~") == key else a for a in base])
+    for ov in combos:
+        cfg = compose(ov)
+        check_config(cfg)
+
+
+def _base_and_sweeps(parsed) -> tuple[list[str], list[tuple[str, str, list[str]]]]:
+    """The overrides with each sweep at its first value, and each sweep's (prefix, key, values); a group's
+    options checked (robot=..., +experiment=..., every value of a sweep)."""
     base: list[str] = []
     sweeps: list[tuple[str, str, list[str]]] = []
     for o in parsed:
@@ -171,25 +184,18 @@ def precheck_command_line(argv: list[str]) -> None:
         group = key.split("@")[0]
         is_group = "." not in group and (CONF_DIR / group).is_dir()
         if o.is_sweep_override():
-            vals = _sweep_values(o, group if is_group else None)
-            sweeps.append((prefix, key, vals))
-            base.append(f"{prefix}{key}={vals[0]}")
+            values = _sweep_values(o, group if is_group else None)
+            sweeps.append((prefix, key, values))
+            base.append(f"{prefix}{key}={values[0]}")
         else:
             base.append(o.input_line)
-        # group options: robot=..., +experiment=...
+            values = [] if o.value() is None and prefix == "~" else [o.get_value_element_as_str()]
         if is_group:
-            values = vals if o.is_sweep_override() else [o.get_value_element_as_str()]
             allowed = group_options(group)
             for v in values:
                 if v not in allowed:
                     raise ConfigError(group, v, "one of: " + ", ".join(allowed))
-    combos = [base]
-    for prefix, key, vals in sweeps:
-        for v in vals[1:]:
-            combos.append([f"{prefix}{key}={v}" if a.split("=")[0].lstrip("+~") == key else a for a in base])
-    for ov in combos:
-        cfg = compose(ov)
-        check_config(cfg)
+    return base, sweeps
 
 
 def _sweep_values(o, group: str | None) -> list[str]:

@@ -59,45 +59,54 @@ def read_asf(path: str | Path) -> Skeleton:
     if not path.is_file():
         raise DataError(str(path), "skeleton file not found",
                         "put the .asf next to the .amc (86.asf for 86_01.amc) or pass asf=PATH")
-    text = path.read_text(errors="replace").splitlines()
-    dofs: dict[str, list[str]] = {}
-    length, degrees = 1.0, True
-    root_order: list[str] = []
-    root_axis = "XYZ"
-    section, bone = "", None
-    for raw in text:
+    st: dict = {"dofs": {}, "length": 1.0, "degrees": True, "root_order": [], "root_axis": "XYZ",
+                "bone": None}
+    section = ""
+    for raw in path.read_text(errors="replace").splitlines():
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
         if line.startswith(":"):
-            parts = line.split()
-            section = parts[0][1:].lower()
+            section = line.split()[0][1:].lower()
             continue
         words = line.split()
-        key = words[0].lower()
-        if section == "units":
-            if key == "length":
-                length = float(words[1])
-            elif key == "angle":
-                degrees = words[1].lower().startswith("deg")
-        elif section == "root":
-            if key == "order":
-                root_order = [w.lower() for w in words[1:]]
-            elif key == "axis":
-                root_axis = words[1].upper()
-        elif section == "bonedata":
-            if key == "begin":
-                bone = None
-            elif key == "name":
-                bone = words[1]
-                dofs[bone] = []
-            elif key == "dof" and bone is not None:
-                dofs[bone] = [w.lower() for w in words[1:]]
-    if not root_order or not dofs:
+        handler = _ASF_SECTIONS.get(section)
+        if handler is not None:
+            handler(st, words[0].lower(), words)
+    if not st["root_order"] or not st["dofs"]:
         raise DataError(str(path), "not an ASF skeleton (no ':root order' or no ':bonedata')")
     # CMU: lengths are in units of 1/length inches (length 0.45 -> 1 unit = 1/0.45 inch)
-    scale = _INCH / length
-    return Skeleton({"root": root_order, **dofs}, scale, degrees, root_order, root_axis)
+    scale = _INCH / st["length"]
+    return Skeleton({"root": st["root_order"], **st["dofs"]}, scale, st["degrees"], st["root_order"],
+                    st["root_axis"])
+
+
+def _asf_units(st: dict, key: str, words: list[str]) -> None:
+    if key == "length":
+        st["length"] = float(words[1])
+    elif key == "angle":
+        st["degrees"] = words[1].lower().startswith("deg")
+
+
+def _asf_root(st: dict, key: str, words: list[str]) -> None:
+    if key == "order":
+        st["root_order"] = [w.lower() for w in words[1:]]
+    elif key == "axis":
+        st["root_axis"] = words[1].upper()
+
+
+def _asf_bone(st: dict, key: str, words: list[str]) -> None:
+    if key == "begin":
+        st["bone"] = None
+    elif key == "name":
+        st["bone"] = words[1]
+        st["dofs"][words[1]] = []
+    elif key == "dof" and st["bone"] is not None:
+        st["dofs"][st["bone"]] = [w.lower() for w in words[1:]]
+
+
+#: what a line of each ASF section sets
+_ASF_SECTIONS = {"units": _asf_units, "root": _asf_root, "bonedata": _asf_bone}
 
 
 def find_asf(amc_path: Path) -> Path:
@@ -113,57 +122,77 @@ def read_amc(path: str | Path, skeleton: Skeleton) -> AmcMotion:
     """Parse an ``.amc`` against its skeleton; every frame must list the same bones with their dof counts."""
     path = Path(path)
     src = str(path)
-    lines = path.read_text(errors="replace").splitlines()
-    frames: list[list[float]] = []
-    order: list[str] | None = None
-    current: list[str] = []
-    values: list[float] = []
-    frame_no = None
-
-    frame_line = 0
-
-    def close() -> None:
-        nonlocal order
-        if frame_no is None:
-            return
-        if order is None:
-            order = list(current)
-        elif current != order:
-            missing = [b for b in order if b not in current]
-            extra = [b for b in current if b not in order]
-            what = (f"lacks bone(s) {', '.join(missing)}" if missing else
-                    f"has extra bone(s) {', '.join(extra)}" if extra else "lists its bones in another order")
-            raise DataError(src, f"frame {frame_no} (line {frame_line}) {what}",
-                            "is the file cut short or edited?")
-        frames.append(values.copy())
-
-    for lineno, raw in enumerate(lines, start=1):
+    frames = _AmcFrames(src)
+    for lineno, raw in enumerate(path.read_text(errors="replace").splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("#") or line.startswith(":"):
             continue
         words = line.split()
         if len(words) == 1 and words[0].isdigit():
-            close()
-            frame_no, current, values, frame_line = int(words[0]), [], [], lineno
+            frames.start(int(words[0]), lineno)
             continue
-        if frame_no is None:
+        if frames.frame_no is None:
             raise DataError(src, f"line {lineno}: data before the first frame number")
-        bone = words[0]
-        if bone not in skeleton.dofs:
-            raise DataError(src, f"line {lineno}: bone '{bone}' is not in the skeleton")
-        n = len(skeleton.dofs[bone])
-        if len(words) - 1 != n:
-            raise DataError(src, f"line {lineno}: bone '{bone}' has {len(words) - 1} values, the skeleton "
-                            f"gives it {n} dofs")
-        try:
-            values.extend(float(w) for w in words[1:])
-        except ValueError:
-            raise DataError(src, f"line {lineno}: a value of bone '{bone}' is not a number") from None
-        current.append(bone)
-    close()
-    if not frames or order is None:
+        frames.add(words[0], _bone_values(words, lineno, skeleton, src))
+    frames.close()
+    if not frames.frames or frames.order is None:
         raise DataError(src, "no frames in the motion file", "an .amc lists a frame number, then bone lines")
-    data = np.asarray(frames, float)
+    return _motion(np.asarray(frames.frames, float), frames.order, skeleton, src)
+
+
+class _AmcFrames:
+    """The frames of an ``.amc`` as they are read: each must list the bones of the first, in its order."""
+
+    def __init__(self, src: str):
+        self.src = src
+        self.frames: list[list[float]] = []
+        self.order: list[str] | None = None
+        self.current: list[str] = []
+        self.values: list[float] = []
+        self.frame_no: int | None = None
+        self.frame_line = 0
+
+    def start(self, frame_no: int, lineno: int) -> None:
+        """A frame number at ``lineno``: the frame before it closes."""
+        self.close()
+        self.frame_no, self.current, self.values, self.frame_line = frame_no, [], [], lineno
+
+    def add(self, bone: str, values: list[float]) -> None:
+        self.values.extend(values)
+        self.current.append(bone)
+
+    def close(self) -> None:
+        if self.frame_no is None:
+            return
+        if self.order is None:
+            self.order = list(self.current)
+        elif self.current != self.order:
+            missing = [b for b in self.order if b not in self.current]
+            extra = [b for b in self.current if b not in self.order]
+            what = (f"lacks bone(s) {', '.join(missing)}" if missing else
+                    f"has extra bone(s) {', '.join(extra)}" if extra else "lists its bones in another order")
+            raise DataError(self.src, f"frame {self.frame_no} (line {self.frame_line}) {what}",
+                            "is the file cut short or edited?")
+        self.frames.append(self.values.copy())
+
+
+def _bone_values(words: list[str], lineno: int, skeleton: Skeleton, src: str) -> list[float]:
+    """The values of one bone line, checked against the skeleton's dofs of that bone."""
+    bone = words[0]
+    if bone not in skeleton.dofs:
+        raise DataError(src, f"line {lineno}: bone '{bone}' is not in the skeleton")
+    n = len(skeleton.dofs[bone])
+    if len(words) - 1 != n:
+        raise DataError(src, f"line {lineno}: bone '{bone}' has {len(words) - 1} values, the skeleton "
+                        f"gives it {n} dofs")
+    try:
+        return [float(w) for w in words[1:]]
+    except ValueError:
+        raise DataError(src, f"line {lineno}: a value of bone '{bone}' is not a number") from None
+
+
+def _motion(data: np.ndarray, order: list[str], skeleton: Skeleton, src: str) -> AmcMotion:
+    """The frames' values (T, channels) as joint angles in radians and the root's position and rotation."""
     names = [f"{b}_{d}" for b in order for d in skeleton.dofs[b]]
     to_rad = np.pi / 180.0 if skeleton.degrees else 1.0
     col = {n: i for i, n in enumerate(names)}

@@ -184,38 +184,11 @@ class FileSource:
 
     def _csv(self, path: Path) -> Recording:
         src = str(path)
-        with open(path, newline="", errors="replace") as f:
-            rows = list(csv.reader(f))
-        rows = [r for r in rows if any(c.strip() for c in r)]
-        if not rows:
-            raise DataError(src, "the file is empty")
-        header = [h.strip() for h in rows[0]]
-        body = rows[1:]
-        if not body:
-            raise DataError(src, "a header but no data rows")
-        if _is_number(header[0]):
-            raise DataError(src, "the first line is numbers, not a header of channel names",
-                            "add a header line of channel names")
-        if len(set(header)) != len(header):
-            dup = sorted({h for h in header if header.count(h) > 1})
-            raise DataError(src, f"repeated column names in the header: {', '.join(dup)}")
-        for i, r in enumerate(body):
-            if len(r) != len(header):
-                raise DataError(src, f"line {i + 2} has {len(r)} fields, the header has {len(header)}")
+        header, body = _csv_table(src, path)
         cols = [c for c in header if c not in ("t", "label")]
         if not cols:
             raise DataError(src, "no data columns (only t/label)")
-        idx = [header.index(c) for c in cols]
-        X = np.empty((len(body), len(cols)))
-        for i, r in enumerate(body):
-            for k, j in enumerate(idx):
-                cell = r[j].strip()
-                try:
-                    X[i, k] = float(cell) if cell else np.nan
-                except ValueError:
-                    raise DataError(src, f"line {i + 2}, column '{cols[k]}': '{cell}' is not a number"
-                                    ) from None
-        X = self._fill(src, X, cols)
+        X = self._fill(src, _csv_values(src, body, [header.index(c) for c in cols], cols), cols)
         t = None
         if "t" in header:
             j = header.index("t")
@@ -365,3 +338,40 @@ def write_csv_recording(rec: Recording, path: str, with_time: bool = True) -> Pa
             row.append(lab_names[k] if k >= 0 else "")
         rows.append(row)
     return write_csv(path, header, rows)
+
+
+
+def _csv_table(src: str, path: Path) -> tuple[list[str], list[list[str]]]:
+    """The header and the data rows of a .csv (blank lines left out), each row as wide as the header."""
+    with open(path, newline="", errors="replace") as f:
+        rows = list(csv.reader(f))
+    rows = [r for r in rows if any(c.strip() for c in r)]
+    if not rows:
+        raise DataError(src, "the file is empty")
+    header = [h.strip() for h in rows[0]]
+    body = rows[1:]
+    if not body:
+        raise DataError(src, "a header but no data rows")
+    if _is_number(header[0]):
+        raise DataError(src, "the first line is numbers, not a header of channel names",
+                        "add a header line of channel names")
+    if len(set(header)) != len(header):
+        dup = sorted({h for h in header if header.count(h) > 1})
+        raise DataError(src, f"repeated column names in the header: {', '.join(dup)}")
+    for i, r in enumerate(body):
+        if len(r) != len(header):
+            raise DataError(src, f"line {i + 2} has {len(r)} fields, the header has {len(header)}")
+    return header, body
+
+
+def _csv_values(src: str, body: list[list[str]], idx: list[int], cols: list[str]) -> np.ndarray:
+    """(rows, columns idx) of the data rows as numbers; an empty cell is NaN."""
+    X = np.empty((len(body), len(cols)))
+    for i, r in enumerate(body):
+        for k, j in enumerate(idx):
+            cell = r[j].strip()
+            try:
+                X[i, k] = float(cell) if cell else np.nan
+            except ValueError:
+                raise DataError(src, f"line {i + 2}, column '{cols[k]}': '{cell}' is not a number") from None
+    return X

@@ -106,34 +106,40 @@ class Recording:
         if np.asarray(self.t).shape != (T,):
             raise DataError(src, f"t has shape {np.asarray(self.t).shape}, expected ({T},)")
         for name in ("q",) + tuple(_OPTIONAL):
-            v = getattr(self, name)
-            if v is None:
-                continue
-            v = np.asarray(v)
-            width = _OPTIONAL.get(name)
-            if name == "q_cmd":
-                width = J
-            if v.ndim != 2 or v.shape[0] != T or (width is not None and v.shape[1] != width):
-                raise DataError(src, f"channel '{name}' has shape {v.shape}, expected ({T}, {width or 'k'})")
-            bad = ~np.isfinite(v)
-            if bad.any():
-                row, col = np.argwhere(bad)[0]
-                cname = self.joint_names[col] if name == "q" else f"{name}[{col}]"
-                raise DataError(
-                    src,
-                    f"{int(bad.sum())} NaN or infinite values in '{cname}' (first at sample {row})",
-                    "clean or interpolate the file before loading it",
-                )
+            self._check_channel(name, T, J)
         if self.angle_unit not in ("rad", "deg"):
             raise DataError(src, f"angle unit '{self.angle_unit}' is not one of rad, deg")
-        if self.labels is not None:
-            lab = np.asarray(self.labels)
-            if lab.shape != (T,):
-                raise DataError(src, f"labels have shape {lab.shape}, expected ({T},)")
-            names = self.label_names or []
-            if lab.max(initial=-1) >= len(names):
-                raise DataError(src, f"label index {int(lab.max())} has no name ({len(names)} label names)")
+        self._check_labels(T)
         return self
+
+    def _check_channel(self, name: str, T: int, J: int) -> None:
+        """A channel (``q`` or an optional one) of shape (T, its width), finite where present."""
+        v = getattr(self, name)
+        if v is None:
+            return
+        v = np.asarray(v)
+        width = J if name == "q_cmd" else _OPTIONAL.get(name)
+        if v.ndim != 2 or v.shape[0] != T or (width is not None and v.shape[1] != width):
+            raise DataError(self.source, f"channel '{name}' has shape {v.shape}, expected "
+                            f"({T}, {width or 'k'})")
+        bad = ~np.isfinite(v)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            cname = self.joint_names[col] if name == "q" else f"{name}[{col}]"
+            raise DataError(self.source, f"{int(bad.sum())} NaN or infinite values in '{cname}' (first at "
+                            f"sample {row})", "clean or interpolate the file before loading it")
+
+    def _check_labels(self, T: int) -> None:
+        """Labels, where present: one per sample, each index with a name."""
+        if self.labels is None:
+            return
+        lab = np.asarray(self.labels)
+        if lab.shape != (T,):
+            raise DataError(self.source, f"labels have shape {lab.shape}, expected ({T},)")
+        names = self.label_names or []
+        if lab.max(initial=-1) >= len(names):
+            raise DataError(self.source, f"label index {int(lab.max())} has no name ({len(names)} label "
+                            "names)")
 
     def constant_channels(self, tol: float = 1e-12) -> list[str]:
         """Names of channels of ``q`` that never change (zero variance)."""

@@ -172,38 +172,13 @@ def step_phases(
         closing = (j == len(targets) - 1) if is_walk else (side != targets[0][0])
         arm_end = 0.0 if closing else (1.0 if side == LEFT else -1.0)
         zmp_s = foot_zmp(feet[support], support, p.zmp_inset)
-        phases.append(
-            Phase(
-                "single",
-                t_ss,
-                label,
-                feet,
-                new,
-                zmp_s,
-                zmp_s,
-                swing=side,
-                arm0=arm,
-                arm1=arm_end,
-                motion="step",
-                params={"lift": lift},
-            )
-        )
+        phases.append(Phase("single", t_ss, label, feet, new, zmp_s, zmp_s, swing=side, arm0=arm,
+                            arm1=arm_end, motion="step", params={"lift": lift}))
         feet, arm = new, arm_end
-        if j + 1 < len(targets):
+        if j + 1 < len(targets):  # the double support that moves the ZMP onto the next support foot
             nxt = 1 - targets[j + 1][0]
-            phases.append(
-                Phase(
-                    "double",
-                    t_ds,
-                    label,
-                    feet,
-                    feet,
-                    zmp_s,
-                    foot_zmp(feet[nxt], nxt, p.zmp_inset),
-                    arm0=arm,
-                    arm1=arm,
-                )
-            )
+            phases.append(Phase("double", t_ds, label, feet, feet, zmp_s,
+                                foot_zmp(feet[nxt], nxt, p.zmp_inset), arm0=arm, arm1=arm))
     last_zmp = phases[-1].zmp1
     mid = feet[:, :2].mean(axis=0)
     phases.append(Phase("double", p.shift_time, label, feet, feet, last_zmp, mid))

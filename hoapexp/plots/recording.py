@@ -46,7 +46,16 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths: list[Path] = []
+    paths = [_joints(rec, out / "joints.png", joints)]
+    if rec.gyro is not None:
+        paths.append(_gyro(rec, out / "gyro.png"))
+    if rec.base_pos is not None:
+        paths.append(_base_path(rec, out / "base_path.png"))
+    return paths
+
+
+def _joints(rec: Recording, path: Path, joints: list[str] | None) -> Path:
+    """The joint angles along time, legs and arms apart, behaviours as bands."""
     names = list(rec.joint_names)
     if joints is None:
         joints = [
@@ -67,38 +76,41 @@ def plot_recording(rec: Recording, out_dir: str | Path, joints: list[str] | None
     axes[-1, 0].set_xlabel("time (s)")
     axes[0, 0].set_title("joint angles by behaviour")
     fig.tight_layout()
-    paths.append(save_figure(fig, out / "joints.png"))
+    return save_figure(fig, path)
 
-    if rec.gyro is not None:
-        fig, ax = plt.subplots(figsize=(14, 3.5))
-        _bands(ax, rec)
-        for i, axis in enumerate("xyz"):
-            ax.plot(rec.t, rec.gyro[:, i], lw=0.6, label=f"gyro {axis}")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("rad/s")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)  # beside the data
-        ax.set_title("trunk gyroscope by behaviour")
-        fig.tight_layout()
-        paths.append(save_figure(fig, out / "gyro.png"))
 
-    if rec.base_pos is not None:
-        fig, ax = plt.subplots(figsize=(7, 6))
-        lab = rec.labels if rec.labels is not None else np.full(rec.n_samples, -1)
-        lnames = rec.label_names or []
-        for a, b, k in rec.segments_from_labels() or [(0, rec.n_samples, -1)]:
-            p = rec.base_pos[a : min(b + 1, rec.n_samples)]
-            name = lnames[k] if 0 <= k < len(lnames) else "base"
-            ax.plot(p[:, 0], p[:, 1], color=_colour(rec, int(lab[a])), lw=1.5, label=name)
-        ax.plot(*rec.base_pos[0, :2], "ko", ms=4, label="start")
-        handles, labels = ax.get_legend_handles_labels()
-        uniq = dict(zip(labels, handles, strict=True))
-        ax.legend(uniq.values(), uniq.keys(), fontsize=8, loc="upper left", bbox_to_anchor=(1.005, 1.0),
-                  frameon=False)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_title("base path seen from above")
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        paths.append(save_figure(fig, out / "base_path.png"))
-    return paths
+def _gyro(rec: Recording, path: Path) -> Path:
+    """The trunk gyroscope along time, behaviours as bands."""
+    fig, ax = plt.subplots(figsize=(14, 3.5))
+    _bands(ax, rec)
+    for i, axis in enumerate("xyz"):
+        ax.plot(rec.t, rec.gyro[:, i], lw=0.6, label=f"gyro {axis}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("rad/s")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)  # beside the data
+    ax.set_title("trunk gyroscope by behaviour")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def _base_path(rec: Recording, path: Path) -> Path:
+    """The base's path seen from above, each behaviour in its colour."""
+    fig, ax = plt.subplots(figsize=(7, 6))
+    lab = rec.labels if rec.labels is not None else np.full(rec.n_samples, -1)
+    lnames = rec.label_names or []
+    for a, b, k in rec.segments_from_labels() or [(0, rec.n_samples, -1)]:
+        p = rec.base_pos[a : min(b + 1, rec.n_samples)]
+        name = lnames[k] if 0 <= k < len(lnames) else "base"
+        ax.plot(p[:, 0], p[:, 1], color=_colour(rec, int(lab[a])), lw=1.5, label=name)
+    ax.plot(*rec.base_pos[0, :2], "ko", ms=4, label="start")
+    handles, labels = ax.get_legend_handles_labels()
+    uniq = dict(zip(labels, handles, strict=True))
+    ax.legend(uniq.values(), uniq.keys(), fontsize=8, loc="upper left", bbox_to_anchor=(1.005, 1.0),
+              frameon=False)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title("base path seen from above")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path)

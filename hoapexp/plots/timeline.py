@@ -45,33 +45,14 @@ def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
     rows = len(found) + (labels is not None)
     fig, ax = plt.subplots(figsize=(12, 1.1 + 0.5 * rows))
     handles = [Patch(color=colour[n], label=n) for n in names]
-    unmatched = False
     top = rows - 1  # rows from the top: true, found, others
     if labels is not None:
-        for a, b, lab in _runs(np.asarray(labels)):
-            if lab >= 0:
-                ax.broken_barh([(a / rate_hz, (b - a) / rate_hz)], (top + 0.05, 0.9),
-                               color=colour[names[lab]])
-        for c in np.flatnonzero(np.diff(np.asarray(labels)) != 0) + 1:
-            ax.plot([c / rate_hz] * 2, [0.0, rows], color="k", lw=1.2)
-        for ws, _, we in windows or []:
-            ax.axvspan(ws / rate_hz, we / rate_hz, color="0.5", alpha=0.25, lw=0)
+        _true_row(ax, np.asarray(labels), names, colour, windows, rate_hz, top, rows)
         top -= 1
-    ticks, tick_names = [], []
+    ticks, tick_names, unmatched = [], [], False
     for k, (row, segs, amap, knd) in enumerate(found):
-        y = top - k
-        for s in segs:
-            name = amap.get(s.action)
-            unmatched |= name is None
-            ax.broken_barh([(s.start / rate_hz, (s.end - s.start) / rate_hz)], (y + 0.05, 0.9),
-                           color=colour.get(name, UNMATCHED))
-            kind = knd[s.action] if knd is not None and s.action < len(knd) else ""
-            if (s.end - s.start) / max(T, 1) > 0.04:
-                ax.text((s.start + s.end) / 2 / rate_hz, y + 0.5, f"{s.action}{' ' + kind if kind else ''}",
-                        ha="center", va="center", fontsize=7)
-        for s in segs[1:]:
-            ax.plot([s.start / rate_hz] * 2, [y, y + 1.0], color="r", lw=1.2)
-        ticks.append(y + 0.5)
+        unmatched |= _found_row(ax, segs, amap, knd, colour, rate_hz, top - k, T)
+        ticks.append(top - k + 0.5)
         tick_names.append(row)
     if labels is not None:
         ticks.append(rows - 0.5)
@@ -90,3 +71,34 @@ def plot_timeline(segments: Sequence[Segment], path: str | Path, rate_hz: float,
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.005, 1.0), frameon=False)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def _true_row(ax, labels: np.ndarray, names: list[str], colour: dict, windows, rate_hz: float, y: int,
+              rows: int) -> None:
+    """The true behaviours in row ``y``, the true cuts across every row, the transition windows shaded."""
+    for a, b, lab in _runs(labels):
+        if lab >= 0:
+            ax.broken_barh([(a / rate_hz, (b - a) / rate_hz)], (y + 0.05, 0.9), color=colour[names[lab]])
+    for c in np.flatnonzero(np.diff(labels) != 0) + 1:
+        ax.plot([c / rate_hz] * 2, [0.0, rows], color="k", lw=1.2)
+    for ws, _, we in windows or []:
+        ax.axvspan(ws / rate_hz, we / rate_hz, color="0.5", alpha=0.25, lw=0)
+
+
+def _found_row(ax, segs: list[Segment], amap: dict[int, str], knd, colour: dict, rate_hz: float, y: int,
+               T: int) -> bool:
+    """One row of segments, each in its action's behaviour colour and labelled with its action (and kind)
+    where wide enough, its cuts red; whether a segment's action is matched to no behaviour."""
+    unmatched = False
+    for s in segs:
+        name = amap.get(s.action)
+        unmatched |= name is None
+        ax.broken_barh([(s.start / rate_hz, (s.end - s.start) / rate_hz)], (y + 0.05, 0.9),
+                       color=colour.get(name, UNMATCHED))
+        kind = knd[s.action] if knd is not None and s.action < len(knd) else ""
+        if (s.end - s.start) / max(T, 1) > 0.04:
+            ax.text((s.start + s.end) / 2 / rate_hz, y + 0.5, f"{s.action}{' ' + kind if kind else ''}",
+                    ha="center", va="center", fontsize=7)
+    for s in segs[1:]:
+        ax.plot([s.start / rate_hz] * 2, [y, y + 1.0], color="r", lw=1.2)
+    return unmatched

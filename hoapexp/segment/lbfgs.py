@@ -1,7 +1,8 @@
 """A small full-batch L-BFGS (two-loop recursion, backtracking Armijo line search) for tiny problems.
 
-Why not scipy's: for the 41 weights of a CNLPCA net, scipy 1.17's L-BFGS-B spends about 0.3-2 ms of its
-own per iteration, more than the loss and gradient themselves; this one costs tens of microseconds.
+Written for the 41 weights of a CNLPCA net, trained thousands of times in a segmentation: at that size the
+bookkeeping of a general solver (scipy's L-BFGS-B) costs more than the loss and gradient themselves, and this
+one keeps its own work per iteration to a few small vector products.
 """
 
 from __future__ import annotations
@@ -29,36 +30,16 @@ def lbfgs(
         if np.max(np.abs(g)) < gtol:
             it -= 1
             break
-        # two-loop recursion: d = -H g
-        q = g.copy()
-        alphas = []
-        for s, y, rho in reversed(mem):
-            a = rho * float(s @ q)
-            q -= a * y
-            alphas.append(a)
-        if mem:
-            s, y, _ = mem[-1]
-            q *= float(s @ y) / float(y @ y)
-        else:
-            q *= min(1.0, 1.0 / max(float(np.sum(np.abs(g))), 1e-12))
-        for (s, y, rho), a in zip(mem, reversed(alphas), strict=True):
-            b = rho * float(y @ q)
-            q += (a - b) * s
-        d = -q
+        d = _direction(g, mem)
         gd = float(g @ d)
         if gd >= 0:  # not a descent direction: forget the curvature pairs and follow the gradient
             mem.clear()
             d = -g * min(1.0, 1.0 / max(float(np.sum(np.abs(g))), 1e-12))
             gd = float(g @ d)
-        t = 1.0
-        for _ in range(30):
-            x_new = x + t * d
-            f_new, g_new = fg(x_new)
-            if np.isfinite(f_new) and f_new <= f + 1e-4 * t * gd:
-                break
-            t *= 0.5
-        else:
+        step = _line_search(fg, x, f, d, gd)
+        if step is None:
             break  # no decrease along d: at a minimum to working precision
+        x_new, f_new, g_new = step
         s, y = x_new - x, g_new - g
         sy = float(s @ y)
         if sy > 1e-12 * float(y @ y):
@@ -68,3 +49,36 @@ def lbfgs(
         if converged:
             break
     return x, float(f), it
+
+
+def _direction(g: np.ndarray, mem: deque) -> np.ndarray:
+    """The two-loop recursion: d = -H g from the stored curvature pairs (s, y, 1 / s.y)."""
+    q = g.copy()
+    alphas = []
+    for s, y, rho in reversed(mem):
+        a = rho * float(s @ q)
+        q -= a * y
+        alphas.append(a)
+    if mem:
+        s, y, _ = mem[-1]
+        q *= float(s @ y) / float(y @ y)
+    else:
+        q *= min(1.0, 1.0 / max(float(np.sum(np.abs(g))), 1e-12))
+    for (s, y, rho), a in zip(mem, reversed(alphas), strict=True):
+        b = rho * float(y @ q)
+        q += (a - b) * s
+    return -q
+
+
+def _line_search(fg, x: np.ndarray, f: float, d: np.ndarray, gd: float
+                 ) -> tuple[np.ndarray, float, np.ndarray] | None:
+    """Backtracking from a unit step until Armijo's condition holds: (x, f, grad) there, or None after 30
+    halvings."""
+    t = 1.0
+    for _ in range(30):
+        x_new = x + t * d
+        f_new, g_new = fg(x_new)
+        if np.isfinite(f_new) and f_new <= f + 1e-4 * t * gd:
+            return x_new, f_new, g_new
+        t *= 0.5
+    return None

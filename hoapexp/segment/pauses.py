@@ -40,27 +40,8 @@ def absorb_pauses(Z: np.ndarray, raw: list, period: float, speed: float = 0.1, m
     Returns (the tuples that are motion, the (start, end) span each now labels, the pauses' spans).
     """
     T = len(Z)
-    still = still_mask(Z, speed)
-    min_run = max(5, int(round(period / 6)))
-    kind: list[int | str | None] = [None] * len(raw)
-    score = np.zeros(len(raw))
-    for i, (s, e, *_) in enumerate(raw):
-        if len(raw) < 2:
-            break
-        run = longest_run(still[s:e])
-        score[i] = run[1] - run[0]
-        if i == 0 or i == len(raw) - 1:
-            kind[i] = "end" if still[s:e].mean() >= end_frac else None
-        elif score[i] >= min_run and e - s <= max_cycles * period:
-            kind[i] = s + run[1]
-    for i in sorted(range(len(raw)), key=lambda i: -score[i]):
-        if kind[i] is None:
-            continue
-        for j in (i - 1, i + 1):
-            if 0 <= j < len(raw) and kind[j] is not None and (score[j] > score[i] or
-                                                              (score[j] == score[i] and j < i)):
-                kind[i] = None
-                break
+    kind, score = _candidates(Z, raw, period, speed, max_cycles, end_frac)
+    _keep_the_stiller(kind, score)
     motion = [i for i, k in enumerate(kind) if k is None]
     pauses = [(int(raw[i][0]), int(raw[i][1])) for i, k in enumerate(kind) if k is not None]
     if not motion:
@@ -74,3 +55,36 @@ def absorb_pauses(Z: np.ndarray, raw: list, period: float, speed: float = 0.1, m
         starts.append(int(cut))
     bounds = starts + [T]
     return [raw[i] for i in motion], list(zip(bounds[:-1], bounds[1:], strict=True)), pauses
+
+
+def _candidates(Z: np.ndarray, raw: list, period: float, speed: float, max_cycles: float, end_frac: float
+                ) -> tuple[list[int | str | None], np.ndarray]:
+    """Per segment: None (motion), "end" (a still first or last segment) or the frame where an inner pause
+    splits; and the length of its longest still run."""
+    still = still_mask(Z, speed)
+    min_run = max(5, int(round(period / 6)))
+    kind: list[int | str | None] = [None] * len(raw)
+    score = np.zeros(len(raw))
+    for i, (s, e, *_) in enumerate(raw):
+        if len(raw) < 2:
+            break
+        run = longest_run(still[s:e])
+        score[i] = run[1] - run[0]
+        if i == 0 or i == len(raw) - 1:
+            kind[i] = "end" if still[s:e].mean() >= end_frac else None
+        elif score[i] >= min_run and e - s <= max_cycles * period:
+            kind[i] = s + run[1]
+    return kind, score
+
+
+def _keep_the_stiller(kind: list[int | str | None], score: np.ndarray) -> None:
+    """Of two neighbouring pause candidates the stiller one stays a pause (the earlier on a tie); the other
+    becomes motion again."""
+    for i in sorted(range(len(kind)), key=lambda i: -score[i]):
+        if kind[i] is None:
+            continue
+        for j in (i - 1, i + 1):
+            if 0 <= j < len(kind) and kind[j] is not None and (score[j] > score[i] or
+                                                               (score[j] == score[i] and j < i)):
+                kind[i] = None
+                break

@@ -70,6 +70,18 @@ def closed_curves(
     if noise < 0 or transition < 0:
         raise ConfigError("noise/transition", (noise, transition), "numbers >= 0")
     rng = np.random.default_rng(seed)
+    pieces, labels, names = _pieces(order, cycles, spread, kick_len, pause_len, rng)
+    Z = np.concatenate(pieces)
+    lab = _pause_labels(np.concatenate(labels), pieces, order)
+    if transition > 1:
+        _blend(Z, pieces, transition)
+    Z = Z + rng.normal(0.0, noise, Z.shape)
+    return Z, lab.astype(np.int64), names
+
+
+def _pieces(order: str, cycles, spread: float, kick_len: int, pause_len: int, rng: np.random.Generator
+            ) -> tuple[list[np.ndarray], list[np.ndarray], list[str]]:
+    """Each stretch of ``order`` (its points and labels, -1 for a pause) and the behaviours' names."""
     names: list[str] = []
     params: dict[str, dict] = {}
     pieces, labels = [], []
@@ -88,12 +100,7 @@ def closed_curves(
                 params[name] = _curve_params(len(params), rng, spread)
         lab = names.index(name)
         if name == "kick":
-            # out of the previous posture to a point far from every curve, and back
-            start = pieces[-1][-1] if pieces else np.zeros(3)
-            tip = start + np.array([0.0, 0.0, 2.2]) + rng.normal(0, 0.2, 3)
-            s = np.linspace(0.0, 1.0, kick_len)
-            bend = np.outer(np.sin(2 * np.pi * s), [0.6, -0.4, 0.0])
-            seg = start + np.outer(np.sin(np.pi * s) ** 2, tip - start) + bend * 0.5
+            seg = _kick(pieces[-1][-1] if pieces else np.zeros(3), kick_len, rng)
         else:
             p = params[name]
             n_cyc = cycles if np.isscalar(cycles) else rng.uniform(*cycles)
@@ -102,9 +109,20 @@ def closed_curves(
             seg = _curve(p, phase)
         pieces.append(seg)
         labels.append(np.full(len(seg), lab))
-    # smooth transitions: blend the end of each stretch into the start of the next around the true cut
-    Z = np.concatenate(pieces)
-    lab = np.concatenate(labels)
+    return pieces, labels, names
+
+
+def _kick(start: np.ndarray, kick_len: int, rng: np.random.Generator) -> np.ndarray:
+    """Out of the posture ``start`` to a point far from every curve, and back."""
+    tip = start + np.array([0.0, 0.0, 2.2]) + rng.normal(0, 0.2, 3)
+    s = np.linspace(0.0, 1.0, kick_len)
+    bend = np.outer(np.sin(2 * np.pi * s), [0.6, -0.4, 0.0])
+    return start + np.outer(np.sin(np.pi * s) ** 2, tip - start) + bend * 0.5
+
+
+def _pause_labels(lab: np.ndarray, pieces: list[np.ndarray], order: str) -> np.ndarray:
+    """The labels with each pause's first half given the behaviour before it, its second half the one
+    after it."""
     for k in np.flatnonzero(lab == -1):  # first half of a pause: the behaviour before it
         lab[k] = lab[k - 1] if k > 0 else -1
     for k in np.flatnonzero(lab == -1)[::-1]:
@@ -116,15 +134,18 @@ def closed_curves(
                 half = len(piece) // 2
                 lab[start + half : start + len(piece)] = lab[min(start + len(piece), len(lab) - 1)]
             start += len(piece)
-    if transition > 1:
-        cut = 0
-        for k in range(len(pieces) - 1):
-            cut += len(pieces[k])
-            h = transition // 2
-            a, b = max(cut - h, 0), min(cut + h, len(Z))
-            gap = pieces[k + 1][0] - pieces[k][-1]
-            # ramp each side half-way towards the other, so the path is continuous across the cut
-            Z[a:cut] += 0.5 * gap * (np.arange(a, cut) - a + 1)[:, None] / (cut - a + 1)
-            Z[cut:b] -= 0.5 * gap * (b - np.arange(cut, b))[:, None] / (b - cut + 1)
-    Z = Z + rng.normal(0.0, noise, Z.shape)
-    return Z, lab.astype(np.int64), names
+    return lab
+
+
+def _blend(Z: np.ndarray, pieces: list[np.ndarray], transition: int) -> None:
+    """Smooth transitions, in place: the end of each stretch blended into the start of the next over
+    ``transition`` samples around the true cut."""
+    cut = 0
+    for k in range(len(pieces) - 1):
+        cut += len(pieces[k])
+        h = transition // 2
+        a, b = max(cut - h, 0), min(cut + h, len(Z))
+        gap = pieces[k + 1][0] - pieces[k][-1]
+        # ramp each side half-way towards the other, so the path is continuous across the cut
+        Z[a:cut] += 0.5 * gap * (np.arange(a, cut) - a + 1)[:, None] / (cut - a + 1)
+        Z[cut:b] -= 0.5 * gap * (b - np.arange(cut, b))[:, None] / (b - cut + 1)

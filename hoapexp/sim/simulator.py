@@ -140,16 +140,8 @@ class Simulator:
         from then on (``q_cmd[i * record_every]``) and its label. A fall does not stop the run: it sets
         :attr:`fallen` and :attr:`fall_time`.
         """
-        q_cmd = np.asarray(q_cmd, float)
+        q_cmd = self._checked_targets(q_cmd, labels, record_every)
         J = len(self.joint_names)
-        if q_cmd.ndim != 2 or q_cmd.shape[1] != J or len(q_cmd) < 1:
-            raise DataError("q_cmd", f"expected shape (N, {J}) with N >= 1, got {q_cmd.shape}")
-        if not np.isfinite(q_cmd).all():
-            raise DataError("q_cmd", "contains NaN or infinite targets")
-        if not (isinstance(record_every, int | np.integer) and record_every >= 1):
-            raise ConfigError("record_every", record_every, "an integer >= 1")
-        if labels is not None and np.asarray(labels).shape != (len(q_cmd),):
-            raise DataError("labels", f"expected shape ({len(q_cmd)},), got {np.asarray(labels).shape}")
         if reset:
             self.reset()
         N = len(q_cmd)
@@ -186,6 +178,21 @@ class Simulator:
             label_names=None if label_names is None else list(label_names),
             source=source,
         )
+
+    def _checked_targets(self, q_cmd: np.ndarray, labels: np.ndarray | None, record_every: int) -> np.ndarray:
+        """``q_cmd`` as an (N, 25) float array of finite targets; raise for it, ``labels`` or ``record_every``
+        out of shape."""
+        q_cmd = np.asarray(q_cmd, float)
+        J = len(self.joint_names)
+        if q_cmd.ndim != 2 or q_cmd.shape[1] != J or len(q_cmd) < 1:
+            raise DataError("q_cmd", f"expected shape (N, {J}) with N >= 1, got {q_cmd.shape}")
+        if not np.isfinite(q_cmd).all():
+            raise DataError("q_cmd", "contains NaN or infinite targets")
+        if not (isinstance(record_every, int | np.integer) and record_every >= 1):
+            raise ConfigError("record_every", record_every, "an integer >= 1")
+        if labels is not None and np.asarray(labels).shape != (len(q_cmd),):
+            raise DataError("labels", f"expected shape ({len(q_cmd)},), got {np.asarray(labels).shape}")
+        return q_cmd
 
     def foot_positions(self, rec: Recording) -> np.ndarray:
         """(T, 2, 3) world positions of the left and right sole sites for every sample of ``rec``

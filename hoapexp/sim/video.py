@@ -89,7 +89,8 @@ def render_video(
 ) -> Path:
     """Write an MP4 of ``recording`` (needs q in canonical joint names, base_pos, base_quat) to ``path``.
 
-    About 0.1 s per frame at 480 x 360 with software OpenGL (a 75 s session at 30 fps: ~4 minutes).
+    Each frame is rendered offscreen: with ``MUJOCO_GL`` set, in this process; otherwise in a child process
+    per OpenGL backend of ``BACKENDS`` until one works.
     """
     rec, path = recording, Path(path)
     if rec.base_pos is None or rec.base_quat is None:
@@ -111,31 +112,12 @@ def render_video(
     with tempfile.TemporaryDirectory() as tmp:
         npz = rec.save(Path(tmp) / "rec.npz")
         err = Path(tmp) / "error.txt"
+        args = ["--robot", robot, "--fps", str(fps), "--width", str(width), "--height", str(height),
+                "--camera", camera, "--error-file", str(err)]
+        args += (["--shadows"] if shadows else []) + (["--progress"] if progress else [])
         for backend in BACKENDS:
             env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
-            cmd = (
-                [
-                    sys.executable,
-                    "-m",
-                    "hoapexp.sim.video",
-                    str(npz),
-                    str(path),
-                    "--robot",
-                    robot,
-                    "--fps",
-                    str(fps),
-                    "--width",
-                    str(width),
-                    "--height",
-                    str(height),
-                    "--camera",
-                    camera,
-                    "--error-file",
-                    str(err),
-                ]
-                + (["--shadows"] if shadows else [])
-                + (["--progress"] if progress else [])
-            )
+            cmd = [sys.executable, "-m", "hoapexp.sim.video", str(npz), str(path), *args]
             # stdout/stderr pass through (progress bar); the child writes its error to err
             out = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL)
             if out.returncode == 0 and path.is_file():
