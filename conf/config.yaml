@@ -27,8 +27,8 @@ task: info
 seed: 0
 # progress bars on long work
 progress: true
-# CPU threads of torch and of numpy's BLAS: the networks here are tiny, and extra threads only fight
-# (two jobs of a --multirun on 2 cores ran 10-40x slower with the default thread pools)
+# CPU threads of torch and of numpy's BLAS: the networks here are tiny, so one thread a job leaves the cores
+# to the jobs of a --multirun instead of making their thread pools contend for them
 threads: 1
 # draw figures (png) into the run folder
 figures: true

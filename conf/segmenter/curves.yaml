@@ -2,10 +2,10 @@
 # one cycle change, then the same-behaviour test between the CNLPCA curves of stretches joins neighbours and
 # groups repeats into actions; each action is a cycle, a stroke or a still posture (BIC). The period, the
 # working rate, the noise level and the candidate penalty come from the recording (metrics.json:
-# segmenter.estimates). These are the values for robot recordings: a robot repeats a gait to within its
-# noise, and in the 3-D latent its gaits differ by a few times their own error, so two stretches are one
-# behaviour within a factor of 2; a robot's stop-and-start between behaviours lasts up to about two cycles,
-# so a behaviour is at least 2.5 cycles long. The human motion capture preset (segment_mocap) sets its own.
+# segmenter.estimates). These are the values for robot recordings, which repeat a gait to within their
+# noise: two stretches are one behaviour when each curve explains the other within a factor of 2
+# (merge_ratio), and a behaviour lasts at least 2.5 cycles (min_cycles), longer than a robot's stop-and-start
+# between behaviours. The human motion capture preset (segment_mocap) sets its own.
 _target_: hoapexp.segment.curves.CurveSegmenter
 samples_per_cycle: 30
 merge_ratio: 2.0

@@ -115,7 +115,7 @@ class CNLPCA(Component):
             is kept. Small nets fall into local minima often, so more than one pays.
         seed: seed of the perturbations.
         backend: "torch" (float64 tensors) or "numpy" for the training passes; the same arithmetic, numpy
-            has less overhead per operation at these sizes (about 2x faster on this machine).
+            has less overhead per operation at these sizes.
     """
 
     params = {"hidden": Number(1, integer=True), "weight_decay": Number(0.0),

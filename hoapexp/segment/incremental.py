@@ -46,8 +46,9 @@ class CNLPCASegmenter(Segmenter):
         init_cycles: cycles covered by the first fit when ``n_init`` is None.
         floor: absolute MSE slack of the test (latent units squared, per coordinate); None: the larger of
             ``floor_factor`` times the noise variance (from the data's second differences) and ``fit_floor``
-            times the fit level (lower-quartile MSE of fresh nets on 8 windows of n_init points). The
-            default (fit_floor 0) suits clean simulated data; motion capture wants fit_floor ~0.5.
+            times the fit level (lower-quartile MSE of fresh nets on 8 windows of n_init points): with
+            fit_floor 0 (the default) the noise alone sets the floor; a positive fit_floor lets the test
+            tolerate the misfit of a closed curve to a recording that repeats itself loosely (motion capture).
         floor_factor, fit_floor: see ``floor``.
         refine: move each cut back to where the old net's point errors jump (within ``refine_back``
             increments before the rejection).

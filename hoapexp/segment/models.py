@@ -14,7 +14,7 @@ in between,
     BIC = n d log(mse + noise_var) + k log(n),
 
 n points of dimension d, k parameters (a net's weights, a posture's d coordinates). Scoring on points the
-model was not fitted to matters for curves: a curve through a cloud of pure noise absorbs a third of its
+model was not fitted to matters for curves: a curve through a cloud of pure noise absorbs part of its
 variance (each point finds its own place along the curve), which held-out points do not repay.
 ``noise_var`` (the recording's noise level per coordinate) keeps a model from being credited for fitting
 below the noise: errors that small are indistinguishable.

@@ -64,7 +64,8 @@ def _render_here(
                 d.qpos[:] = qpos
                 mujoco.mj_forward(m, d)
                 renderer.update_scene(d, camera=camera)
-                # software OpenGL: shadows and the floor reflection triple the time per frame
+                # shadows and the floor reflection only when asked for: software OpenGL spends most of a
+                # frame's time on them
                 renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
                 renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = shadows
                 w.append_data(renderer.render())
