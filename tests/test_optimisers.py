@@ -325,7 +325,8 @@ def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkey
         gh = np.concatenate([g[t - i] for i in range(3)])
         thh = th[t - 1 :: -1][:2]
         p = plain._params(gh, thh)
-        np.testing.assert_allclose(np.asarray(jit.grid_fn_(p)[0]), np.asarray(plain.grid_fn_(p)[0]), rtol=1e-10)
+        np.testing.assert_allclose(np.asarray(jit.grid_fn_(p)[0]), np.asarray(plain.grid_fn_(p)[0]),
+                                   rtol=1e-10)
         th_p, info_p = plain.step(gh, thh)
         th_j, info_j = jit.step(gh, thh)
         assert info_j["success"] and info_j["objective"] == pytest.approx(info_p["objective"], rel=1e-8)
