@@ -109,14 +109,19 @@ def test_the_outputs_tile_the_recording(fitted):
     assert D is None or (D.shape == (n, n) and np.allclose(D, D.T))
 
 
-@pytest.mark.parametrize("option", SEGMENTERS)
-def test_a_bad_value_of_any_parameter_names_it(option):
-    cls = type(_build("segmenter", option))
+def _bad_values_are_named(group: str, option: str) -> None:
+    """Each value a declared constraint refuses, set in the option's config: an error naming the key."""
+    cls = type(_build(group, option))
     for name, rule in cls.params.items():
         for bad in rule.refused():
             with pytest.raises(ConfigError) as e:
-                _build("segmenter", option, **{name: bad})
-            assert e.value.key == f"segmenter.{name}", (name, bad, str(e.value))
+                _build(group, option, **{name: bad})
+            assert e.value.key == f"{group}.{name}", (name, bad, str(e.value))
+
+
+@pytest.mark.parametrize("option", SEGMENTERS)
+def test_a_bad_value_of_any_parameter_names_it(option):
+    _bad_values_are_named("segmenter", option)
 
 
 @pytest.mark.parametrize("option", SEGMENTERS)
@@ -156,9 +161,4 @@ def test_every_reducer_keeps_the_contract(option):
 
 @pytest.mark.parametrize("option", REDUCERS)
 def test_a_bad_value_of_any_reducer_parameter_names_it(option):
-    cls = type(_build("reducer", option))
-    for name, rule in cls.params.items():
-        for bad in rule.refused():
-            with pytest.raises(ConfigError) as e:
-                _build("reducer", option, **{name: bad})
-            assert e.value.key == f"reducer.{name}", (name, bad, str(e.value))
+    _bad_values_are_named("reducer", option)

@@ -24,23 +24,15 @@ from sklearn.decomposition import PCA
 from threadpoolctl import threadpool_limits
 
 from hoapexp.params import Number
+from hoapexp.segment import baseline_common as common
 from hoapexp.segment.base import Segment
-from hoapexp.segment.baseline_common import (
-    ENERGY,
-    RATE,
-    SECONDS,
-    BaselineSegmenter,
-    energy_rank,
-    frames,
-    segments_from_cuts,
-)
 
 #: the PPCA noise variance is kept above this fraction of the total variance (a flat direction would
 #: otherwise make C singular)
 _NOISE_FLOOR = 1e-6
 
 
-class BarbicPPCA(BaselineSegmenter):
+class BarbicPPCA(common.BaselineSegmenter):
     """Probabilistic-PCA Mahalanobis-peak segmenter (Barbic et al. 2004, section 3.2).
 
     Args:
@@ -52,7 +44,8 @@ class BarbicPPCA(BaselineSegmenter):
         peak_rise: R, the rise and fall that make a peak (paper: 15).
     """
 
-    params = {"rate_hz": RATE, "window_s": SECONDS, "step_s": SECONDS, "initial_s": SECONDS, "energy": ENERGY,
+    params = {"rate_hz": common.RATE, "window_s": common.SECONDS, "step_s": common.SECONDS,
+              "initial_s": common.SECONDS, "energy": common.ENERGY,
               "peak_rise": Number(0.0, low_open=True, note="a squared Mahalanobis distance")}
 
     def __init__(self, rate_hz: float = 120.0, window_s: float = 1.25, step_s: float = 1.0 / 12.0,
@@ -67,8 +60,8 @@ class BarbicPPCA(BaselineSegmenter):
     def _frames(self) -> tuple[int, int, int]:
         """(window, step, initial K) in frames."""
         rate = float(self.rate_hz)
-        return (frames(self.window_s, rate, "window_s", 2), frames(self.step_s, rate, "step_s"),
-                frames(self.initial_s, rate, "initial_s", 2))
+        return (common.frames(self.window_s, rate, "window_s", 2), common.frames(self.step_s, rate, "step_s"),
+                common.frames(self.initial_s, rate, "initial_s", 2))
 
     def min_samples(self) -> int:
         win, step, k0 = self._frames()
@@ -87,7 +80,8 @@ class BarbicPPCA(BaselineSegmenter):
         curves: list[tuple[np.ndarray, np.ndarray]] = []
         s = 0
         while T - s >= k0 + win + 2 * step:
-            r = energy_rank(PCA().fit(Z[s:s + k0]).explained_variance_ratio_, self.energy, max_rank=d - 1)
+            r = common.energy_rank(PCA().fit(Z[s:s + k0]).explained_variance_ratio_, self.energy,
+                                   max_rank=d - 1)
             cut, Ks, Hs = self._peak(Z, s, r)
             curves.append((np.asarray(Ks), np.asarray(Hs)))
             if cut is None or cut >= T or cut <= s:
@@ -95,7 +89,7 @@ class BarbicPPCA(BaselineSegmenter):
             cuts.append(cut)
             s = cut
         self.distance_ = curves
-        self.segments_: list[Segment] = segments_from_cuts(cuts, T)
+        self.segments_: list[Segment] = common.segments_from_cuts(cuts, T)
         self.actions_ = [None] * len(self.segments_)
 
     def _peak(self, Z: np.ndarray, s: int, r: int) -> tuple[int | None, list[int], list[float]]:
