@@ -1,4 +1,5 @@
-"""task=segment: recording -> preprocessing -> reducer -> segmenter (+ baselines) -> evaluation -> outputs.
+"""task=segment: recording -> preprocessing -> reducer -> segmenter (and the peers that ``baselines`` names)
+-> evaluation -> outputs.
 
 Outputs in the run folder: ``segments.csv`` (``start,end,action,kind,behaviour``: frames, end exclusive, time
 order; ``kind`` the action's model, cycle, stroke or still; ``behaviour`` the label the action was matched to,
