@@ -9,6 +9,12 @@ defaults:
   - preprocess: robot
   - reducer: nlpca
   - segmenter: cnlpca
+  # the peer segmenters, each a segmenter option composed at peers.<name> (peers.kernel_cpd.pen=40; another
+  # peer: +segmenter@peers.NAME=OPTION)
+  - segmenter@peers.barbic_pca: barbic_pca
+  - segmenter@peers.barbic_ppca: barbic_ppca
+  - segmenter@peers.barbic_gmm: barbic_gmm
+  - segmenter@peers.kernel_cpd: kernel_cpd
   - sensorimotor: rbf
   - optimiser: phase
   - stabiliser: none
@@ -21,15 +27,16 @@ task: info
 seed: 0
 # progress bars on long work
 progress: true
-# CPU threads of torch and of numpy's BLAS: the networks here are tiny, and extra threads only fight
-# (two jobs of a --multirun on 2 cores ran 10-40x slower with the default thread pools)
+# CPU threads of torch and of numpy's BLAS: the networks here are tiny, so one thread a job leaves the cores
+# to the jobs of a --multirun instead of making their thread pools contend for them
 threads: 1
 # draw figures (png) into the run folder
 figures: true
 # with task=data: also render an MP4 of the robot (offscreen MuJoCo)
 video: false
 
-# segmentation task: the segmenters run beside the main one on the same latent data
+# segmentation task: the peers (keys of peers) that run beside the main segmenter on the same latent data;
+# [] runs none
 baselines: [barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd]
 # cut tolerance of the evaluation, seconds
 tolerance_s: 0.5
@@ -68,16 +75,11 @@ hydra:
 
       Tasks (task=..., set by the presets): info (load the robot, the default), data, segment, regen.
 
-      Config groups (choose with group=option; keys with group.key=value):
-        robot         hoap2
-        data          soccer (the simulated session), file (npz, csv, npy, CMU amc)
-        preprocess    robot (20 motion joints, z-scored), mocap (angles less the root, radians)
-        reducer       nlpca (20-25-3-25-20 torch net), pca
-        segmenter     curves, cnlpca (paper 1, Tables 1-2), barbic_pca, barbic_ppca, barbic_gmm, kernel_cpd
-        sensorimotor  rbf (time-delay RBF model F as a casadi.Function)
-        optimiser     phase (theta per step), latent3d (a 3-D latent point per step)
-        cost          paper (Gamma on the predicted gyro), walk (the walk_opt preset's terms)
-        stabiliser    none, gyro_feedback (gyro feedback on the leg servos: a peer of the optimisers)
+      Config groups (choose with group=option; keys with group.key=value; each option a file of conf/GROUP/):
+      ${hoapexp.groups:}
+
+      Peers of the segmentation: baselines=[...] names them, each a segmenter option composed at peers.NAME
+        (peers.kernel_cpd.pen=40; +segmenter@peers.cnlpca=cnlpca baselines=[cnlpca] adds paper 1's).
 
       Examples:
         hoapexp +experiment=soccer_seg hydra.run.dir=out/seg
