@@ -16,13 +16,12 @@ limit away, beyond saving); the candidates are ranked by
    walked);
 3. then falls, by how long they walked,
 
-with no weight between speed, heading and falls to tune. A (1 + lambda) evolution strategy (seeded)
-samples ``population`` candidates a generation around the best walk so far (the first generation is the
-recorded curve at ``population`` paces evenly spaced over [floor, 1]: the pace is the one variable that
-matters most), with one step size for all (at most the
-first spread), grown by a quarter after a generation that beat the best and shrunk by 15 % after one that
-did not (a success rule: it neither collapses on the first good walk nor wanders once it has one). The best
-walk seen is the new cycle.
+with no weight between speed, heading and falls to tune. A (mu, lambda) evolution strategy (seeded)
+samples ``population`` candidates a generation around the mean of the last generation's three best (the
+first generation around the recorded curve at the setting's pace, which is walked too), with one step size
+for all (at most the first spread), grown by a quarter after a generation that beat the best walk so far
+and shrunk by 15 % after one that did not (a success rule: it neither collapses on the first good walk nor
+wanders once it has one). The best walk seen is the new cycle.
 """
 
 from __future__ import annotations
@@ -38,6 +37,8 @@ from hoapexp.errors import ConfigError
 from hoapexp.regen.replay.cycle import CycleOffset, check_harmonics
 
 log = logging.getLogger("hoapexp")
+#: the candidates of a generation whose mean the next is drawn around
+ELITE = 3
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,7 @@ class CycleSearch:
     of the curve's mean radius; ``max_heading_deg``: the heading change a walk may make over the window (the
     walk callback stops a walk at three times that)."""
 
-    def __init__(self, harmonics=(2, 4), generations: int = 12, population: int = 8, spread: float = 0.15,
+    def __init__(self, harmonics=(1, 2), generations: int = 16, population: int = 8, spread: float = 0.15,
                  max_heading_deg: float = 15.0):
         self.harmonics = check_harmonics(harmonics)
         for key, v, low in (("generations", generations, 1), ("population", population, 1)):
@@ -101,28 +102,28 @@ class CycleSearch:
         scale[-1] = 0.5 * (1.0 - floor)
         step, best, record, t0 = 1.0, None, [], time.perf_counter()
         for g in progress_bar(range(self.generations), desc="cycle search", unit="gen", progress=progress):
-            if g == 0:  # the recorded curve at paces over [floor, 1]
-                X = np.zeros((self.population, n))
-                X[:, -1] = np.linspace(1.0, floor, self.population) if self.population > 1 else 1.0
-            else:
-                X = mean + step * scale * rng.normal(size=(self.population, n))
+            X = mean + step * scale * rng.normal(size=(self.population, n))
+            if g == 0:
+                X[0] = mean  # the recorded curve at the setting's pace
             walked = []
             for x in X:
                 c = self._candidate(x, floor)
                 m = walk(c)
                 walked.append((rank_key(m, self.max_heading_deg, window_s), c, m, x))
-            top = max(walked, key=lambda w: w[0])
+            ranked = sorted(walked, key=lambda w: w[0], reverse=True)
+            top = ranked[0]
             improved = best is None or top[0] > best[0]
             if improved:
-                best, mean = top, top[3].copy()
+                best = top
+            mean = np.mean([w[3] for w in ranked[:ELITE]], axis=0)
             step = float(np.clip(step * (1.25 if improved else 0.85), 0.05, 1.0))
             record.append({"generation": g, "rank": list(top[0]), **_summary(top[2]), "pace": top[1].pace,
                            "step": step})
         key, cand, m, _ = best
         log.info("cycle search: %d walks in %.0f s; the new cycle (pace %.2f of the setting's, offset RMS "
-                 "%.2f) walks %.4f m/s, fell %s, turned %s", self.generations * self.population,
-                 time.perf_counter() - t0, cand.pace, cand.offset.size(), m["travel_speed"], m["fell"],
-                 bool(m.get("turned")))
+                 "%.2f) walks %.4f m/s for %.1f s, fell %s, heading %+.1f deg",
+                 self.generations * self.population, time.perf_counter() - t0, cand.pace, cand.offset.size(),
+                 m["travel_speed"], m["walked_s"], m["fell"], m["heading_drift_deg"])
         return {"candidate": cand, "final": _summary(m), "rank": list(key), "generations": record,
                 "n_walks": self.generations * self.population, "seconds": time.perf_counter() - t0}
 

@@ -1,10 +1,11 @@
 """A new closed curve in the latent space: the action's curve deformed by a Fourier series of the phase.
 
 ``z'(theta) = curve(theta) + A b(theta)``, ``b(theta) = [1, cos h theta, sin h theta for h in harmonics]``
-(A: (3, B) latent units). With even harmonics (the default, 2 and 4) the deformation is the same on both
-steps of a walk's cycle (theta and theta + pi), so that it changes both legs' steps alike. The faster
-gaits' cycle search (:mod:`hoapexp.regen.optimise.cycle`) finds A; :func:`deformed` gives the replay that
-decodes the new curve, which the latent optimiser then follows as it follows the recorded one.
+(A: (3, B) latent units). An even harmonic changes both steps of a walk's cycle (theta and theta + pi)
+alike; the first harmonic changes them oppositely, so that the new cycle can steer, turning a walk that
+drifts back on its course. The faster gaits' cycle search (:mod:`hoapexp.regen.optimise.cycle`) finds A;
+:func:`deformed` gives the replay that decodes the new curve, which the latent optimiser then follows as it
+follows the recorded one.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from hoapexp.errors import ConfigError
 
 def check_harmonics(harmonics) -> tuple[int, ...]:
     """The harmonics as a tuple of distinct integers >= 1 (ConfigError otherwise)."""
-    want = "a list of distinct integers >= 1 (2 and 4: the same deformation on both steps of a cycle)"
+    want = "a list of distinct integers >= 1 (1: the two steps of a cycle changed oppositely, 2: alike)"
     if isinstance(harmonics, str) or not hasattr(harmonics, "__len__"):
         raise ConfigError("harmonics", harmonics, want)
     out = []
@@ -38,7 +39,7 @@ class CycleOffset:
     """The deformation ``A b(theta)`` of a closed latent curve (see the module docstring)."""
 
     A: np.ndarray
-    harmonics: tuple[int, ...] = (2, 4)
+    harmonics: tuple[int, ...] = (1, 2)
 
     def __post_init__(self):
         h = check_harmonics(self.harmonics)
@@ -50,7 +51,7 @@ class CycleOffset:
         object.__setattr__(self, "harmonics", h)
 
     @classmethod
-    def zero(cls, harmonics=(2, 4)) -> CycleOffset:
+    def zero(cls, harmonics=(1, 2)) -> CycleOffset:
         return cls(np.zeros((3, 1 + 2 * len(check_harmonics(harmonics)))), harmonics)
 
     @property

@@ -108,9 +108,10 @@ class Cycle:
     ``enabled`` false: the latent optimiser follows the recorded curve."""
 
     enabled: bool = True
-    # the Fourier harmonics of the curve's deformation (even ones: the same on both steps of a cycle)
-    harmonics: list[int] = field(default_factory=lambda: [2, 4])
-    generations: int = 12
+    # the Fourier harmonics of the curve's deformation (1: the cycle's two steps changed oppositely, which
+    # steers; 2: alike)
+    harmonics: list[int] = field(default_factory=lambda: [1, 2])
+    generations: int = 16
     population: int = 8
     # the first generation's spread of each offset, a fraction of the curve's mean radius
     spread: float = 0.15
