@@ -166,6 +166,37 @@ def _command(replay: ActionReplay, policy: Policy, gyro_hist: list, k: int, obs,
     return cmd, theta, z, info
 
 
+def _step_counts(sim: Simulator, control_dt: float, duration_s: float, blend_s: float) -> tuple:
+    """Physics steps per control step, the blend's control steps and the run's control steps."""
+    n_sub = int(round(control_dt / sim.sim_dt))
+    if n_sub < 1 or abs(n_sub * sim.sim_dt - control_dt) > 1e-9:
+        raise ConfigError("regen.control_dt", control_dt, f"a whole number of {sim.sim_dt} s physics steps")
+    if not duration_s > 0:
+        raise ConfigError("regen.duration_s", duration_s, "a positive number of seconds")
+    n_blend = int(round(blend_s / control_dt))
+    return n_sub, n_blend, n_blend + int(round(duration_s / control_dt))
+
+
+def _turned(obs, heading0: float, limit_deg: float) -> bool:
+    """Whether the torso's heading has turned farther than ``limit_deg`` from ``heading0``."""
+    turn = np.degrees(np.angle(np.exp(1j * (yaw_from_quat(obs.base_quat)[0] - heading0))))
+    return abs(turn) > limit_deg
+
+
+def _first_history(sim: Simulator, policy: Policy, obs) -> tuple:
+    """The policy's sensors, the angular momentum of the state ``obs`` reads, and the sensory history
+    (newest first, ``policy.order`` entries) of a robot standing still at home."""
+    sensors = check_sensors(getattr(policy, "sensors", ("gyro",)), "policy sensors")
+    angmom = sim.robot.angular_momentum_mj(sim.data)
+    state = observation_state(obs, sensors, angmom, np.zeros(3))
+    return sensors, angmom, [state for _ in range(int(getattr(policy, "order", 2)))]
+
+
+def _check_finite(cmd: np.ndarray, name: str, k: int) -> None:
+    if not np.isfinite(cmd).all():
+        raise DataError(name, f"non-finite joint targets at control step {k}", "check the action's models")
+
+
 def run_policy(
     sim: Simulator,
     replay: ActionReplay,
@@ -189,13 +220,7 @@ def run_policy(
     robot's joints), added to each step's command (within the joint ranges; its heading error from the
     torso's heading when the walk starts); None: none.
     """
-    n_sub = int(round(control_dt / sim.sim_dt))
-    if n_sub < 1 or abs(n_sub * sim.sim_dt - control_dt) > 1e-9:
-        raise ConfigError("regen.control_dt", control_dt, f"a whole number of {sim.sim_dt} s physics steps")
-    if not duration_s > 0:
-        raise ConfigError("regen.duration_s", duration_s, "a positive number of seconds")
-    n_blend = int(round(blend_s / control_dt))
-    T = n_blend + int(round(duration_s / control_dt))
+    n_sub, n_blend, T = _step_counts(sim, control_dt, duration_s, blend_s)
     obs = sim.reset()
     d = sim.data
     vmax = max_joint_speed * sim.sim_dt
@@ -203,12 +228,8 @@ def run_policy(
     z0 = replay.z_of_theta([replay.theta0])[0]
     q_first = replay.targets_from_z(z0[None])[0]
     home = replay.home
-    order = int(getattr(policy, "order", 2))
-    sensors = check_sensors(getattr(policy, "sensors", ("gyro",)), "policy sensors")
+    sensors, angmom, gyro_hist = _first_history(sim, policy, obs)
     out = _Recorder()
-    angmom = sim.robot.angular_momentum_mj(d)  # of the state obs reads
-    vel = np.zeros(3)  # the base's velocity over the last control step (standing still at home)
-    gyro_hist = [observation_state(obs, sensors, angmom, vel) for _ in range(order)]  # newest first
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
     for k in tqdm(range(T), disable=not progress, desc=name, unit="step", mininterval=2.0):
@@ -219,9 +240,7 @@ def run_policy(
             if k == n_blend:
                 heading0 = float(yaw_from_quat(obs.base_quat)[0])
             cmd, theta, z, info = _command(replay, policy, gyro_hist, k - n_blend, obs, stabiliser, heading0)
-        if not np.isfinite(cmd).all():
-            raise DataError(name, f"non-finite joint targets at control step {k}",
-                            "check the action's models")
+        _check_finite(cmd, name, k)
         # the state at the start of the step, with the command sent during it
         out.add(obs, d, cmd, angmom, theta, z, k >= n_blend, info)
         targets = substep_targets(prev_cmd, cmd, applied, n_sub, vmax)
@@ -232,11 +251,9 @@ def run_policy(
         angmom = sim.robot.angular_momentum_mj(d)
         if stop_on_fall and sim.fallen:
             break
-        if stop_heading_deg is not None and k >= n_blend:
-            turn = np.degrees(np.angle(np.exp(1j * (yaw_from_quat(obs.base_quat)[0] - heading0))))
-            if abs(turn) > stop_heading_deg:
-                out.turned = True
-                break
+        if stop_heading_deg is not None and k >= n_blend and _turned(obs, heading0, stop_heading_deg):
+            out.turned = True
+            break
         vel = (obs.base_pos - out.rec["base_pos"][-1]) / control_dt
         gyro_hist = [observation_state(obs, sensors, angmom, vel)] + gyro_hist[:-1]
     return out.run(sim, name, control_dt)
