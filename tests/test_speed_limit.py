@@ -323,3 +323,20 @@ def test_cycle_rate_sends_only_reachable_points():
     assert theta == pytest.approx(50 * 0.3)
     # the point sent falls behind the curve's: the joint speed limit at work
     assert np.linalg.norm(z - curve([theta])[0]) > 0.1
+
+
+def test_the_walk_studys_joint_speed_limit_is_the_robots_unless_set():
+    """regen.max_joint_speed null (the default) takes the robot spec's limit; a number overrides it; a
+    non-positive one is refused naming the key."""
+    from omegaconf import OmegaConf
+
+    from hoapexp.regen.study.settings import settings
+    from hoapexp.robot.registry import get_robot
+
+    robot = {"name": "hoap2"}
+    assert settings(OmegaConf.create({"robot": robot})).max_joint_speed == get_robot("hoap2").max_joint_speed
+    assert settings(OmegaConf.create({"robot": robot, "regen": {}})).max_joint_speed == 5.0
+    own = settings(OmegaConf.create({"robot": robot, "regen": {"max_joint_speed": 3.5}}))
+    assert own.max_joint_speed == 3.5
+    with pytest.raises(ConfigError, match="regen.max_joint_speed"):
+        settings(OmegaConf.create({"robot": robot, "regen": {"max_joint_speed": -1}}))

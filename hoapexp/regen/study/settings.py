@@ -189,8 +189,8 @@ class Regen:
     duration_s: float = 20.0
     blend_s: float = 1.0
     control_dt: float = 0.01
-    # the robot's joint speed limit on the servo targets, rad/s
-    max_joint_speed: float = 5.0
+    # the joint speed limit on the servo targets, rad/s; null: the robot's (its spec's max_joint_speed)
+    max_joint_speed: float | None = None
     # learning iterations of each optimiser (fit F on every run so far, run the optimised walk, add it)
     iterations: int = 3
     # the learning's seed: the exploration runs' random steps and F's fits (k-means, bootstrap; where
@@ -253,7 +253,10 @@ class Regen:
     def _check_numbers(self) -> None:
         for key in ("duration_s", "control_dt", "max_joint_speed"):
             if not (is_number(getattr(self, key)) and getattr(self, key) > 0):
-                raise ConfigError(key, getattr(self, key), "a positive number")
+                if key == "max_joint_speed" and self.max_joint_speed is None:
+                    continue
+                raise ConfigError(key, getattr(self, key), "a positive number" + (
+                    ", or null (the robot's)" if key == "max_joint_speed" else ""))
         if not (is_number(self.blend_s) and self.blend_s >= 0):
             raise ConfigError("blend_s", self.blend_s, "a number of seconds >= 0")
         for key, low in (("iterations", 1), ("check_every", 0)):
@@ -294,7 +297,7 @@ def settings(cfg: DictConfig) -> Regen:
     ``regen.<key>``)."""
     node = cfg.get("regen")
     if node is None:
-        return Regen()
+        return Regen(max_joint_speed=_robot_joint_speed(cfg))
     if not OmegaConf.is_config(node):
         node = OmegaConf.create(node)
     _unknown_keys(node, Regen, "regen")
@@ -308,4 +311,14 @@ def settings(cfg: DictConfig) -> Regen:
         s.check()
     except ConfigError as exc:
         raise _prefixed("regen", exc) from None
+    if s.max_joint_speed is None:
+        s.max_joint_speed = _robot_joint_speed(cfg)
     return s
+
+
+def _robot_joint_speed(cfg: DictConfig) -> float:
+    """The robot's joint speed limit (its spec's ``max_joint_speed``), the robot named by ``cfg.robot``."""
+    from hoapexp.robot.registry import get_robot
+
+    robot = cfg.get("robot") or {}
+    return float(get_robot(str(robot.get("name", "hoap2"))).max_joint_speed)
