@@ -1,14 +1,18 @@
 """Targets of the walk optimisation, printed from a walk_opt run folder (or a fresh run).
 
     python benchmarks/bench_walk_opt.py --run DIR         # DIR from python -m hoapexp +experiment=walk_opt
-    python benchmarks/bench_walk_opt.py                   # runs walk_opt first (about 9 minutes)
+    python benchmarks/bench_walk_opt.py                   # runs walk_opt first (about 10 minutes)
     python benchmarks/bench_walk_opt.py --bands DIR       # each axis's gyro RMS by frequency band
 
-Targets: optimised / baseline gyro RMS <= 0.71 on the vertical axis and < 1 on the other two, distance >=
-baseline's, no fall,
-lower angular-momentum RMS; at 3x speed the optimised walk keeps walking where the baseline fails; per-step
-solve median <= 1 ms (phase) and <= 5 ms (latent3d), matching the dense grid; Pinocchio against MuJoCo
-angular momentum below 1e-6 relative.
+Targets at 1x: optimised / baseline gyro RMS <= 0.71 on the vertical axis and < 1 on the other two,
+distance >= baseline's, no fall, lower angular-momentum RMS; per-step solve median <= 1 ms (phase) and <= 5
+ms (latent3d), matching the dense grid; Pinocchio against MuJoCo angular momentum below 1e-6 relative.
+At the faster gaits, each optimiser's walk by its speed over the 1x replay's (along the replay's direction
+of travel, up to any fall): at 3x >= 2x, at a smaller factor k >= 0.8 k, up and straight (heading within 15
+degrees over the window); faster than every plain replay of the run and the stabilised replay at that
+factor that stay up; at 2x and 3x each gyro axis at or below the stabilised replay's; the latent
+optimiser's solve median <= 5 ms. With --conditions: the same over a conditions' study (at 3x on the
+default walk and 6 of 8 learning seeds), and its time (90 minutes on 2 cores).
 
 Which axis: paper 2 reports its "Y-axis gyroscope (vertical direction)" (0.3221 against 0.4509) and reads a
 lower value as "walk straighter forward with less unexpected turn": its simulator's Y is up, so the
@@ -298,7 +302,8 @@ def conditions_table(named: list[tuple[str, dict]], wall_s: float | None = None)
         share = sum(ahead) / len(ahead)
         lines.append(f"{_mark(share >= 0.75)} ahead of the stabilised replay on every axis on {sum(ahead)} "
                      f"of {len(ahead)} runs (target 75%)")
-    lines += fast_lines(named)
+    speeds = speeds_table(named)
+    lines += (["", speeds, ""] if speeds else []) + fast_lines(named)
     cpu = [m.get("cpu_seconds") for _, m in named]
     if wall_s is not None or all(c is not None for c in cpu):
         parts = [] if wall_s is None else [f"{wall_s / 60:.0f} min from its first job's start to its last "
@@ -310,6 +315,37 @@ def conditions_table(named: list[tuple[str, dict]], wall_s: float | None = None)
         lines.append(f"{_mark(took <= 90 * 60)} the study: " + "; ".join(parts) + " (target 90 min on 2 "
                      "cores)")
     return "\n".join(lines)
+
+
+def _cell(f: dict | None, m: dict) -> str:
+    """A faster walk's speed over the 1x replay's, marked where it fell (F) or turned beyond 15 degrees
+    (T)."""
+    if not f:
+        return "-"
+    mark = "F" if f["fell"] else ("T" if abs(f.get("heading_drift_deg", 0.0)) > MAX_HEADING_DEG else "")
+    return f"{_speed(f, m):.2f}{mark}"
+
+
+def speeds_table(named: list[tuple[str, dict]]) -> str:
+    """Per run and factor: the latent optimiser's walk, the new cycle's, the phase optimiser's, the plain
+    and the stabilised replay's, each as speed over the 1x replay's (F: fell, T: turned beyond 15 degrees;
+    a speed is taken up to a fall)."""
+    keys = sorted({k for _, m in named for k in m.get("speedups", {})}, key=lambda k: float(k[1:]))
+    if not keys:
+        return ""
+    rows = []
+    for name, m in named:
+        for key in keys:
+            e = m.get("speedups", {}).get(key)
+            if e:
+                rows.append([name, key, *(_cell(e.get(w), m) for w in
+                                          ("latent3d", "cycle", "phase", "baseline", "stabilised"))])
+    header = ["run", "factor", "latent3d", "its cycle", "phase", "plain replay", "stabilised replay"]
+    note = ("speed over the 1x replay's, along its direction of travel (F: fell, the speed up to the fall; "
+            "T: turned beyond 15 degrees)")
+    from tabulate import tabulate
+
+    return note + "\n" + tabulate(rows, headers=header, disable_numparse=True)
 
 
 def fast_lines(named: list[tuple[str, dict]]) -> list[str]:

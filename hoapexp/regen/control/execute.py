@@ -205,7 +205,7 @@ def run_policy(
     name: str,
     control_dt: float = 0.01,
     blend_s: float = 1.0,
-    max_joint_speed: float = 5.0,
+    max_joint_speed: float | None = None,
     progress: bool = False,
     stabiliser=None,
     stop_on_fall: bool = False,
@@ -218,12 +218,11 @@ def run_policy(
     turned farther than that from the walk's start heading (``extras['turned']`` says so). ``stabiliser``:
     a feedback on the servo targets while walking (:mod:`hoapexp.regen.control.stabiliser`, bound to the
     robot's joints), added to each step's command (within the joint ranges; its heading error from the
-    torso's heading when the walk starts); None: none.
-    """
+    torso's heading when the walk starts); None: none. ``max_joint_speed``: rad/s (None: the robot's)."""
     n_sub, n_blend, T = _step_counts(sim, control_dt, duration_s, blend_s)
     obs = sim.reset()
     d = sim.data
-    vmax = max_joint_speed * sim.sim_dt
+    vmax = (sim.robot.spec.max_joint_speed if max_joint_speed is None else max_joint_speed) * sim.sim_dt
     policy.reset(replay.theta0)
     z0 = replay.z_of_theta([replay.theta0])[0]
     q_first = replay.targets_from_z(z0[None])[0]

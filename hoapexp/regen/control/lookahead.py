@@ -59,7 +59,7 @@ class SimulatorLookahead(Policy):
         horizon: int = 10,
         lambdas=(1.0, 1.0, 1.0),
         control_dt: float = 0.01,
-        max_joint_speed: float = 5.0,
+        max_joint_speed: float | None = None,
         tube_radius: float = 0.0,
         offset_decay: float = 0.5,
         lag_cost: float = 0.0,
@@ -97,7 +97,8 @@ class SimulatorLookahead(Policy):
         self._lam_rows = step_weights(lam, steps, horizon)
         self.candidates = np.linspace(lo, hi, n_candidates) * self.step
         self.n_sub = int(round(control_dt / sim.sim_dt))
-        self.vmax = max_joint_speed * sim.sim_dt
+        speed = sim.robot.spec.max_joint_speed if max_joint_speed is None else max_joint_speed
+        self.vmax = speed * sim.sim_dt
 
     def reset(self, theta0: float) -> None:
         self.theta = float(theta0)

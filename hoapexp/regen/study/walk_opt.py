@@ -81,6 +81,8 @@ class WalkStudy:
                  make_model: Callable[[str], object], out: Path, seed: int, progress: bool = False,
                  figures: bool = True, replay_key: str | None = None, cache_dir: str | None = None,
                  stabiliser=None, ceiling: Callable[[], dict] | None = None):
+        if s.max_joint_speed is None:  # the robot's joint speed limit
+            s = dataclasses.replace(s, max_joint_speed=float(sim.robot.spec.max_joint_speed))
         self.sim, self.replay, self.s, self.specs = sim, replay, s, specs
         self.make_model, self.seed, self.progress, self.figures = make_model, int(seed), progress, figures
         self.out = Path(out)
