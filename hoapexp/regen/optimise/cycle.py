@@ -1,14 +1,13 @@
 """The faster gaits' cycle search: a new closed curve in the latent space and its pace, found by walking.
 
 A faster setting k asks the robot to go round its cycle k times as fast. The recorded excursions cannot be
-followed that fast (the joint speed limit), and a step-by-step optimiser that sees a fraction of a second
-ahead re-times the recorded postures rather than finding new ones (even with an exact predictor it gains
-little). This search changes the whole cycle at once: the action's curve deformed by a Fourier series of
-the phase (:class:`~hoapexp.regen.replay.cycle.CycleOffset`, 3 x B offsets) and the phase's pace, a
-fraction ``rho`` of the setting's in [floor, 1], every point sent the one the joint speed limit lets the
-robot reach (:class:`~hoapexp.regen.control.explore.CycleRate`). Each candidate is walked in MuJoCo for the
-study's whole window from the replay's start (stopped where it falls, or turns three times the heading
-limit away, beyond saving); the candidates are ranked by
+followed that fast (the joint speed limit), and a step-by-step optimiser sees only a fraction of a second
+ahead (docs/regeneration.md). This search changes the whole cycle at once: the action's curve deformed by a
+Fourier series of the phase (:class:`~hoapexp.regen.replay.cycle.CycleOffset`, 3 x B offsets) and the
+phase's pace, a fraction ``rho`` of the setting's in [floor, 1], every point sent the one the joint speed
+limit lets the robot reach (:class:`~hoapexp.regen.control.explore.CycleRate`). Each candidate is walked
+in MuJoCo for the study's whole window from the replay's start (stopped where it falls, or turns three times
+the heading limit away, beyond saving); the candidates are ranked by
 
 1. walks that stay up and end the window within the heading limit of their start heading, by their speed
    along the 1x replay's travel;
