@@ -53,6 +53,14 @@ log = logging.getLogger(__name__)
 _STALLS = ("Search_Direction_Becomes_Too_Small",)
 
 
+def _column_max(m):
+    """(1, N) the largest entry of each column of a (J, N) CasADi matrix."""
+    v = m[0, :]
+    for j in range(1, m.shape[0]):
+        v = casadi.fmax(v, m[j, :])
+    return v
+
+
 class Latent3DOptimiser(StepOptimiser):
     """Pick (z_t, theta_t) near the action's curve minimising the predicted gyro magnitude (with
     ``horizon`` H > 1, its sum over F rolled out H steps).
@@ -215,10 +223,7 @@ class Latent3DOptimiser(StepOptimiser):
         if self.joint_step_ is not None:
             dq = q - casadi.repmat(self._q_of(p[self.i_zprev_ : self.i_zprev_ + 3]), 1, n)
             over = casadi.fmax(over, casadi.fabs(dq) - self.joint_step_)
-        v = over[0, :]
-        for j in range(1, over.shape[0]):
-            v = casadi.fmax(v, over[j, :])
-        return casadi.fmax(v, 0)
+        return casadi.fmax(_column_max(over), 0)
 
     def _reach(self, theta, p):
         """(3, N) the grid's offsets e for phases theta (1, N): z = curve(theta) + tube_radius * e is the
@@ -234,11 +239,7 @@ class Latent3DOptimiser(StepOptimiser):
         q0 = self._q_of(zp)
 
         def largest(z):  # (1, N) the largest change of a decoded joint from z_{t-1}
-            dq = casadi.fabs(self._q_of(z) - q0)
-            m = dq[0, :]
-            for j in range(1, dq.shape[0]):
-                m = casadi.fmax(m, dq[j, :])
-            return casadi.fmax(m, 1e-12)
+            return casadi.fmax(_column_max(casadi.fabs(self._q_of(z) - q0)), 1e-12)
 
         alpha = casadi.fmin(1.0, self.joint_step_ / largest(c))
         # the change is not linear in the fraction: once more at the point the first fraction gives

@@ -72,7 +72,7 @@ class CycleOffset:
 
     def casadi(self, theta):
         """A (1, N) row of phases (SX or MX) -> (3, N) offsets."""
-        rows = [casadi.DM.ones(1, 1) * (theta * 0 + 1)]
+        rows = [theta * 0 + 1]  # the constant, as a row of theta's kind
         for h in self.harmonics:
             rows += [casadi.cos(h * theta), casadi.sin(h * theta)]
         return casadi.mtimes(casadi.DM(self.A), casadi.vertcat(*rows))

@@ -115,7 +115,8 @@ class Cycle:
     population: int = 8
     # the first generation's spread of each offset, a fraction of the curve's mean radius
     spread: float = 0.15
-    # a straight walk: its heading changes by at most this over the window (a candidate's walk stops there)
+    # a straight walk: its heading changes by at most this over the window (a candidate's walk stops at three
+    # times this)
     max_heading_deg: float = 15.0
 
     def check(self) -> None:

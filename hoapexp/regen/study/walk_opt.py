@@ -210,9 +210,7 @@ class WalkStudy:
         the gait's new cycle (``cycle``: that cycle's own walk) and learns around it as it learns around the
         recorded one at 1x (``latent3d_steps``); its walk (``latent3d``) is the step-by-step one where that
         stays up, keeps its heading and is no slower than the cycle's, else the cycle's (``from``)."""
-        spec = with_direction(at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one, g,
-                                       self.s), self.travel)
-        data, replay, g_k, out = list(runs_1x), self.replay, g, {}
+        data, replay, g_k, around_cycle, out = list(runs_1x), self.replay, g, False, {}
         name = f"explore_x{k:g}_{kind}_0"
         if kind == "latent3d" and self.s.speedup.cycle.enabled:
             cycle_run, found = self.new_cycle(k, g)
@@ -220,9 +218,10 @@ class WalkStudy:
             # around the new cycle as around the recorded one at 1x: its pace the nominal step, the
             # interval (phase_floor, phase_floor + eps_theta / step] of it, the lag term's schedule
             replay, g_k = found["followed"], around(self.one, found["gait"].schedule, g.duration_s)
-            spec = with_direction(at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta,
-                                           self.one, g_k, self.s, scaled=True), self.travel)
+            around_cycle = True
             data.append(cycle_run)
+        spec = with_direction(at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one,
+                                       g_k, self.s, scaled=around_cycle), self.travel)
         if kind == "latent3d":
             data.append(self.reach_explore(g_k, spec, self.seed + 1000, name, replay))
         else:
@@ -247,7 +246,8 @@ class WalkStudy:
     def new_cycle(self, k: float, g: Gait) -> tuple[Run, dict]:
         """Gait ``k``'s new cycle (:mod:`hoapexp.regen.optimise.cycle`, a stage of the cache: ``walk_cycle``)
         and its walk over the window (a ``walk_run``) -> (the run, {candidate, gait: its pace as the gait's
-        schedule, lag: how far the points sent fell behind the new curve, record: the search's})."""
+        schedule, followed: the replay of the closed curve the walk followed, record: the search's, with
+        ``followed_rms``, how far the points sent lie from that curve})."""
         s, c = self.s, self.s.speedup.cycle
         reach = reacher(self.replay, joint_step(s))
         ref = self.base_metrics
