@@ -49,16 +49,12 @@ class GaitTrial:
                 and abs(self.path_deg) <= max_heading_deg and self.speed_m_s > 0)
 
 
-def _yaw(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = np.asarray(quat, float).T
-    return np.unwrap(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
-
-
 def walk_trial(robot, step_period: float, step_length: float, lift: float, steps: int = 12,
                double_support_ratio: float = 0.3, knee_bend: float = 1.0) -> GaitTrial:
     """Plan and simulate one straight walk (1 ms control, the recording's 100 Hz read out)."""
     from hoapexp.gait.footsteps import StepParams
     from hoapexp.gait.generator import GaitGenerator
+    from hoapexp.regen.model.sensors import yaw_from_quat
     from hoapexp.sim.simulator import Simulator
 
     gen = GaitGenerator(robot, step=StepParams(step_length=step_length, step_period=step_period,
@@ -75,7 +71,7 @@ def walk_trial(robot, step_period: float, step_length: float, lift: float, steps
     a, b = idx[0] + margin, idx[-1] - margin
     if b <= a + 1:
         raise ConfigError("steps", steps, "enough steps for a steady window (more than 4)")
-    p, yaw = rec.base_pos, _yaw(rec.base_quat)
+    p, yaw = rec.base_pos, np.unwrap(yaw_from_quat(rec.base_quat)[:, 0])
     head = np.array([math.cos(yaw[a]), math.sin(yaw[a])])
     disp = p[b, :2] - p[a, :2]
     speed = float(disp @ head) / ((b - a) * rec.dt)

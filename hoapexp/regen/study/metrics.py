@@ -23,13 +23,13 @@ from __future__ import annotations
 import numpy as np
 
 from hoapexp.regen.control.execute import Run, subtree_angmom
+from hoapexp.regen.model.sensors import yaw_from_quat
 from hoapexp.sim.simulator import Simulator
 
 
 def yaw_of(quat_wxyz: np.ndarray) -> np.ndarray:
     """(T, 4) w x y z -> (T,) yaw (rad), unwrapped."""
-    w, x, y, z = quat_wxyz.T
-    return np.unwrap(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    return np.unwrap(yaw_from_quat(quat_wxyz)[:, 0])
 
 
 def walking_window(run: Run) -> np.ndarray:
