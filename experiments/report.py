@@ -44,7 +44,8 @@ MISSING = "not in this run"
 PRODUCERS = {"baseline": "the plain replay (no feedback, no learning)",
              "stabilised": "the stabilised replay: the gyro-feedback stabiliser, a peer (no learning)",
              "phase": "the phase optimiser (1-D, theta per step)",
-             "latent3d": "the latent optimiser (3-D: z per step; at a faster gait its walk of the two below)",
+             "latent3d": "the latent optimiser (3-D: z per step; at a faster gait with a new cycle, the "
+                         "better of its cycle's walk and its step-by-step walk)",
              "cycle": "the latent optimiser's new cycle at this gait (the cycle search, no step-by-step NLP)",
              "latent3d_steps": "the latent optimiser's step-by-step NLP around its new cycle"}
 
@@ -317,7 +318,8 @@ def _speed_section(runs: dict[str, dict | None]) -> list[str]:
     L.append(f"Here the fastest optimised walk that stays up is {opt[3]} at {opt[0]}: {opt[5]:.2f}x the 1x "
              "replay's speed." if opt else
              f"Here an optimised walk that stays up at a faster gait is {MISSING}.")
-    top = best(tuple({r[2] for r in srows}))
+    # the latent optimiser's own walks at a faster gait (its cycle's, its step-by-step one) are not peers
+    top = best(tuple({r[2] for r in srows} - {"cycle", "latent3d_steps"}))
     if top and top is not opt:
         L.append(f"The fastest walk of all is {top[3]} at {top[0]}: {top[5]:.2f}x; it is not an optimiser's.")
     return L + [""]

@@ -167,3 +167,25 @@ def test_the_runs_it_makes_are_commands_that_compose(tmp_path, monkeypatch, scri
     assert used["walk_plain"] == tmp_path / "walk_opt_plain" and used["recog"] is None
     times = json.loads((tmp_path / "run_times.json").read_text())
     assert times == {"walk": 60.0, "walk_paper": 60.0, "walk_plain": 60.0, "seg": 60.0}
+
+
+def test_the_latent_optimisers_own_walks_are_not_its_peers(script):
+    """At a faster gait with a new cycle, the cycle's walk and the step-by-step one are the latent optimiser's
+    own: when the cycle's is the fastest walk that stays up, the report credits the latent optimiser and does
+    not call the cycle's walk "not an optimiser's"; a faster peer that stays up is still named as one."""
+    rep = script("experiments/report.py")
+    stab = _walk([0.12, 0.15, 0.30], 1.0, under_optimisers=True)
+    fast = {"baseline": _walk([1, 1, 1], 0.3, True, speed_ratio=1.38),
+            "stabilised": _walk([1, 1, 1], 0.9, True, speed_ratio=2.86),
+            "phase": _walk([1, 1, 1], 1.0, speed_ratio=0.99),
+            "cycle": _walk([1, 1, 1], 2.8, speed_ratio=2.65),
+            "latent3d_steps": _walk([1, 1, 1], 2.5, speed_ratio=2.35),
+            "latent3d": _walk([1, 1, 1], 2.8, speed_ratio=2.65, **{"from": "the new cycle"})}
+    walk = _study({"phase": _walk([0.09, 0.14, 0.25], 1.0)}, stab, {"x3": fast})
+    text = "\n".join(rep._speed_section({"walk": walk}))
+    P = rep.PRODUCERS
+    assert f"fastest optimised walk that stays up is {P['latent3d']}, on the stabiliser" in text
+    assert "not an optimiser's" not in text
+    fast["stabilised"] = _walk([1, 1, 1], 3.0, speed_ratio=3.0)
+    text = "\n".join(rep._speed_section({"walk": walk}))
+    assert f"The fastest walk of all is {P['stabilised']} at x3: 3.00x; it is not an optimiser's." in text
