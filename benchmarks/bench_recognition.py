@@ -3,13 +3,15 @@ segmentation of each kind of data against its peers, on the latent and on the ch
 recordings, with the targets checked and the speed measured.
 
     python benchmarks/bench_recognition.py [--shared DIR] [--sim full|small|none] [--jobs 2]
-        [--claspy-python PATH] [--out DIR] [--no-speed]
+        [--claspy-python PATH] [--out DIR] [--no-speed] [--no-crops] [--compare]
 
 Each recording is segmented with its kind's one default config, composed from the presets exactly as a
 run gets it: human motion capture with ``+experiment=segment_mocap``, robot sessions with
 ``+experiment=soccer_seg``. The groups, as the literature reports them: the 4-channel CMU 86 protocol of
 AutoPlait and Time2State (trials 02, 03, 07, 08: the x rotations of both humeri and femurs), CMU 86_01
-with all its channels (the AMC less the root), the mocap6 routines 13_29, 13_30, 13_31, and the simulated
+with all its channels (the AMC less the root), the mocap6 routines 13_29, 13_30, 13_31, the sub-recordings
+(each of those eight from and to other points: its first three quarters, its last three, the middle three,
+each half; other first and last behaviours, lengths and period estimates, the same labels), and the simulated
 sessions (three orders, cycles of 0.5, 0.6 and 0.7 s, joint noise 0, 0.003 and 0.01 rad; ``--sim small``
 keeps the default order at each cycle and noise).
 
@@ -29,6 +31,11 @@ each method's mean P, R, F1, frame accuracy and ARI; then the targets with PASS 
 speed: a 5,000-frame 120 Hz trial (86_01 continued by its own start) through segment_mocap, the default
 session through soccer_seg (peers and figures left out), and the time of 4T against T frames (86_02
 four-channel). Written to ``--out``: ``recognition.json``, ``recognition.csv`` and ``recognition.png``.
+ClaSP runs on the whole recordings only (not on the sub-recordings).
+
+``--compare`` runs only the curve segmenter, its default config against each of its alternatives
+(:data:`ALTERNATIVES`: local time scales, the mixture threshold, placement by the passage, all three), on the
+same latent, and prints each group's means.
 
 The data: mocap.cs.cmu.edu, created with funding from NSF EIA-0196217; mocap6 by Fox, Hughes, Sudderth and
 Jordan (2014).
@@ -68,7 +75,13 @@ SHORT = {"default_before": "before", "cnlpca_before": "cnlpca bef", "barbic_pca"
          "barbic_ppca": "ppca", "barbic_gmm": "gmm", "kernel_cpd": "kcpd", "claspy": "clasp",
          "kernel_cpd_channels": "kcpd ch", "hmm_channels": "hmm ch", "claspy_channels": "clasp ch"}
 G4, GAMC, GM6, GSIM = "CMU 86, 4 channels", "CMU 86_01, all channels", "mocap6", "simulated sessions"
-GROUPS = (G4, GAMC, GM6, GSIM)
+GCROP = "sub-recordings"
+GROUPS = (G4, GAMC, GM6, GCROP, GSIM)
+#: the sub-recordings: each real recording from and to these fractions of its length
+CROPS = ((0.0, 0.75), (0.25, 1.0), (0.125, 0.875), (0.0, 0.5), (0.5, 1.0))
+#: the curve segmenter's alternatives that --compare runs beside the default (conf/segmenter/curves.yaml)
+ALTERNATIVES = ({"time_scales": "local"}, {"same_behaviour": "mixture"}, {"placement": "passage"},
+                {"time_scales": "local", "same_behaviour": "mixture", "placement": "passage"})
 
 
 # ---------------------------------------------------------------------------------------------- cases
@@ -84,6 +97,13 @@ def real_cases(shared: Path) -> list[dict]:
     for c in out:
         c["kind"] = "mocap"
     return [c for c in out if Path(c["path"]).exists()]
+
+
+def crop_cases(real: list[dict]) -> list[dict]:
+    """Each real recording cut to the fractions of :data:`CROPS`: recordings whose first and last
+    behaviours, lengths and period estimates the benchmark's other groups do not set."""
+    return [{**c, "name": f"{c['name']} [{a:g}-{b:g}]", "crop": (a, b), "group": GCROP}
+            for c in real for a, b in CROPS]
 
 
 def sim_cases(which: str) -> list[dict]:
@@ -104,8 +124,12 @@ def _load(case: dict):
                              noise_std=case["noise"], progress=False).load()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return FileSource(str(case["path"]), rate_hz=120.0, labels=str(case["labels"]),
-                          windows=str(case["windows"]) if case["windows"] else None).load()
+        rec = FileSource(str(case["path"]), rate_hz=120.0, labels=str(case["labels"]),
+                         windows=str(case["windows"]) if case["windows"] else None).load()
+    if case.get("crop"):
+        a, b = case["crop"]
+        rec = rec.slice(int(a * rec.n_samples), int(b * rec.n_samples))
+    return rec
 
 
 def _config(kind: str):
@@ -464,7 +488,56 @@ def _figure(results: list[dict], methods: list[str], groups: dict[str, list[dict
 
 def _worker(args):
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    return run_case(*args)
+    case, claspy_python = args
+    return run_case(case, None if case.get("crop") else claspy_python)  # ClaSP: the whole recordings only
+
+
+# ---------------------------------------------------------------------------------------------- --compare
+def compare_case(case: dict) -> list[dict]:
+    """The default config and each of :data:`ALTERNATIVES` on one recording (the same latent for all):
+    [{"name", "group", "variant", scores}]."""
+    import torch
+    from omegaconf import OmegaConf
+
+    from hoapexp.tasks.segment import make_component
+
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    torch.set_num_threads(1)
+    rec = _load(case)
+    cfg = _config(case["kind"])
+    _, Z, seg, runtime, _ = _segment(cfg, rec)
+    rows = [{"name": case["name"], "group": case["group"], "variant": "default",
+             **_score(seg.segments_, rec)}]
+    for alt in ALTERNATIVES:
+        node = OmegaConf.merge(cfg.segmenter, alt)
+        s = make_component("segmenter", node, **runtime).fit(Z)
+        rows.append({"name": case["name"], "group": case["group"],
+                     "variant": ", ".join(f"{k}={v}" for k, v in alt.items()), **_score(s.segments_, rec)})
+    return rows
+
+
+def compare(cases: list[dict], jobs: int) -> None:
+    """Print, per group, each alternative's mean P, R, F1, frame accuracy, ARI and worst F1."""
+    from tabulate import tabulate
+    from tqdm.auto import tqdm
+
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        rows = [r for f in tqdm([pool.submit(compare_case, c) for c in cases], desc="recordings", unit="rec")
+                for r in f.result()]
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    for g in GROUPS:
+        gr = [r for r in rows if r["group"] == g]
+        if not gr:
+            continue
+        table = []
+        for v in variants:
+            vr = [r for r in gr if r["variant"] == v]
+            table.append([v, *[float(np.mean([r[k] for r in vr])) for k in ("P", "R", "F1", "frame_accuracy",
+                                                                             "ari")],
+                          min(r["F1"] for r in vr)])
+        print(f"\n== {g} ({len(gr) // len(variants)} recordings): the curve segmenter's alternatives")
+        print(tabulate(table, headers=["segmenter", "P", "R", "F1", "frame acc", "ARI", "worst F1"],
+                       floatfmt=".3f"))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -476,9 +549,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(REPO / "outputs" / "bench_recognition" /
                                          time.strftime("%Y-%m-%d_%H-%M-%S")))
     ap.add_argument("--no-speed", action="store_true")
+    ap.add_argument("--no-crops", action="store_true", help="leave the sub-recordings out")
+    ap.add_argument("--compare", action="store_true",
+                    help="only the curve segmenter's alternatives against its default, per group")
     args = ap.parse_args(argv)
     shared = Path(args.shared)
-    cases = real_cases(shared) + sim_cases(args.sim)
+    real = real_cases(shared)
+    cases = real + ([] if args.no_crops else crop_cases(real)) + sim_cases(args.sim)
+    if args.compare:
+        if not cases:
+            print(f"error: no labelled recordings under {shared}/data and --sim none", file=sys.stderr)
+            return 2
+        compare(cases, args.jobs)
+        return 0
     if not cases:
         print(f"error: no labelled recordings under {shared}/data and --sim none", file=sys.stderr)
         return 2

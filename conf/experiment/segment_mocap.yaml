@@ -4,8 +4,9 @@
 #   python -m hoapexp +experiment=segment_mocap data.path=FILE data.rate_hz=120 [data.labels=LABELS.csv]
 # The angles without the root, in radians, centred (preprocess: mocap), PCA to 3-D, and the curve
 # segmenter with the settings for people: one person's repeats of a behaviour vary far more than a robot's,
-# so two stretches are one behaviour when each curve explains the other within a factor of 8, and a behaviour
-# is at least two cycles long.
+# so two stretches are one behaviour when each curve explains the other within a factor of 8; and a person
+# may do an exercise for little more than one of its cycles (a twist, a squat), so a behaviour is at least one
+# cycle long: the least a closed curve needs to be seen whole.
 defaults:
   - override /data: file
   - override /preprocess: mocap
@@ -16,7 +17,7 @@ defaults:
 task: segment
 segmenter:
   merge_ratio: 8.0
-  min_cycles: 2.0
+  min_cycles: 1.0
 hydra:
   job:
     name: segment_mocap

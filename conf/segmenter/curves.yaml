@@ -13,6 +13,13 @@ transition_ratio: 8.0
 min_cycles: 2.5
 kinds: [cycle, stroke, still]
 default_period_s: 1.0
+# Three alternatives, each off by default (docs/recognition.md compares them on the labelled recordings):
+# time_scales: local (candidate cuts at each window's own period), same_behaviour: mixture (the merge
+# threshold from a two-component mixture on the recording's own distances), placement: passage (cuts at the
+# middle of a modelled pause between two behaviours).
+time_scales: global
+same_behaviour: ratio
+placement: crossing
 hidden: 3
 max_iter: 200
 restarts: 3

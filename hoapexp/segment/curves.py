@@ -57,6 +57,9 @@ from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.incremental import _noise_variance
 from hoapexp.segment.models import KINDS, OpenCurve, fit_segment_model
 from hoapexp.segment.period import _first_peak, estimate_period
+from hoapexp.segment.scales import PeriodProfile, local_periods, union_cuts
+from hoapexp.segment.threshold import mixture_split
+from hoapexp.segment.transition import read_passage
 
 
 class _Part:
@@ -101,6 +104,8 @@ class CurveSegmenter(Segmenter):
               "min_cycles": Number(0.0, low_open=True, note="cycle periods"),
               "kinds": Names(KINDS, "cycle"),
               "default_period_s": Number(0.0, low_open=True, note="seconds"),
+              "time_scales": OneOf("global", "local"), "same_behaviour": OneOf("ratio", "mixture"),
+              "placement": OneOf("crossing", "passage"),
               "hidden": Number(1, integer=True), "max_iter": Number(1, integer=True),
               "restarts": Number(1, integer=True), "weight_decay": Number(0.0),
               "backend": OneOf("torch", "numpy"), "max_train": Number(20, integer=True),
@@ -111,7 +116,9 @@ class CurveSegmenter(Segmenter):
 
     def __init__(self, rate_hz: float = 100.0, samples_per_cycle: int = 30, merge_ratio: float = 8.0,
                  transition_ratio: float = 8.0, min_cycles: float = 2.0,
-                 kinds: list[str] | tuple[str, ...] = KINDS, default_period_s: float = 1.0, hidden: int = 3,
+                 kinds: list[str] | tuple[str, ...] = KINDS, default_period_s: float = 1.0,
+                 time_scales: str = "global", same_behaviour: str = "ratio", placement: str = "crossing",
+                 hidden: int = 3,
                  max_iter: int = 200, restarts: int = 3, weight_decay: float = 1e-6, backend: str = "numpy",
                  max_train: int = 400, seed: int = 0, progress: bool = True):
         self.rate_hz = rate_hz
@@ -121,6 +128,9 @@ class CurveSegmenter(Segmenter):
         self.min_cycles = min_cycles
         self.kinds = kinds
         self.default_period_s = default_period_s
+        self.time_scales = time_scales
+        self.same_behaviour = same_behaviour
+        self.placement = placement
         self.hidden = hidden
         self.max_iter = max_iter
         self.restarts = restarts
@@ -169,19 +179,30 @@ class CurveSegmenter(Segmenter):
         n = len(Z) // s
         return Z[: n * s].reshape(n, s, Z.shape[1]).mean(1)
 
-    def _candidates(self, Zw: np.ndarray, P: float) -> list[int]:
-        """Kernel change points of the one-cycle statistics (mean and spread over a window of P)."""
+    def _candidates_at(self, Zw: np.ndarray, P: float) -> list[int]:
+        """Kernel change points of the one-cycle statistics (mean and spread over a window of P samples),
+        segments of at least P / 2, penalty P / 2."""
         w = max(int(round(P)), 2)
         m = uniform_filter1d(Zw, w, axis=0, mode="nearest")
         v = np.sqrt(np.maximum(uniform_filter1d(Zw * Zw, w, axis=0, mode="nearest") - m * m, 0.0))
         F = np.concatenate([m, v], axis=1)
         F = (F - F.mean(0)) / max(float(np.sqrt(F.var(0).sum())), 1e-12)
         min_size = max(int(round(P / 2)), 2)
-        self.penalty_ = float(P / 2)
         if len(F) < 2 * min_size:
             return []
-        bk = rpt.KernelCPD(kernel="rbf", min_size=min_size, jump=1).fit(F).predict(pen=self.penalty_)
+        bk = rpt.KernelCPD(kernel="rbf", min_size=min_size, jump=1).fit(F).predict(pen=float(P / 2))
         return [int(b) for b in bk[:-1]]
+
+    def _candidates(self, Zw: np.ndarray, P: float) -> list[int]:
+        """Candidate cuts at the recording's period, or (``time_scales=local``) at each scale of the local
+        periods, each kept where a window of that scale covers it, united (:mod:`hoapexp.segment.scales`)."""
+        self.penalty_ = float(P / 2)
+        if self.time_scales == "global":
+            self.scales_ = [float(P)]
+            return self._candidates_at(Zw, P)
+        self.scales_ = self._profile.scales()
+        return union_cuts([(sc, [c for c in self._candidates_at(Zw, sc) if sc in self._profile.scales_at(c)])
+                           for sc in self.scales_])
 
     def _merge_neighbours(self, Zw: np.ndarray, parts: list[_Part], thr: float) -> list[_Part]:
         """Join the closest neighbouring pair while its D is below thr (refitting the joined part)."""
@@ -195,20 +216,30 @@ class CurveSegmenter(Segmenter):
             d[lo : i + 2] = [self._d(Zw, parts[j], parts[j + 1]) for j in range(lo, hi)]
         return parts
 
-    @staticmethod
-    def _split(Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> int:
-        """The cut in [a, b] that best gives the points before it to p's model and after it to q's."""
-        ea = p.model.point_errors(Zw[a:b])
-        eb = q.model.point_errors(Zw[a:b])
-        cost = np.r_[0.0, np.cumsum(ea)] + np.r_[np.cumsum(eb[::-1])[::-1], 0.0]
-        return a + int(np.argmin(cost))
+    def _period(self, p: _Part) -> float:
+        """The cycle period (working samples) of a part: its own, or the recording's with one time scale."""
+        return self._profile.at(p.a, p.b)
 
-    def _place_cuts(self, Zw: np.ndarray, parts: list[_Part], span: int) -> None:
-        """Move each cut, within ``span`` working samples, to where the two models' errors cross."""
+    def _place_cuts(self, Zw: np.ndarray, parts: list[_Part]) -> None:
+        """Move each cut, within half the longer period of its two parts, to where the two models explain
+        the points around it best: where their errors cross (``placement=crossing``), or the middle of the
+        passage from one to the other (``placement=passage``, :mod:`hoapexp.segment.transition`)."""
         for p, q in zip(parts[:-1], parts[1:], strict=True):
+            span = max(int(round(0.5 * max(self._period(p), self._period(q)))), 1)
             lo, hi = max(p.a + 1, p.b - span), min(q.b - 1, p.b + span)
             if hi - lo >= 2:
-                p.b = q.a = self._split(Zw, p, q, lo, hi)
+                p.b = q.a = lo + self._passage(Zw, p, q, lo, hi)["cut"]
+
+    def _passage(self, Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> dict:
+        """:func:`~hoapexp.segment.transition.read_passage` of Zw[a:b] between p's model and q's; the cut
+        is chosen with the pause only under ``placement=passage``."""
+        X = Zw[a:b]
+        ep, eq = p.model.point_errors(X), q.model.point_errors(X)
+        if self.placement == "crossing":
+            cost = np.r_[0.0, np.cumsum(ep)] + np.r_[np.cumsum(eq[::-1])[::-1], 0.0]
+            c = int(np.argmin(cost))
+            return {"cut": c, "c1": c, "c2": c, "pause": False}
+        return read_passage(X, ep, eq, 0.5 * (p.err + q.err) + self.noise_var_)
 
     def _repeats(self, X: np.ndarray) -> bool:
         """Whether X (n, d) repeats itself at least ``min_cycles`` times (a clear autocorrelation peak)."""
@@ -217,56 +248,61 @@ class CurveSegmenter(Segmenter):
 
     @staticmethod
     def _pause_reading(Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> float:
-        """Mean squared error per coordinate of the best reading of Zw[a:b] as the end of p's behaviour
-        ([a, c1), p's model), a pause ([c1, c2), a posture standing or drifting slowly: the least-squares
-        straight line over time; empty when c1 = c2) and the start of q's ([c2, b), q's model)."""
+        """Mean squared error per coordinate of the best reading of Zw[a:b] as the end of p's behaviour, a
+        pause and the start of q's (:func:`~hoapexp.segment.transition.read_passage`)."""
         X = Zw[a:b]
-        n, d = X.shape
-        ea = np.r_[0.0, np.cumsum(p.model.point_errors(X))]
-        eb = np.r_[np.cumsum(q.model.point_errors(X)[::-1])[::-1], 0.0]
-        t = np.arange(n, dtype=float)
+        return read_passage(X, p.model.point_errors(X), q.model.point_errors(X))["mse"]
 
-        def cs(v: np.ndarray) -> np.ndarray:
-            return np.concatenate([np.zeros((1,) + v.shape[1:]), np.cumsum(v, 0)])
+    def _min_len(self, p: _Part) -> int:
+        """The shortest behaviour at p, in working samples: ``min_cycles`` of its period."""
+        return max(int(round(self.min_cycles * self._period(p))), 2)
 
-        sx, sxx, st, stt, stx = cs(X), cs((X * X).sum(1)), cs(t), cs(t * t), cs(t[:, None] * X)
-        i, j = np.triu_indices(n + 1)  # c1 = i <= c2 = j
-        m = np.maximum(j - i, 1)
-        mx, mt = (sx[j] - sx[i]) / m[:, None], (st[j] - st[i]) / m
-        vtt = (stt[j] - stt[i]) - m * mt * mt
-        ctx = (stx[j] - stx[i]) - m[:, None] * mt[:, None] * mx
-        line = (sxx[j] - sxx[i]) - m * (mx * mx).sum(1) - (ctx * ctx).sum(1) / np.maximum(vtt, 1e-12)
-        return float(np.min(ea[i] + np.maximum(line, 0.0) + eb[j]) / (n * d))
+    def _is_transition(self, Zw: np.ndarray, parts: list[_Part], i: int, thr: float) -> bool:
+        """Whether parts[i] is short, unrepeated and (between two others) read as the end of the one
+        before, a pause and the start of the one after within ``thr`` of their own errors."""
+        t = parts[i]
+        if t.b - t.a >= self._min_len(t) or self._repeats(Zw[t.a:t.b]):
+            return False
+        if i == 0 or i == len(parts) - 1:
+            return True
+        p, q, s2 = parts[i - 1], parts[i + 1], self.noise_var_
+        e = self._pause_reading(Zw, p, q, t.a, t.b)
+        return bool(np.log10((e + s2) / (0.5 * (p.err + q.err) + s2)) < thr)
 
-    def _transitions(self, Zw: np.ndarray, parts: list[_Part], min_len: int, thr: float
+    def _share(self, Zw: np.ndarray, parts: list[_Part], i: int) -> None:
+        """Give the transition parts[i] to its neighbours: the first or last to its only neighbour; between
+        two, cut at its middle (``placement=crossing``) or at the middle of the pause of its passage
+        (``placement=passage``)."""
+        t = parts.pop(i)
+        if i == 0:
+            parts[0].a = t.a
+        elif i == len(parts):
+            parts[-1].b = t.b
+        else:
+            p, q = parts[i - 1], parts[i]
+            cut = (t.a + t.b) // 2 if self.placement == "crossing" else \
+                t.a + self._passage(Zw, p, q, t.a, t.b)["cut"]
+            p.b = q.a = min(max(cut, p.a + 1), q.b - 1)
+
+    def _transitions(self, Zw: np.ndarray, parts: list[_Part], thr: float
                      ) -> tuple[list[_Part], list[tuple[int, int]]]:
         """Share transitions between their neighbours (module doc, step 7), shortest first."""
         spans: list[tuple[int, int]] = []
         kept: set[tuple[int, int]] = set()
-        s2 = self.noise_var_
         while len(parts) > 1:
             cand = []
             for i, t in enumerate(parts):
-                if (t.a, t.b) in kept or t.b - t.a >= min_len or self._repeats(Zw[t.a:t.b]):
+                if (t.a, t.b) in kept:
                     continue
-                if 0 < i < len(parts) - 1:
-                    p, q = parts[i - 1], parts[i + 1]
-                    e = self._pause_reading(Zw, p, q, t.a, t.b)
-                    if np.log10((e + s2) / (0.5 * (p.err + q.err) + s2)) >= thr:
-                        kept.add((t.a, t.b))
-                        continue
-                cand.append((t.b - t.a, i))
+                if self._is_transition(Zw, parts, i, thr):
+                    cand.append((t.b - t.a, i))
+                elif 0 < i < len(parts) - 1 and t.b - t.a < self._min_len(t):
+                    kept.add((t.a, t.b))  # short, but not a passage between these neighbours
             if not cand:
                 break
             _, i = min(cand)
-            t = parts.pop(i)
-            spans.append((t.a, t.b))
-            if i == 0:
-                parts[0].a = t.a
-            elif i == len(parts):
-                parts[-1].b = t.b
-            else:
-                parts[i - 1].b = parts[i].a = (t.a + t.b) // 2
+            spans.append((parts[i].a, parts[i].b))
+            self._share(Zw, parts, i)
         return parts, spans
 
     def _actions(self, Zw: np.ndarray, parts: list[_Part], thr: float) -> tuple[list[list[int]], list[_Part]]:
@@ -301,39 +337,57 @@ class CurveSegmenter(Segmenter):
         """The outputs of the module doc, from Z (T, d) sampled at ``rate_hz``."""
         t0 = time.perf_counter()
         Zw, P, periodic = self._scales(Z)
-        thr = float(np.log10(self.merge_ratio))
-        min_len = max(int(round(self.min_cycles * P)), 2)
         with progress_bar(total=4, desc="curve segmentation", unit="steps", progress=self.progress) as bar:
             bounds = [0] + self._candidates(Zw, P) + [len(Zw)]
             parts = [self._fit(Zw[a:b], a) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+            thr = self._threshold(Zw, parts)
             self.segments_before_merge_ = self._to_full([p.a for p in parts], list(range(len(parts))), len(Z))
             self.nets_before_merge_ = [p.model for p in parts]
             bar.update()
             parts = self._merge_neighbours(Zw, parts, thr)
-            self._place_cuts(Zw, parts, max(int(round(P / 2)), 1))
+            self._place_cuts(Zw, parts)
             bar.update()
-            parts, transitions = self._transitions(Zw, parts, min_len, float(np.log10(self.transition_ratio)))
+            parts, transitions = self._transitions(Zw, parts, float(np.log10(self.transition_ratio)))
             bar.update()
             groups, gparts = self._actions(Zw, parts, thr)
             bar.update()
         self._set_actions(parts, groups, gparts, transitions, len(Z))
         self._Zw = Zw
-        r = float(self.rate_hz)
+        r, s = float(self.rate_hz), self.step_
         self.estimates_ = {
-            "period_s": self.period_ / r, "periodic": periodic, "working_rate_hz": r / self.step_,
+            "period_s": self.period_ / r, "periodic": periodic, "working_rate_hz": r / s,
             "noise_std": float(np.sqrt(self.noise_var_)), "candidate_penalty": self.penalty_,
-            "min_behaviour_s": min_len * self.step_ / r, "same_behaviour_D": thr,
+            "time_scales_s": [sc * s / r for sc in self.scales_],
+            "min_behaviour_s": max(int(round(self.min_cycles * P)), 2) * s / r, "same_behaviour_D": thr,
+            "same_behaviour_from": self.threshold_from_, "mixture": self.mixture_,
             "transition_D": float(np.log10(self.transition_ratio))}
         self.timings_ = {"total_s": time.perf_counter() - t0}
 
+    def _threshold(self, Zw: np.ndarray, parts: list[_Part]) -> float:
+        """The same-behaviour threshold on D: log10(``merge_ratio``), or (``same_behaviour=mixture``) the
+        split of the two-component mixture on D between every pair of candidate segments
+        (:mod:`hoapexp.segment.threshold`; log10(``merge_ratio``) where BIC finds no two groups). Sets
+        ``threshold_from_`` ("ratio" or "mixture") and ``mixture_`` (the fit, or None)."""
+        fixed = float(np.log10(self.merge_ratio))
+        self.threshold_from_, self.mixture_ = "ratio", None
+        if self.same_behaviour == "ratio":
+            return fixed
+        d = [self._d(Zw, p, q) for i, p in enumerate(parts) for q in parts[i + 1:]]
+        self.mixture_ = mixture_split(np.array(d))
+        if self.mixture_["split"] is None:
+            return fixed
+        self.threshold_from_ = "mixture"
+        return float(self.mixture_["split"])
+
     def _scales(self, Z: np.ndarray) -> tuple[np.ndarray, float, bool]:
         """Steps 1-2 of the module doc: the working-rate latent, the period in its samples, and whether the
-        recording repeats at all; sets ``period_``, ``step_``, ``noise_var_``."""
+        recording repeats at all; sets ``period_``, ``step_``, ``noise_var_`` and the period profile (one
+        period everywhere, or with ``time_scales=local`` each window's own)."""
         r = float(self.rate_hz)
         self._k = 0
+        win = dict(window=int(round(10 * r)), min_lag=max(int(round(0.2 * r)), 2), max_lag=int(round(4 * r)))
         try:
-            period = estimate_period(Z, window=int(round(10 * r)), min_lag=max(int(round(0.2 * r)), 2),
-                                     max_lag=int(round(4 * r)))
+            period = estimate_period(Z, **win)
             periodic = True
         except DataError:
             period, periodic = self.default_period_s * r, False
@@ -341,6 +395,8 @@ class CurveSegmenter(Segmenter):
         self.step_ = max(1, int(round(period / self.samples_per_cycle)))
         Zw = self._working(Z)
         P = self.period_ / self.step_
+        windows = local_periods(Z, **win) if self.time_scales == "local" else []
+        self._profile = PeriodProfile(windows, self.period_).scaled(self.step_)
         self._edge = max(1, int(round(P / 8)))
         # white noise of the recording's own samples, averaged over blocks of step_ samples
         self.noise_var_ = max(_noise_variance(Z) / self.step_, 1e-12 * float(Zw.var(0).sum()))
