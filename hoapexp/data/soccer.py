@@ -290,8 +290,10 @@ class SoccerSession:
         )
         return rec
 
-    def generate(self) -> Recording:
-        """Plan, simulate and record the session (no cache)."""
+    def generate(self, simulator=None) -> Recording:
+        """Plan, simulate and record the session (no cache). ``simulator``: a callable (robot, sim_dt) ->
+        :class:`~hoapexp.sim.simulator.Simulator` to run it on (a perturbed model, a push); the default
+        simulator otherwise."""
         from hoapexp.sim.simulator import Simulator  # the simulator is only needed when generating
 
         self.validate()
@@ -307,7 +309,7 @@ class SoccerSession:
             control_dt=CONTROL_DT,
         )
         traj = gen.generate(list(self.behaviours), int(self.steps_per_behaviour))
-        sim = Simulator(gen.robot, sim_dt=CONTROL_DT)
+        sim = (simulator or Simulator)(gen.robot, sim_dt=CONTROL_DT)
         rec = sim.run(
             traj.q_cmd,
             traj.labels,

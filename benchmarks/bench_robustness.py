@@ -1,0 +1,348 @@
+"""Robustness study: the default session and the walk's 1x plain replay under other MuJoCo versions, pushes,
+mass, friction and servo gains.
+
+    python benchmarks/bench_robustness.py [--versions 4.0.1,4.1.0,4.2.0] [--jobs 2] [--out DIR]
+
+Every case runs open-loop, as the project runs every walk: the pattern generator's joint targets (the
+session) or the replay's (the walk's action decoded along its phase at the recorded pace, 20 s), sent as
+they are. Cases, each on a fresh copy of the model:
+
+- nominal;
+- pushes at mid-stance: an impulse of 2, 4 and 6 % of the body weight times 1 s, applied to the torso
+  through ``xfrc_applied`` over 0.1 s, forward and to the left; in the session at the single support
+  nearest the middle of the first walk, in the replay at the one nearest the middle of the run (read from
+  the nominal run's foot forces);
+- the total mass x0.9 and x1.1 (every body's mass and inertia scaled);
+- friction x0.5 and x1.5 (every geom's: a contact takes the larger of its two geoms' coefficients, so
+  scaling the floor alone would not change a contact with the feet);
+- the servos' gains x0.7 and x1.3 (the position actuators' stiffness and damping).
+
+Each MuJoCo version runs in a process of its own: the installed one as it is, another from a folder it is
+installed into once (``pip install --no-deps --target``, under ``--out``/mujoco-VERSION).
+
+Per case: fell or not (and when), for the session each behaviour against the session's bounds (walks >= 0.3
+m per 10 s and within 15 degrees, turns >= 60 degrees, side-steps >= 0.15 m the right way and < 0.1 m
+forward), the walk's distance and heading change against the nominal case of the same version. Written to
+``--out``: ``robustness.json`` and ``robustness.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+PUSHES = tuple((d, p) for d in ("forward", "left") for p in (2, 4, 6))
+CASES = (("nominal", None), *((f"push {d} {p}%", ("push", d, p)) for d, p in PUSHES),
+         ("mass x0.9", ("mass", 0.9)), ("mass x1.1", ("mass", 1.1)),
+         ("friction x0.5", ("friction", 0.5)), ("friction x1.5", ("friction", 1.5)),
+         ("gains x0.7", ("gains", 0.7)), ("gains x1.3", ("gains", 1.3)))
+PUSH_S = 0.1  # the push's duration; its impulse is p % of the weight times 1 s
+REPLAY_S = 20.0
+
+
+# ---------------------------------------------------------------------------------------------- one case
+def perturbed(case, push_at: float | None):
+    """A Simulator class for ``case``: its model edited in place (each case runs in a process of its own)
+    and, for a push, the force applied to the torso from ``push_at`` s for PUSH_S."""
+    import mujoco
+
+    from hoapexp.sim.simulator import Simulator
+
+    class Perturbed(Simulator):
+        def __init__(self, robot="hoap2", sim_dt: float = 1e-3, **kw):
+            super().__init__(robot, sim_dt, **kw)
+            m = self.model
+            kind = case[0] if case else None
+            if kind == "mass":
+                m.body_mass[:] *= case[1]
+                m.body_inertia[:] *= case[1]
+            elif kind == "friction":
+                m.geom_friction[:, 0] *= case[1]
+            elif kind == "gains":
+                m.actuator_gainprm[:, 0] *= case[1]
+                m.actuator_biasprm[:, 1:3] *= case[1]
+            mujoco.mj_setConst(m, self.data)
+            self._torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+            self._force = np.zeros(6)
+            if kind == "push":
+                weight = float(m.body_mass.sum()) * 9.81
+                f = case[2] / 100.0 * weight * 1.0 / PUSH_S
+                self._force[:3] = (f, 0.0, 0.0) if case[1] == "forward" else (0.0, f, 0.0)
+
+        def _advance(self, q_cmd):
+            on = push_at is not None and push_at <= self.data.time < push_at + PUSH_S
+            self.data.xfrc_applied[self._torso] = self._force if on else 0.0
+            super()._advance(q_cmd)
+
+    return Perturbed
+
+
+def _yaw(quat: np.ndarray) -> np.ndarray:
+    from hoapexp.regen.model.sensors import yaw_from_quat
+
+    return np.unwrap(yaw_from_quat(quat)[:, 0])
+
+
+def _mid_stance(force: np.ndarray, t: np.ndarray, around: float) -> float:
+    """The middle of the single support (one foot unloaded) nearest ``around`` s."""
+    single = (force.min(1) < 0.05 * force.sum(1).max()) & (force.max(1) > 0)
+    edges = np.flatnonzero(np.diff(single.astype(int)))
+    runs = [(a + 1, b + 1) for a, b in zip(edges[:-1], edges[1:], strict=False) if single[a + 1]]
+    if not runs:
+        return around
+    mids = [0.5 * (t[a] + t[b - 1]) for a, b in runs]
+    return float(min(mids, key=lambda m: abs(m - around)))
+
+
+def behaviours(rec) -> list[dict]:
+    """Each behaviour's forward and lateral displacement (its start heading's frame), heading change and
+    whether it is within the session's bounds."""
+    pos, yaw, lab = rec.base_pos, _yaw(rec.base_quat), np.asarray(rec.labels)
+    out = []
+    cut = np.flatnonzero(np.diff(lab)) + 1
+    for a, b in zip(np.r_[0, cut], np.r_[cut, len(lab)] - 1, strict=True):
+        name = rec.label_names[int(lab[a])].lower()
+        d = pos[b, :2] - pos[a, :2]
+        c, s = np.cos(yaw[a]), np.sin(yaw[a])
+        fwd, lat = c * d[0] + s * d[1], -s * d[0] + c * d[1]
+        dyaw = float(np.degrees(yaw[b] - yaw[a]))
+        secs = (b - a) * rec.dt
+        sign = -1 if "right" in name else 1
+        if "turn" in name:
+            ok = sign * dyaw >= 60
+        elif "side" in name:
+            ok = sign * lat >= 0.15 and abs(fwd) < 0.1
+        elif "walk" in name:
+            ok = fwd >= 0.3 * secs / 10 and abs(dyaw) <= 15
+        else:
+            ok = True
+        out.append({"name": name, "fwd": float(fwd), "lat": float(lat), "yaw_deg": dyaw, "ok": bool(ok)})
+    return out
+
+
+def session_case(case, push_at: float | None) -> dict:
+    from hoapexp.data.soccer import SoccerSession
+
+    ss = SoccerSession(progress=False, cache_dir="", allow_fall=True)
+    t0 = time.perf_counter()
+    rec = ss.generate(simulator=perturbed(case, push_at))
+    wall = time.perf_counter() - t0
+    beh = behaviours(rec)
+    walks = [b for b in beh if b["name"].startswith("walk")]
+    out = {"fell": bool(ss.fell_), "behaviours_ok": sum(b["ok"] for b in beh), "behaviours": len(beh),
+           "walk_fwd_m": float(sum(b["fwd"] for b in walks)),
+           "heading_deg": float(np.degrees(_yaw(rec.base_quat)[-1] - _yaw(rec.base_quat)[0])),
+           "real_time_x": float(rec.n_samples * rec.dt / wall), "details": beh}
+    if case is None:  # where the pushes go: the first walk's middle single support
+        lab = np.asarray(rec.labels)
+        first = np.flatnonzero(lab == rec.label_names.index(next(n for n in rec.label_names
+                                                                  if n.startswith("walk"))))
+        run = first[: np.argmax(np.diff(first) > 1) + 1] if np.any(np.diff(first) > 1) else first
+        out["push_at"] = _mid_stance(rec.foot_force, rec.t, float(rec.t[run[len(run) // 2]]))
+    return out
+
+
+def _replay(sim):
+    """The walk's action replay: a walk-only session (8 steps) through NLPCA and one CNLPCA curve."""
+    import tempfile
+
+    import torch
+
+    from hoapexp.data.soccer import SoccerSession
+    from hoapexp.models_io import load_models, save_models
+    from hoapexp.reduce.nlpca import NLPCA
+    from hoapexp.reduce.preprocess import Preprocessor
+    from hoapexp.regen.replay.build import build_replay
+    from hoapexp.segment.base import Segment
+    from hoapexp.segment.cnlpca import CNLPCA
+
+    torch.set_num_threads(1)
+    rec = SoccerSession(behaviours=["walk"], steps_per_behaviour=8, progress=False, cache_dir="").load()
+    pre = Preprocessor(channels=list(sim.robot.spec.motion_joints)).fit(rec)
+    red = NLPCA(max_iter=300, progress=False, seed=0).fit(pre.transform(rec))
+    Z = red.transform(pre.transform(rec))
+    cn = CNLPCA(max_iter=200, restarts=2, seed=0).fit(Z)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "models.npz"
+        save_models(path, pre, red, [cn], [Segment(0, len(Z), 0)], joint_names=rec.joint_names,
+                    rate_hz=rec.rate_hz, action_labels={0: "walk"})
+        return build_replay(load_models(path), Z, 0, sim)
+
+
+def replay_case(case, push_at: float | None) -> dict:
+    from hoapexp.regen.study.loop import baseline_run
+    from hoapexp.regen.study.metrics import walk_summary
+    from hoapexp.regen.study.plan import gait
+    from hoapexp.regen.study.settings import Regen
+
+    sim = perturbed(case, push_at)("hoap2")
+    rp = _replay(sim)
+    s = Regen(duration_s=REPLAY_S)
+    run = baseline_run(sim, rp, s, gait(s, rp.phase_rate))
+    m = walk_summary(run)
+    rec = run.recording
+    out = {"fell": bool(sim.fallen), "fall_time": sim.fall_time, "walk_fwd_m": float(m["distance_m"]),
+           "heading_deg": float(np.degrees(_yaw(rec.base_quat)[-1] - _yaw(rec.base_quat)[0]))}
+    if case is None:
+        out["push_at"] = _mid_stance(rec.foot_force, rec.t, 0.5 * float(rec.t[-1]))
+    return out
+
+
+def _one(args) -> dict:
+    what, name, case, push_at = args
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import warnings
+
+    import mujoco
+
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = (session_case if what == "session" else replay_case)(case, push_at)
+    return {"run": what, "case": name, "mujoco": mujoco.__version__, "seconds": time.perf_counter() - t0, **r}
+
+
+def worker(jobs: int) -> list[dict]:
+    """Every case of this process's MuJoCo: the nominal runs first (they place the pushes)."""
+    with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1) as pool:
+        nominal = list(pool.map(_one, [(w, "nominal", None, None) for w in ("session", "replay")]))
+        at = {r["run"]: r["push_at"] for r in nominal}
+        rest = [(w, n, c, at[w] if c[0] == "push" else None) for w in ("session", "replay")
+                for n, c in CASES[1:]]
+        return nominal + list(pool.map(_one, rest))
+
+
+# ---------------------------------------------------------------------------------------------- versions
+def _site(version: str, out: Path) -> Path | None:
+    """A folder holding MuJoCo ``version`` (None: the installed one is that version)."""
+    import mujoco
+
+    if mujoco.__version__ == version:
+        return None
+    site = out / f"mujoco-{version}"
+    if not (site / "mujoco").is_dir():
+        pkgs = [f"mujoco=={version}", f"mujoco-core=={version}", f"mujoco-studio=={version}"]
+        r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site),
+                            *pkgs], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"error: could not install MuJoCo {version} into {site}: "
+                             f"{(r.stderr.strip().splitlines() or ['pip failed'])[-1]}")
+    return site
+
+
+def run_version(version: str, out: Path, jobs: int) -> list[dict]:
+    site = _site(version, out)
+    env = dict(os.environ)
+    if site is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(site), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    path = out / f"cases-{version}.json"
+    r = subprocess.run([sys.executable, __file__, "--worker", str(path), "--jobs", str(jobs)], env=env,
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"error: the cases under MuJoCo {version} failed: "
+                         f"{(r.stderr.strip().splitlines() or ['no output'])[-1]}")
+    return json.loads(path.read_text())
+
+
+def table(rows: list[dict]) -> str:
+    from tabulate import tabulate
+
+    nom = {(r["run"], r["mujoco"]): r for r in rows if r["case"] == "nominal"}
+    ref = nom.get(("session", "4.0.1")), nom.get(("replay", "4.0.1"))
+    lines = []
+    for r in rows:
+        n = nom[(r["run"], r["mujoco"])]
+        base = {"session": ref[0], "replay": ref[1]}[r["run"]] if r["case"] == "nominal" else n
+        base = base or n
+        dist = r["walk_fwd_m"] / base["walk_fwd_m"] if base["walk_fwd_m"] else float("nan")
+        lines.append([r["run"], r["mujoco"], r["case"], "FELL" if r["fell"] else "-",
+                      f"{r['behaviours_ok']}/{r['behaviours']}" if "behaviours" in r else "",
+                      r["walk_fwd_m"], dist, r["heading_deg"] - base["heading_deg"], r["seconds"]])
+    return tabulate(lines, floatfmt=".2f", headers=[
+        "run", "mujoco", "case", "fell", "behaviours in bounds", "walk m", "distance / nominal",
+        "heading - nominal deg", "s"])
+
+
+def targets(rows: list[dict]) -> list[tuple[str, bool]]:
+    """The study's targets, each with PASS or MISS."""
+    nom = {(r["run"], r["mujoco"]): r for r in rows if r["case"] == "nominal"}
+    ref = {w: nom.get((w, "4.0.1")) for w in ("session", "replay")}
+    out = []
+    for r in rows:
+        r["ok"] = not r["fell"] and r.get("behaviours_ok", 0) == r.get("behaviours", 0)
+    for w in ("session", "replay"):
+        mine = [r for r in rows if r["run"] == w]
+        rest = [r for r in mine if not r["case"].endswith("6%")]
+        bad = [f"{r['case']} ({r['mujoco']})" for r in rest if not r["ok"]]
+        out.append((f"{w}: every case but the 6 % pushes walks without a fall"
+                    + (", each behaviour within its bounds" if w == "session" else "")
+                    + f": {len(rest) - len(bad)} of {len(rest)}" + (f" (not: {', '.join(bad[:6])}"
+                                                                   + (", ..." if len(bad) > 6 else "") + ")"
+                                                                   if bad else ""), not bad))
+        for r in mine:
+            if r["case"].startswith("mass") or (r["case"] == "nominal" and r["mujoco"] != "4.0.1"):
+                base = ref[w] if r["case"] == "nominal" else nom[(w, r["mujoco"])]
+                if base is None:
+                    continue
+                dist = r["walk_fwd_m"] / base["walk_fwd_m"] if base["walk_fwd_m"] else float("nan")
+                dh = r["heading_deg"] - base["heading_deg"]
+                out.append((f"{w}, {r['case']} on MuJoCo {r['mujoco']}: distance {dist:.2f} of the nominal "
+                            f"(within 10 %), heading {dh:+.1f} deg (within 10)", abs(dist - 1) <= 0.1
+                            and abs(dh) <= 10 and not r["fell"]))
+    for v in sorted({r["mujoco"] for r in rows}):
+        six = [r for r in rows if r["mujoco"] == v and r["case"].endswith("6%")]
+        out.append((f"MuJoCo {v}: the 6 % pushes (session and replay, forward and left) fail at most one of "
+                    f"{len(six)} ({sum(not r['ok'] for r in six)} fail)", sum(not r["ok"] for r in six) <= 1))
+    rt = [r["real_time_x"] for r in rows if r["run"] == "session" and r["case"] == "nominal"]
+    if rt:
+        out.append((f"session: simulated at {min(rt):.1f}x real time or faster on one core (>= 10x)",
+                    min(rt) >= 10))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--versions", default=None, help="MuJoCo versions, comma-separated (default: installed)")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", default=str(REPO / "outputs" / "bench_robustness"))
+    ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        Path(args.worker).write_text(json.dumps(worker(args.jobs), default=float))
+        return 0
+    import mujoco
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    versions = args.versions.split(",") if args.versions else [mujoco.__version__]
+    rows = []
+    for v in versions:
+        print(f"MuJoCo {v}: {len(CASES)} cases of the session and of the replay ...", flush=True)
+        rows += run_version(v.strip(), out, args.jobs)
+    print(table(rows))
+    print("  distance / nominal, heading - nominal: against the same version's nominal run (a version's "
+          "nominal against 4.0.1's); walk m: the session's walks' forward travel, the replay's distance")
+    checks = targets(rows)
+    print("\n== targets")
+    for text, ok in checks:
+        print(f"  {'PASS' if ok else 'MISS'}  {text}")
+    (out / "robustness.json").write_text(json.dumps({"cases": rows, "targets": checks}, indent=1,
+                                                    default=float))
+    keys = ("run", "mujoco", "case", "fell", "walk_fwd_m", "heading_deg", "seconds")
+    (out / "robustness.csv").write_text("\n".join([",".join(keys)] + [",".join(str(r.get(k)) for k in keys)
+                                                                      for r in rows]) + "\n")
+    print(f"written: {out}/robustness.json, robustness.csv")
+    return 0 if all(ok for _, ok in checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
