@@ -12,10 +12,10 @@ s_min: 1.0e-06
 hessian: limited-memory
 qpsol: qrqp
 # control steps F is rolled out over (theta_t, then the gait's nominal step): 1 is the papers' one-step
-# objective; more sums Gamma over the predicted readings (benchmarks/bench_lookahead.py: with an exact
-# predictor, horizon 1 falls on the default walk)
+# objective; more sums Gamma over the predicted readings (benchmarks/bench_lookahead.py compares horizons
+# with an exact predictor)
 horizon: 1
-# horizon > 1: the rollout through F's dense MX form (false: its scalar SX expression, about 10x slower)
+# horizon > 1: the rollout through F's dense MX form (false: its scalar SX expression, slower)
 dense_rollout: true
 # horizon > 1: the rollout's later steps advance by the nominal step, or "held": by theta_t's own step (each
 # candidate scored as its rate kept over the horizon; see regen.speedup.phase)

@@ -3,8 +3,8 @@
 A plan is a list of :class:`Phase` (double or single support) with the feet's floor poses ``(x, y, yaw)``
 (sole centres) at its start and end, the ZMP reference at its start and end, and an arm-swing signal.
 The feet of this robot stand only about 1.3 cm apart, so turning and side-stepping move the *leading*
-foot (the one on the side of the motion) first and let the other close up beside it (sim-notes.md):
-the feet never cross or overlap.
+foot (the one on the side of the motion) first and let the other close up beside it: the feet never
+cross or overlap.
 """
 
 from __future__ import annotations

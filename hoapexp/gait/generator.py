@@ -7,7 +7,7 @@ upright at a constant height chosen so the stance knee is bent ``knee_bend`` rad
 straight-knee singularity), its heading is the mean of the feet's, and its horizontal position is corrected
 so that the whole-body COM of the planned posture (MuJoCo kinematics, arms and swing leg included) follows
 the preview-control COM. The targets are clipped to the joint ranges and rate-limited to the robot's speed
-(MuJoCo position actuators do not enforce it, sim-notes.md).
+(MuJoCo's position actuators do not enforce it).
 """
 
 from __future__ import annotations

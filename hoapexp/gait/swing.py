@@ -31,7 +31,7 @@ def step_swing(
     the middle ``1 - 2*hold`` of the step, so it leaves and meets the floor vertically (no toe scuffing).
     """
     if lift < 0.02:
-        raise ConfigError("lift", lift, ">= 0.02 m (lower swing heights scuff the toes, sim-notes.md)")
+        raise ConfigError("lift", lift, ">= 0.02 m (a lower swing foot scuffs its toes on the floor)")
     if not 0 <= hold < 0.5:
         raise ConfigError("hold", hold, "in [0, 0.5)")
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)

@@ -27,7 +27,7 @@
               friction="1 0.005 0.0001" rgba="0.25 0.27 0.32 1"/>
       </default>
       <default class="touch">
-        <!-- Box-floor contacts sit at the box corners (sim-notes.md): the sensor zone is 2 mm larger
+        <!-- A box-floor contact sits at the box's corners: the sensor zone is 2 mm larger
              than the sole in x and y, and +/-6 mm about the sole plane, so corner contacts fall inside. -->
         <site type="box" size="0.0495 0.0345 0.006" pos="0 0 -0.035" rgba="0.2 0.9 0.2 0.3"/>
       </default>

@@ -184,7 +184,7 @@ class Latent3DOptimiser(StepOptimiser):
         n_g, n_past = self.ns_ * self.order_, self.n_past_
         if self.horizon > 1:
             # horizon H > 1: F's dense MX form rolled out H steps (see _rollout), one batched rollout for
-            # the grids; the scalar SX expression of the rollout was about 6x slower a step
+            # the grids (cheaper a step than the rollout's scalar SX expression)
             self.model_ = model
             x, p = casadi.MX.sym("x", 4), casadi.MX.sym("p", self.n_p_)
             e, s = x[:3], x[3]
