@@ -18,6 +18,9 @@ class ConfigError(HoapexpError, ValueError):
         self.key, self.value, self.allowed = key, value, allowed
         super().__init__(f"config '{key}' = {value!r} is not allowed: {allowed}")
 
+    def __reduce__(self):  # raised in a worker process (a sweep job, a pool), it reaches the parent whole
+        return type(self), (self.key, self.value, self.allowed)
+
 
 class DataError(HoapexpError, ValueError):
     """Input data is wrong. The message names the file (or source) and the problem."""
@@ -28,6 +31,9 @@ class DataError(HoapexpError, ValueError):
         if hint:
             msg += f" ({hint})"
         super().__init__(msg)
+
+    def __reduce__(self):
+        return type(self), (self.source, self.problem, self.hint)
 
 
 def is_number(v: object) -> bool:
@@ -72,6 +78,9 @@ class ExtraError(HoapexpError):
         self.what, self.needs, self.extra = what, needs, extra
         super().__init__(f"{what} needs {needs}, which is not installed: pip install \"hoapexp[{extra}]\" "
                          f"(in a clone: pip install -e \".[dev,{extra}]\")")
+
+    def __reduce__(self):
+        return type(self), (self.what, self.needs, self.extra)
 
 
 class InstallError(HoapexpError):

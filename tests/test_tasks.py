@@ -154,3 +154,27 @@ def test_bad_file_is_one_line_and_leaves_no_outputs(tmp_path):
     assert r.stderr.strip().count("\n") == 0, r.stderr
     assert "bad.csv" in r.stderr and "infinite" in r.stderr and "'a'" in r.stderr
     assert sorted(p.name for p in run_dir.iterdir()) == [".hydra", "segment_file.log"]
+
+
+def _raise_config_error(_):
+    from hoapexp.errors import require
+
+    require(False, "segmenter.merge_ratio", -1, "a number > 1")
+
+
+def test_user_errors_cross_process_boundaries_whole():
+    """A ConfigError or DataError raised in a worker process (a sweep job, a benchmark's pool) reaches the
+    parent as the same error with the same one-line message, not as a broken pool."""
+    import pickle
+    from concurrent.futures import ProcessPoolExecutor
+
+    import pytest
+
+    from hoapexp.errors import ConfigError, DataError, ExtraError
+
+    for e in (ConfigError("a.b", 3, "1 or 2"), DataError("file.csv", "no rows", "give a file with rows"),
+              DataError("file.csv", "no rows"), ExtraError("ClaSP", "claspy", "peers")):
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is type(e) and str(back) == str(e) and back.__dict__ == e.__dict__
+    with ProcessPoolExecutor(1) as pool, pytest.raises(ConfigError, match="segmenter.merge_ratio"):
+        pool.submit(_raise_config_error, None).result()
