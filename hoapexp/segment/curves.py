@@ -34,6 +34,12 @@ Every scale comes from the recording (reported as ``estimates_``):
    shared between its neighbours at its middle. The recording's first or last segment that short and
    unrepeated joins its only neighbour.
 
+Three alternatives, each off by default (``docs/recognition.md`` measures them): ``time_scales="local"``
+finds candidates at each window's own period (:mod:`hoapexp.segment.scales`); ``same_behaviour="mixture"``
+reads the threshold on D from a two-component mixture on the candidates' distances, where BIC finds two
+groups (:mod:`hoapexp.segment.threshold`); ``placement="passage"`` puts a cut at the middle of a modelled
+pause between two behaviours (:mod:`hoapexp.segment.transition`).
+
 Outputs (scikit-learn style): ``segments_`` (time order, tiling [0, T)), ``actions_`` (one model per action;
 a :class:`~hoapexp.segment.cnlpca.CNLPCA` net for cycles), ``kinds_`` (per action), ``segment_kinds_``,
 ``segments_before_merge_`` (the candidate segmentation, each its own action), ``nets_before_merge_``,
