@@ -4,8 +4,9 @@ mass, friction and servo gains.
     python benchmarks/bench_robustness.py [--versions 4.0.1,4.1.0,4.2.0] [--jobs 2] [--out DIR]
 
 Every case runs open-loop, as the project runs every walk: the pattern generator's joint targets (the
-session) or the replay's (the walk's action decoded along its phase at the recorded pace, 20 s), sent as
-they are. Cases, each on a fresh copy of the model:
+session) or the walk study's 1x plain replay (``walk_opt``'s walk action of its segmentation of the default
+session, decoded along its phase at the recorded pace, for the study's walk duration), sent as they are.
+Cases, each on a fresh copy of the model:
 
 - nominal;
 - pushes at mid-stance: an impulse of 2, 4 and 6 % of the body weight times 1 s, applied to the torso
@@ -46,7 +47,6 @@ CASES = (("nominal", None), *((f"push {d} {p}%", ("push", d, p)) for d, p in PUS
          ("friction x0.5", ("friction", 0.5)), ("friction x1.5", ("friction", 1.5)),
          ("gains x0.7", ("gains", 0.7)), ("gains x1.3", ("gains", 1.3)))
 PUSH_S = 0.1  # the push's duration; its impulse is p % of the weight times 1 s
-REPLAY_S = 20.0
 
 
 # ---------------------------------------------------------------------------------------------- one case
@@ -129,7 +129,7 @@ def behaviours(rec) -> list[dict]:
     return out
 
 
-def session_case(case, push_at: float | None) -> dict:
+def session_case(case, push_at: float | None, out: Path | None = None) -> dict:
     from hoapexp.data.soccer import SoccerSession
 
     ss = SoccerSession(progress=False, cache_dir="", allow_fall=True)
@@ -151,42 +151,34 @@ def session_case(case, push_at: float | None) -> dict:
     return out
 
 
-def _replay(sim):
-    """The walk's action replay: a walk-only session (8 steps) through NLPCA and one CNLPCA curve."""
-    import tempfile
-
+def study_replay(out: Path):
+    """The walk study's own 1x replay and settings: the ``walk_opt`` preset's segmentation of the default
+    session (run once per MuJoCo version into ``out``) and its walk action's replay -> (settings, replay)."""
+    import mujoco
     import torch
 
-    from hoapexp.data.soccer import SoccerSession
-    from hoapexp.models_io import load_models, save_models
-    from hoapexp.reduce.nlpca import NLPCA
-    from hoapexp.reduce.preprocess import Preprocessor
-    from hoapexp.regen.replay.build import build_replay
-    from hoapexp.segment.base import Segment
-    from hoapexp.segment.cnlpca import CNLPCA
+    from hoapexp.config_check import compose
+    from hoapexp.tasks.regen import action_replay, check_regen
+    from hoapexp.tasks.segment import run_segment
 
     torch.set_num_threads(1)
-    rec = SoccerSession(behaviours=["walk"], steps_per_behaviour=8, progress=False, cache_dir="").load()
-    pre = Preprocessor(channels=list(sim.robot.spec.motion_joints)).fit(rec)
-    red = NLPCA(max_iter=300, progress=False, seed=0).fit(pre.transform(rec))
-    Z = red.transform(pre.transform(rec))
-    cn = CNLPCA(max_iter=200, restarts=2, seed=0).fit(Z)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "models.npz"
-        save_models(path, pre, red, [cn], [Segment(0, len(Z), 0)], joint_names=rec.joint_names,
-                    rate_hz=rec.rate_hz, action_labels={0: "walk"})
-        return build_replay(load_models(path), Z, 0, sim)
+    cfg = compose(["+experiment=walk_opt", "progress=false"])
+    s, _ = check_regen(cfg)
+    folder = out / f"segmentation-{mujoco.__version__}"
+    if not (folder / "models.npz").is_file():
+        folder.mkdir(parents=True, exist_ok=True)
+        run_segment(cfg, folder)
+    _, _, _, replay, _ = action_replay(cfg, s, folder)
+    return s, replay
 
 
-def replay_case(case, push_at: float | None) -> dict:
+def replay_case(case, push_at: float | None, out: Path) -> dict:
     from hoapexp.regen.study.loop import baseline_run
     from hoapexp.regen.study.metrics import walk_summary
     from hoapexp.regen.study.plan import gait
-    from hoapexp.regen.study.settings import Regen
 
+    s, rp = study_replay(out)
     sim = perturbed(case, push_at)("hoap2")
-    rp = _replay(sim)
-    s = Regen(duration_s=REPLAY_S)
     run = baseline_run(sim, rp, s, gait(s, rp.phase_rate))
     m = walk_summary(run)
     rec = run.recording
@@ -198,7 +190,7 @@ def replay_case(case, push_at: float | None) -> dict:
 
 
 def _one(args) -> dict:
-    what, name, case, push_at = args
+    what, name, case, push_at, out = args
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import warnings
 
@@ -207,16 +199,16 @@ def _one(args) -> dict:
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = (session_case if what == "session" else replay_case)(case, push_at)
+        r = (session_case if what == "session" else replay_case)(case, push_at, out)
     return {"run": what, "case": name, "mujoco": mujoco.__version__, "seconds": time.perf_counter() - t0, **r}
 
 
-def worker(jobs: int) -> list[dict]:
+def worker(jobs: int, out: Path) -> list[dict]:
     """Every case of this process's MuJoCo: the nominal runs first (they place the pushes)."""
     with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1) as pool:
-        nominal = list(pool.map(_one, [(w, "nominal", None, None) for w in ("session", "replay")]))
+        nominal = list(pool.map(_one, [(w, "nominal", None, None, out) for w in ("session", "replay")]))
         at = {r["run"]: r["push_at"] for r in nominal}
-        rest = [(w, n, c, at[w] if c[0] == "push" else None) for w in ("session", "replay")
+        rest = [(w, n, c, at[w] if c[0] == "push" else None, out) for w in ("session", "replay")
                 for n, c in CASES[1:]]
         return nominal + list(pool.map(_one, rest))
 
@@ -317,7 +309,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        Path(args.worker).write_text(json.dumps(worker(args.jobs), default=float))
+        path = Path(args.worker)
+        path.write_text(json.dumps(worker(args.jobs, path.parent), default=float))
         return 0
     import mujoco
 
