@@ -55,12 +55,16 @@ def seg_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def replay(seg_run):
-    from hoapexp.regen.replay.build import build_replay
+    """The walk's replay as the walk study builds it: the re-timed curve and the command decoder."""
+    from hoapexp.regen.replay.build import load_action
+    from hoapexp.regen.study.settings import Regen
     from hoapexp.sim.simulator import Simulator
 
-    folder, _, Z = seg_run
+    folder, rec, _ = seg_run
     sim = Simulator("hoap2")
-    return sim, build_replay(load_models(folder / "models.npz"), Z, 0, sim)
+    s = Regen()
+    _, _, rp = load_action(folder, None, sim, s.retime, 0, s.command_decoder, lambda: rec)
+    return sim, rp
 
 
 def test_replay_targets_within_limits_home_elsewhere(replay):
