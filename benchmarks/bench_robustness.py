@@ -10,9 +10,9 @@ Cases, each on a fresh copy of the model:
 
 - nominal;
 - pushes at mid-stance: an impulse of 2, 4 and 6 % of the body weight times 1 s, applied to the torso
-  through ``xfrc_applied`` over 0.1 s, forward and to the left; in the session at the single support
-  nearest the middle of the first walk, in the replay at the one nearest the middle of the run (read from
-  the nominal run's foot forces);
+  through ``xfrc_applied`` over 0.1 s, forward and to the left of the robot's heading; in the session at
+  the single support nearest the middle of the first walk, in the replay at the one nearest the middle of
+  the run (read from the nominal run's foot forces);
 - the total mass x0.9 and x1.1 (every body's mass and inertia scaled);
 - friction x0.5 and x1.5 (every geom's: a contact takes the larger of its two geoms' coefficients, so
   scaling the floor alone would not change a contact with the feet);
@@ -72,15 +72,18 @@ def perturbed(case, push_at: float | None):
                 m.actuator_biasprm[:, 1:3] *= case[1]
             mujoco.mj_setConst(m, self.data)
             self._torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
-            self._force = np.zeros(6)
-            if kind == "push":
-                weight = float(m.body_mass.sum()) * 9.81
-                f = case[2] / 100.0 * weight * 1.0 / PUSH_S
-                self._force[:3] = (f, 0.0, 0.0) if case[1] == "forward" else (0.0, f, 0.0)
+            self._push = 0.0 if kind != "push" else case[2] / 100.0 * float(m.body_mass.sum()) * 9.81 / PUSH_S
+            self._force = None
 
         def _advance(self, q_cmd):
-            on = push_at is not None and push_at <= self.data.time < push_at + PUSH_S
-            self.data.xfrc_applied[self._torso] = self._force if on else 0.0
+            d = self.data
+            on = push_at is not None and push_at <= d.time < push_at + PUSH_S
+            if on and self._force is None:  # forward or left of the robot's heading when the push starts
+                w, x, y, z = d.qpos[self._root + 3 : self._root + 7]
+                yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) + (0 if case[1] == "forward"
+                                                                                   else np.pi / 2)
+                self._force = np.r_[self._push * np.cos(yaw), self._push * np.sin(yaw), 0.0, 0.0, 0.0, 0.0]
+            d.xfrc_applied[self._torso] = self._force if on else 0.0
             super()._advance(q_cmd)
 
     return Perturbed
