@@ -5,7 +5,9 @@
     python experiments/eps_sweep.py outputs/multirun/<date>      # -> eps_sweep.csv, eps_sweep.png there
 
 Each run's figures are its optimisers' last iteration beside its baseline (the baseline does not depend
-on eps_theta; the runs differ in their exploration and optimised runs).
+on eps_theta; the runs differ in their exploration and optimised runs). ``eps_theta`` is the swept value
+(``optimiser.eps_theta``: the phase optimiser's); ``own_eps_theta`` each optimiser's own interval width (the
+latent optimiser's is ``regen.latent.eps_theta``, which this sweep leaves as it is).
 """
 
 from __future__ import annotations
@@ -40,10 +42,12 @@ def rows_of(runs) -> list[list]:
             if not f:
                 continue
             g = f.get("gyro_rms", [None] * 3)
+            own = None if kind == "baseline" else get(m, f"optimisers.{kind}.eps_theta")
             rows.append(
                 [
                     eps,
                     kind,
+                    own,
                     g[0],
                     g[1],
                     g[2],
@@ -60,6 +64,7 @@ def rows_of(runs) -> list[list]:
 HEADER = [
     "eps_theta",
     "controller",
+    "own_eps_theta",
     "gyro_x",
     "gyro_y",
     "gyro_z",
@@ -101,13 +106,13 @@ def study(sweep_dir: Path) -> tuple[Path, Path, str]:
         for i, ax_name in enumerate("xyz"):
             axes[0].plot(
                 eps,
-                [x[2 + i] for x in r],
+                [x[3 + i] for x in r],
                 mark,
                 alpha=0.4 + 0.3 * (i == 2),  # z: the vertical axis paper 2 reports
                 label=f"{kind} {ax_name}" if kind != "baseline" or i == 2 else None,
             )
-        axes[1].plot(eps, [x[6] for x in r], mark, label=kind)
-        axes[2].plot(eps, [x[7] for x in r], mark, label=kind)
+        axes[1].plot(eps, [x[7] for x in r], mark, label=kind)
+        axes[2].plot(eps, [x[8] for x in r], mark, label=kind)
     axes[0].set_ylabel("gyro RMS (rad/s)")
     axes[1].set_ylabel("forward speed (m/s)")
     axes[2].set_ylabel("fell (1 = yes)")

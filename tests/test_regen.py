@@ -617,6 +617,9 @@ def test_eps_sweep_study_of_two_walk_opt_runs(seg_run, tmp_path):
     for x in rows:
         if x["controller"] == "phase":
             assert float(x["gyro_z"]) == pytest.approx(finals[float(x["eps_theta"])][2])
+            assert float(x["own_eps_theta"]) == pytest.approx(float(x["eps_theta"]))
+        if x["controller"] == "latent3d":  # the sweep of optimiser.eps_theta leaves the latent's own
+            assert float(x["own_eps_theta"]) == pytest.approx(0.017)
     assert (tmp_path / "eps_sweep.png").stat().st_size > 10_000
 
 

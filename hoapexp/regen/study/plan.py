@@ -41,13 +41,11 @@ def _with(node, extra: dict | None, key: str, kind: str) -> DictConfig:
 
 def _node(cfg: DictConfig, kind: str, s: Regen) -> tuple[DictConfig, str]:
     """The optimiser's settings and the config path they come from: ``cfg.optimiser`` when it is this kind,
-    else ``conf/optimiser/<kind>.yaml`` with the selected group's eps_theta and (latent3d) ``regen.latent``
-    over it."""
+    else ``conf/optimiser/<kind>.yaml`` with (latent3d) ``regen.latent`` over it. Nothing of the selected
+    group is copied: an ``optimiser.eps_theta`` sweep varies that optimiser's interval only."""
     if str(cfg.optimiser.get("_target_")) == TARGETS[kind]:
         return cfg.optimiser, "optimiser"
     node = OmegaConf.load(CONF_DIR / "optimiser" / f"{kind}.yaml")
-    if "eps_theta" in cfg.optimiser:
-        node.eps_theta = float(cfg.optimiser.eps_theta)
     if kind == "latent3d":
         return _with(node, s.latent, "regen.latent", kind), "regen.latent"
     return node, "optimiser"

@@ -201,8 +201,8 @@ class Regen:
     # lower end of the phase interval, as a fraction of the action's own phase step (0: the papers')
     phase_floor: float = 0.8
     optimisers: list[str] = field(default_factory=lambda: list(OPTIMISERS))
-    # settings of latent3d when it is not the selected optimiser group, over conf/optimiser/latent3d.yaml with
-    # optimiser.eps_theta, e.g. {tube_radius: 0.05, eps_theta: 0.017}
+    # settings of latent3d when it is not the selected optimiser group, over conf/optimiser/latent3d.yaml,
+    # e.g. {tube_radius: 0.05, eps_theta: 0.017}; its eps_theta is its own (optimiser.eps_theta: the phase's)
     latent: dict[str, Any] = field(default_factory=dict)
     # the objective of each optimiser: named cost terms (the cost group, conf/cost)
     cost: dict[str, Any] = field(default_factory=dict)
