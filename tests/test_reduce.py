@@ -145,3 +145,16 @@ def test_nlpca_bad_config():
         warnings.simplefilter("error")
         with pytest.raises(DataError):
             NLPCA(progress=False).fit(X[:, :, None])
+
+
+def test_pca_kaiser_selection_keeps_the_components_above_the_mean_variance():
+    rng = np.random.default_rng(0)
+    strong = rng.normal(size=(2000, 5)) * [5.0, 4.0, 3.0, 2.5, 2.0]
+    X = np.c_[strong, 0.05 * rng.normal(size=(2000, 15))] @ np.linalg.qr(rng.normal(size=(20, 20)))[0]
+    red = PCAReducer(selection="kaiser").fit(X)
+    assert red.n_components_ == 5 and red.transform(X).shape == (2000, 5)
+    one = np.c_[10 * rng.normal(size=(2000, 1)), 0.05 * rng.normal(size=(2000, 9))]
+    assert PCAReducer(selection="kaiser").fit(one).n_components_ == 3  # at least n_components
+    assert PCAReducer().fit(X).n_components_ == 3
+    with pytest.raises(ConfigError, match="selection"):
+        PCAReducer(selection="broken-stick").fit(X)

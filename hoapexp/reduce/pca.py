@@ -6,7 +6,7 @@ import numpy as np
 from sklearn.decomposition import PCA
 
 from hoapexp.errors import DataError
-from hoapexp.params import Number
+from hoapexp.params import Number, OneOf
 from hoapexp.reduce.base import Reducer
 
 
@@ -26,18 +26,29 @@ def check_X(X: np.ndarray, what: str, min_samples: int = 2) -> np.ndarray:
 
 
 class PCAReducer(Reducer):
-    """(T, D) -> (T, n_components) by principal components; ``pca_`` is the fitted sklearn PCA."""
+    """(T, D) -> (T, k) by principal components; ``pca_`` is the fitted sklearn PCA, ``n_components_`` k.
 
-    params = {"n_components": Number(1, integer=True)}
+    ``selection="fixed"``: k = ``n_components``. ``selection="kaiser"``: the Kaiser-Guttman rule, every
+    component whose variance is above the mean of all components' (one that carries more than an average
+    channel's share), at least ``n_components`` and at most the channels.
+    """
 
-    def __init__(self, n_components: int = 3):
+    params = {"n_components": Number(1, integer=True), "selection": OneOf("fixed", "kaiser")}
+
+    def __init__(self, n_components: int = 3, selection: str = "fixed"):
         self.n_components = n_components
+        self.selection = selection
 
     def fit(self, X: np.ndarray) -> PCAReducer:
         self.check_params()
         X = check_X(X, "PCA input")
         self.check_components(X.shape[1])
-        self.pca_ = PCA(n_components=int(self.n_components)).fit(X)
+        k = int(self.n_components)
+        if self.selection == "kaiser":
+            ev = PCA().fit(X).explained_variance_
+            k = min(max(k, int(np.sum(ev > ev.mean()))), X.shape[1])
+        self.n_components_ = k
+        self.pca_ = PCA(n_components=k).fit(X)
         self.reconstruction_error_ = float(np.mean((self.inverse_transform(self.transform(X)) - X) ** 2))
         return self
 
