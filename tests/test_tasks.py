@@ -110,6 +110,7 @@ def test_segment_mocap_preset_on_a_cmu_trial(tmp_path, shared_dir):
     on_disk = json.loads((tmp_path / "metrics.json").read_text())
     est = on_disk["segmenter"]["estimates"]
     assert 0.2 <= est["period_s"] <= 4.0 and est["noise_std"] > 0
+    assert 3 <= on_disk["reducer"]["dims"] <= 4  # the Kaiser selection on four channels, at least 3
     after = on_disk["after_merge"]
     assert after["f1_window"] >= after["f1"]  # a cut inside an annotated window counts as well
     assert 0 <= after["ari"] <= 1 and after["frame_accuracy"] > 0.5
