@@ -556,15 +556,12 @@ def main(argv: list[str] | None = None) -> int:
     shared = Path(args.shared)
     real = real_cases(shared)
     cases = real + ([] if args.no_crops else crop_cases(real)) + sim_cases(args.sim)
-    if args.compare:
-        if not cases:
-            print(f"error: no labelled recordings under {shared}/data and --sim none", file=sys.stderr)
-            return 2
-        compare(cases, args.jobs)
-        return 0
     if not cases:
         print(f"error: no labelled recordings under {shared}/data and --sim none", file=sys.stderr)
         return 2
+    if args.compare:
+        compare(cases, args.jobs)
+        return 0
     if not args.claspy_python:
         print("ClaSP: not run (give --claspy-python PATH, a Python with claspy 0.2.8)")
     from tqdm.auto import tqdm

@@ -55,6 +55,7 @@ def perturbed(case, push_at: float | None):
     and, for a push, the force applied to the torso from ``push_at`` s for PUSH_S."""
     import mujoco
 
+    from hoapexp.regen.model.sensors import yaw_from_quat
     from hoapexp.sim.simulator import Simulator
 
     class Perturbed(Simulator):
@@ -79,9 +80,8 @@ def perturbed(case, push_at: float | None):
             d = self.data
             on = push_at is not None and push_at <= d.time < push_at + PUSH_S
             if on and self._force is None:  # forward or left of the robot's heading when the push starts
-                w, x, y, z = d.qpos[self._root + 3 : self._root + 7]
-                yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) + (0 if case[1] == "forward"
-                                                                                   else np.pi / 2)
+                yaw = float(yaw_from_quat(d.qpos[self._root + 3 : self._root + 7])[0]) + (
+                    0.0 if case[1] == "forward" else np.pi / 2)
                 self._force = np.r_[self._push * np.cos(yaw), self._push * np.sin(yaw), 0.0, 0.0, 0.0, 0.0]
             d.xfrc_applied[self._torso] = self._force if on else 0.0
             super()._advance(q_cmd)

@@ -234,18 +234,17 @@ class CurveSegmenter(Segmenter):
             span = max(int(round(0.5 * max(self._period(p), self._period(q)))), 1)
             lo, hi = max(p.a + 1, p.b - span), min(q.b - 1, p.b + span)
             if hi - lo >= 2:
-                p.b = q.a = lo + self._passage(Zw, p, q, lo, hi)["cut"]
+                p.b = q.a = lo + self._cut(Zw, p, q, lo, hi)
 
-    def _passage(self, Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> dict:
-        """:func:`~hoapexp.segment.transition.read_passage` of Zw[a:b] between p's model and q's; the cut
-        is chosen with the pause only under ``placement=passage``."""
+    def _cut(self, Zw: np.ndarray, p: _Part, q: _Part, a: int, b: int) -> int:
+        """The cut in Zw[a:b] (relative to a) between p's model and q's: where their errors cross
+        (``placement=crossing``), or the middle of the pause of their passage (``placement=passage``,
+        :func:`~hoapexp.segment.transition.read_passage`)."""
         X = Zw[a:b]
         ep, eq = p.model.point_errors(X), q.model.point_errors(X)
         if self.placement == "crossing":
-            cost = np.r_[0.0, np.cumsum(ep)] + np.r_[np.cumsum(eq[::-1])[::-1], 0.0]
-            c = int(np.argmin(cost))
-            return {"cut": c, "c1": c, "c2": c, "pause": False}
-        return read_passage(X, ep, eq, 0.5 * (p.err + q.err) + self.noise_var_)
+            return int(np.argmin(np.r_[0.0, np.cumsum(ep)] + np.r_[np.cumsum(eq[::-1])[::-1], 0.0]))
+        return read_passage(X, ep, eq, 0.5 * (p.err + q.err) + self.noise_var_)["cut"]
 
     def _repeats(self, X: np.ndarray) -> bool:
         """Whether X (n, d) repeats itself at least ``min_cycles`` times (a clear autocorrelation peak)."""
@@ -286,8 +285,7 @@ class CurveSegmenter(Segmenter):
             parts[-1].b = t.b
         else:
             p, q = parts[i - 1], parts[i]
-            cut = (t.a + t.b) // 2 if self.placement == "crossing" else \
-                t.a + self._passage(Zw, p, q, t.a, t.b)["cut"]
+            cut = (t.a + t.b) // 2 if self.placement == "crossing" else t.a + self._cut(Zw, p, q, t.a, t.b)
             p.b = q.a = min(max(cut, p.a + 1), q.b - 1)
 
     def _transitions(self, Zw: np.ndarray, parts: list[_Part], thr: float

@@ -33,6 +33,19 @@ def _first_peak(x: np.ndarray, min_lag: int, max_lag: int) -> int | None:
     return None
 
 
+def window_periods(Z: np.ndarray, window: int, min_lag: int, max_lag: int
+                   ) -> list[tuple[int, int, float | None]]:
+    """(start, end, first clear autocorrelation peak in samples, or None) of each half-overlapping window of
+    Z (T, d), from the start; the tail after the last whole hop is left out."""
+    T = len(Z)
+    w = min(window, T)
+    out: list[tuple[int, int, float | None]] = []
+    for a in range(0, max(T - w, 0) + 1, max(w // 2, 1)):
+        pk = _first_peak(Z[a : a + w], min_lag, max_lag)
+        out.append((a, a + w, None if pk is None else float(pk)))
+    return out
+
+
 def estimate_period(Z: np.ndarray, window: int = 600, min_lag: int = 5, max_lag: int = 300) -> float:
     """Median cycle length (samples) over half-overlapping windows of Z (T, d).
 
@@ -40,12 +53,7 @@ def estimate_period(Z: np.ndarray, window: int = 600, min_lag: int = 5, max_lag:
     """
     Z = np.asarray(Z, dtype=np.float64)
     T = len(Z)
-    w = min(window, T)
-    lags = []
-    for a in range(0, max(T - w, 0) + 1, max(w // 2, 1)):
-        pk = _first_peak(Z[a : a + w], min_lag, max_lag)
-        if pk is not None:
-            lags.append(pk)
+    lags = [pk for _, _, pk in window_periods(Z, window, min_lag, max_lag) if pk is not None]
     if not lags:
         raise DataError("segmenter input", f"no periodicity found in {T} samples (cycles up to {max_lag} "
                         "samples sought)", "set segmenter.n_init to 1.5-2 cycles explicitly")

@@ -27,18 +27,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from hoapexp.segment.period import _first_peak
+from hoapexp.segment.period import _first_peak, window_periods
 
 
 def local_periods(Z: np.ndarray, window: int, min_lag: int, max_lag: int
                   ) -> list[tuple[int, int, float | None]]:
-    """(start, end, period in samples or None) of each half-overlapping window of Z (T, d)."""
+    """(start, end, period in samples or None) of each half-overlapping window of Z (T, d)
+    (:func:`~hoapexp.segment.period.window_periods`), and of one more window ending at the recording's end
+    where the hops leave a tail."""
     T = len(Z)
     w = min(window, T)
-    out: list[tuple[int, int, float | None]] = []
-    for a in range(0, max(T - w, 0) + 1, max(w // 2, 1)):
-        pk = _first_peak(Z[a:a + w], min_lag, max_lag)
-        out.append((a, a + w, None if pk is None else float(pk)))
+    out = window_periods(Z, window, min_lag, max_lag)
     if out and out[-1][1] < T:  # the tail the hop left out
         pk = _first_peak(Z[T - w:], min_lag, max_lag)
         out.append((T - w, T, None if pk is None else float(pk)))
