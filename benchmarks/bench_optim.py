@@ -11,7 +11,7 @@ the dense search's median time on the same steps (ratio), the largest objective 
 search, negative means the tube found better postures), fallbacks. Targets: phase median <= 1 ms, latent
 median <= 5 ms. Timings are wall clock on a shared machine: compare rows of one run, not across runs.
 
-The horizon table times the receding-horizon phase objective (``optimiser.horizon``) on the synthetic
+The horizon table times the receding-horizon phase objective (``optimisers.phase.horizon``) on the synthetic
 system with a hidden tilt (F with sensors [gyro, tilt]), built from F's scalar SX expression (the
 reference) and from its dense MX form (``dense_rollout``, the default), on the same steps, with a 200-point
 dense grid; once for each F form of ``--forms``: the plain network (order 3, 150 centres) and the RBF-ARX

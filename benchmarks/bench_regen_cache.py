@@ -43,7 +43,7 @@ def sweep(eps: list[float], out: Path, cache: Path) -> tuple[float, list[dict]]:
     cmd = [sys.executable, "-m", "hoapexp", "+experiment=walk_opt", "regen.optimisers=[phase]",
            "regen.iterations=1", "regen.speedup.factors=[]", "figures=false", "regen.frames=false",
            "progress=false", f"cache_dir={cache}", f"hydra.sweep.dir={out}", "--multirun",
-           "optimiser.eps_theta=" + ",".join(f"{e:g}" for e in eps)]
+           "optimisers.phase.eps_theta=" + ",".join(f"{e:g}" for e in eps)]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
     wall = time.perf_counter() - t0

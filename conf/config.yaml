@@ -16,7 +16,10 @@ defaults:
   - segmenter@peers.barbic_gmm: barbic_gmm
   - segmenter@peers.kernel_cpd: kernel_cpd
   - sensorimotor: rbf
-  - optimiser: phase
+  # the walk study's optimisers, each an optimiser option composed at optimisers.<kind>
+  # (optimisers.phase.eps_theta=0.05); regen.optimisers names those that run
+  - optimiser@optimisers.phase: phase
+  - optimiser@optimisers.latent3d: latent3d
   - stabiliser: none
   - regen_schema
   - cost: paper
@@ -80,6 +83,9 @@ hydra:
 
       Peers of the segmentation: baselines=[...] names them, each a segmenter option composed at peers.NAME
         (peers.kernel_cpd.pen=40; +segmenter@peers.cnlpca=cnlpca baselines=[cnlpca] adds paper 1's).
+
+      The walk study's optimisers: regen.optimisers=[...] names those that run, each an optimiser option composed at
+        optimisers.NAME (optimisers.phase.eps_theta=0.05, optimisers.latent3d.tube_radius=0.02).
 
       Examples:
         hoapexp +experiment=soccer_seg hydra.run.dir=out/seg

@@ -1,13 +1,13 @@
 """Study of an eps_theta sweep of walk_opt_paper (or walk_opt): eps_theta against gyro RMS, speed and falls,
 1-D against 3-D.
 
-    python -m hoapexp +experiment=walk_opt_paper --multirun optimiser.eps_theta=0.008,0.017,0.03,0.05
+    python -m hoapexp +experiment=walk_opt_paper --multirun optimisers.phase.eps_theta=0.008,0.017,0.03,0.05
     python experiments/eps_sweep.py outputs/multirun/<date>      # -> eps_sweep.csv, eps_sweep.png there
 
 Each run's figures are its optimisers' last iteration beside its baseline (the baseline does not depend
 on eps_theta; the runs differ in their exploration and optimised runs). ``eps_theta`` is the swept value
-(``optimiser.eps_theta``: the phase optimiser's); ``own_eps_theta`` each optimiser's own interval width (the
-latent optimiser's is ``regen.latent.eps_theta``, which this sweep leaves as it is).
+(``optimisers.phase.eps_theta``); ``own_eps_theta`` each optimiser's own interval width (the
+latent optimiser's is ``optimisers.latent3d.eps_theta``, which this sweep leaves as it is).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def _final(m: dict, kind: str) -> dict:
 def rows_of(runs) -> list[list]:
     rows = []
     for cfg, m, _ in runs:
-        eps = get(cfg, "optimiser.eps_theta")
+        eps = get(cfg, "optimisers.phase.eps_theta")
         for kind in KINDS:
             f = _final(m, kind)
             if not f:

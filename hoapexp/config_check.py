@@ -19,6 +19,9 @@ from hoapexp.tasks.registry import TASKS, get_task  # noqa: F401 - TASKS re-expo
 
 #: component groups, instantiated by the runner
 GROUPS = ("robot", "data", "preprocess", "reducer", "segmenter", "sensorimotor", "optimiser", "stabiliser")
+#: groups whose options are composed as named nodes under a mapping, not at the group's own key
+#: (``optimiser@optimisers.phase``: each of the walk study's optimisers)
+MAPPED = {"optimiser": "optimisers"}
 #: flags of Hydra's command line that take no check
 _HYDRA_FLAGS = {"--multirun", "-m", "--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i",
                 "--resolve", "--version", "--package", "-p", "--config-dir", "-cd", "--config-name", "-cn",
@@ -99,9 +102,14 @@ def groups_help(conf_dir: Path = CONF_DIR) -> str:
     """The help's lines of config groups and their options, from the config tree."""
     import textwrap
 
-    return "\n".join(textwrap.fill(", ".join(group_options(g, conf_dir)), width=110,
+    return "\n".join(textwrap.fill(", ".join(group_options(g, conf_dir)) + _where(g), width=110,
                                    initial_indent=f"  {g:<14}", subsequent_indent=" " * 16)
                      for g in listed_groups(conf_dir))
+
+
+def _where(group: str) -> str:
+    """Where a group of :data:`MAPPED` puts its options (nothing for the others)."""
+    return f" (each at {MAPPED[group]}.NAME)" if group in MAPPED else ""
 
 
 def groups_markdown(conf_dir: Path = CONF_DIR) -> str:
@@ -109,7 +117,8 @@ def groups_markdown(conf_dir: Path = CONF_DIR) -> str:
     import textwrap
 
     text = "Config groups (`conf/`, a yaml file per option): " + ", ".join(
-        f"`{g}` ({', '.join(group_options(g, conf_dir))})" for g in listed_groups(conf_dir)) + "."
+        f"`{g}` ({', '.join(group_options(g, conf_dir))}{_where(g).replace(' (', '; ').rstrip(')')})"
+        for g in listed_groups(conf_dir)) + "."
     return textwrap.fill(text, width=110, break_long_words=False, break_on_hyphens=False)
 
 
@@ -256,7 +265,23 @@ def _unknown_key(key: str, value: str, overrides: list[str]) -> ConfigError:
     """A key the composed config lacks: a mapping given a key it lacks (how to add one), a key of another
     option of the group (which option has it), or a misspelling (the near key and the keys there)."""
     parent, _, leaf = key.rpartition(".")
-    allowed = _keys_at(parent, overrides) or []
+    head = key.split(".")[0]
+    if head in MAPPED or key.startswith("regen.latent"):  # the optimisers: optimisers.phase, ...
+        group = head if head in MAPPED else "optimiser"
+        rest = [o for o in overrides if o.split("=")[0].lstrip("+~").split(".")[0].split("@")[0] != head
+                and not o.split("=")[0].lstrip("+~").startswith("regen.latent")]
+        names = _keys_at(MAPPED[group], rest) or []
+        where = f"each {group} option is composed at {MAPPED[group]}.NAME (" + ", ".join(
+            f"{MAPPED[group]}.{k}" for k in names) + ")"
+        if key == head:
+            return ConfigError(key, value, f"no such group choice: {where}; regen.optimisers=[...] names "
+                               "those that run")
+        return ConfigError(key, value, f"no such key: {where}, e.g. "
+                           f"{MAPPED[group]}.{names[0] if names else 'NAME'}.{leaf}=...")
+    at = _keys_at(parent, overrides)
+    if at is None and "." in parent:  # the parent is no mapping either: the first part that is wrong
+        return _unknown_key(parent, value, overrides)
+    allowed = at or []
     inner = _keys_at(key, overrides) if leaf in allowed else None
     if inner is not None:
         keys = f" with the keys {', '.join(inner)}" if inner else " (empty here)"
@@ -280,8 +305,11 @@ def _group_at(parent: str) -> tuple[str | None, str]:
     """The config group whose option is composed at ``parent`` and the key that chooses it
     (``segmenter`` -> segmenter, segmenter; ``peers.kernel_cpd`` -> segmenter, segmenter@peers.kernel_cpd);
     (None, parent) where no group's option is."""
-    if parent in GROUPS:
+    if parent in GROUPS and parent not in MAPPED:
         return parent, parent
+    for group, mapping in MAPPED.items():
+        if parent.startswith(mapping + ".") and parent.count(".") == 1:
+            return group, f"{group}@{parent}"
     if parent.startswith("peers.") and parent.count(".") == 1:
         return "segmenter", f"segmenter@{parent}"
     return None, parent
@@ -368,15 +396,27 @@ def check_baselines(cfg: DictConfig) -> None:
         check_component(f"peers.{name}", peers[name])
 
 
+def component_nodes(cfg: DictConfig, group: str) -> list[tuple[str, object]]:
+    """(config path, node) of each option of ``group`` in ``cfg``: the group's own key, or for a group of
+    :data:`MAPPED` every node under its mapping (``optimisers.phase``, ``optimisers.latent3d``)."""
+    if group not in MAPPED:
+        return [(group, cfg.get(group))]
+    nodes = cfg.get(MAPPED[group])
+    if not isinstance(nodes, DictConfig):
+        raise ConfigError(MAPPED[group], nodes, f"a mapping of {group} options, each composed at "
+                          f"{MAPPED[group]}.NAME (+{group}@{MAPPED[group]}.NAME=OPTION)")
+    return [(f"{MAPPED[group]}.{k}", v) for k, v in nodes.items()]
+
+
 def check_config(cfg: DictConfig) -> None:
     """Check the composed config: the top-level values, the task, each component's keys and values. Raise
     ConfigError."""
     check_top_level(cfg)  # first: the components take seed, progress and cache_dir from them
     for group in GROUPS:
-        node = cfg.get(group)
-        if node is None:
-            raise ConfigError(group, None, "a config group option: " + ", ".join(group_options(group)))
-        check_component(group, node)
+        for key, node in component_nodes(cfg, group):
+            if node is None:
+                raise ConfigError(key, None, "a config group option: " + ", ".join(group_options(group)))
+            check_component(key, node)
     get_task(cfg.get("task")).check(cfg)
 
 

@@ -7,9 +7,11 @@ import sys
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from hoapexp.config_check import (
     GROUPS,
+    MAPPED,
     PLUGINS,
     check_component,
     check_config,
@@ -31,8 +33,10 @@ def _cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
 
 @pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in group_options(g)])
 def test_every_group_option_composes_and_instantiates(group, option):
-    cfg = compose([f"{group}={option}", *REQUIRED.get((group, option), [])])
-    obj = check_component(group, cfg[group])
+    at = f"{MAPPED[group]}.{option}" if group in MAPPED else group  # optimiser@optimisers.<kind>
+    choice = f"{group}@{at}" if group in MAPPED else group
+    cfg = compose([f"{choice}={option}", *REQUIRED.get((group, option), [])])
+    obj = check_component(at, OmegaConf.select(cfg, at))
     assert obj is not None
 
 
@@ -198,8 +202,8 @@ def test_walk_opt_is_the_papers_setup_with_the_settings_whose_targets_hold():
     """walk_opt builds on walk_opt_paper (the papers' one-step objective on a gyro-only F) and changes the
     phase optimiser to its 10-step objective."""
     paper, opt = (compose([f"+experiment={e}"]) for e in ("walk_opt_paper", "walk_opt"))
-    assert (paper.optimiser.horizon, list(paper.sensorimotor.sensors)) == (1, ["gyro"])
-    assert (opt.optimiser.horizon, list(opt.regen.cost.phase.gyro.steps)) == (10, [10, 10, 5])
+    assert (paper.optimisers.phase.horizon, list(paper.sensorimotor.sensors)) == (1, ["gyro"])
+    assert (opt.optimisers.phase.horizon, list(opt.regen.cost.phase.gyro.steps)) == (10, [10, 10, 5])
     assert opt.regen.explore.hold_steps == 1 and opt.regen.explore.latent_hold_steps == 10
     assert "lag" in opt.regen.cost.phase and "lag" not in paper.regen.cost.phase
     assert opt.regen.frames and not paper.regen.frames  # paper 1 Fig 11
@@ -245,8 +249,8 @@ def test_bad_value_in_a_sweep_is_caught_before_launch():
     [
         ("regen.explore.hold_steps=0", "regen.explore.hold_steps"),
         ("regen.cost.phase.gyro.weights=[1.0,-1.0,1.0]", "regen.cost.phase.gyro.weights"),
-        ("+regen.latent.eps_theta=9", "regen.latent.eps_theta"),
-        ("optimiser.horizon=0", "optimiser.horizon"),
+        ("optimisers.latent3d.eps_theta=9", "optimisers.latent3d.eps_theta"),
+        ("optimisers.phase.horizon=0", "optimisers.phase.horizon"),
         ("+regen.bogus=1", "regen.bogus"),
     ],
 )
@@ -268,7 +272,7 @@ def test_cfg_job_prints_the_groups():
     r = _cli("--cfg", "job")
     assert r.returncode == 0, r.stderr
     for g in GROUPS:
-        assert f"\n{g}:" in "\n" + r.stdout, g
+        assert f"\n{MAPPED.get(g, g)}:" in "\n" + r.stdout, g
 
 
 def test_multirun_flag_may_stand_between_overrides():

@@ -209,7 +209,7 @@ def _cfg(folder, *extra):
             "regen.speedup.cycle.population=2",
             "regen.check_every=25",
             "sensorimotor.n_centres=10",
-            "optimiser.dense_grid=200",
+            "optimisers.phase.dense_grid=200",
             *extra,
         ]
     )
@@ -340,14 +340,14 @@ def test_bad_eps_theta(seg_run, tmp_path, eps):
     from hoapexp.app import run
 
     with pytest.raises(ConfigError, match="eps_theta"):
-        run(_cfg(seg_run[0], f"optimiser.eps_theta={eps}"), tmp_path / "e")
+        run(_cfg(seg_run[0], f"optimisers.phase.eps_theta={eps}"), tmp_path / "e")
 
 
 def test_bad_latent_eps(seg_run, tmp_path):
     from hoapexp.app import run
 
-    with pytest.raises(ConfigError, match="regen.latent.eps_theta"):
-        run(_cfg(seg_run[0], "regen.latent.eps_theta=10"), tmp_path / "e")
+    with pytest.raises(ConfigError, match="optimisers.latent3d.eps_theta"):
+        run(_cfg(seg_run[0], "optimisers.latent3d.eps_theta=10"), tmp_path / "e")
 
 
 def test_missing_action(seg_run, tmp_path):
@@ -384,7 +384,7 @@ def test_missing_models(tmp_path):
 L = "hoapexp.regen.objective"
 BAD_REGEN = [
     ("regen.optimisers=[phase,bogus]", "regen.optimisers"),
-    ("+regen.latent.bogus=1", "regen.latent.bogus"),
+    ("optimisers.latent3d.bogus=1", "optimisers.latent3d.bogus"),
     ("+regen.wrong=1", "regen.wrong"),
     ("regen.speedup.iterations=0", "regen.speedup.iterations"),
     # above phase_floor (0.8), negative, not a number
@@ -413,7 +413,7 @@ BAD_REGEN = [
     ("+regen.speedup.latent3d.bogus=1", "regen.speedup.latent3d.bogus"),
     ("+regen.speedup.latent3d.rollout_rate=fast", "regen.speedup.latent3d.rollout_rate"),
     ("+regen.speedup.latent3d.horizon=0", "regen.speedup.latent3d.horizon"),
-    ("optimiser.rollout_rate=fast", "optimiser.rollout_rate"),
+    ("optimisers.phase.rollout_rate=fast", "optimisers.phase.rollout_rate"),
     # a weighted channel F does not predict (sensors [gyro]), before any work
     (f"+regen.cost.phase.tilt={{_target_:{L}.Predicted,channel:tilt,weights:[1.0,1.0]}}",
      "regen.cost.phase.tilt.channel"),
@@ -422,10 +422,10 @@ BAD_REGEN = [
     # fewer weights than the gyro's three
     ("regen.cost.phase.gyro.weights=[1.0,1.0]", "regen.cost.phase.gyro.weights"),
     ("regen.explore.eps_theta=0", "regen.explore.eps_theta"),
-    # a latent3d setting given in regen.latent is named there, not as optimiser.KEY
-    ("+regen.latent.horizon=0", "regen.latent.horizon"),
-    ("regen.latent.tube_radius=-1", "regen.latent.tube_radius"),
-    ("regen.latent.eps_theta=9", "regen.latent.eps_theta"),
+    # a latent3d setting is named at its own key, not as the phase optimiser's
+    ("optimisers.latent3d.horizon=0", "optimisers.latent3d.horizon"),
+    ("optimisers.latent3d.tube_radius=-1", "optimisers.latent3d.tube_radius"),
+    ("optimisers.latent3d.eps_theta=9", "optimisers.latent3d.eps_theta"),
     ("regen.explore.eps_theta=7", "regen.explore.eps_theta"),
     ("regen.explore.latent_runs=-1", "regen.explore.latent_runs"),
     ("regen.explore.latent_hold_steps=0", "regen.explore.latent_hold_steps"),
@@ -448,7 +448,7 @@ def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_pa
     regen.speedup.floor x the faster step and ends where the 1x one ends, scaled by 3."""
     from hoapexp.app import run
 
-    cfg = _cfg(seg_run[0], "sensorimotor.sensors=[gyro,tilt]", "optimiser.horizon=3",
+    cfg = _cfg(seg_run[0], "sensorimotor.sensors=[gyro,tilt]", "optimisers.phase.horizon=3",
                "regen.speedup.floor=0.3", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
     it = metrics["optimisers"]["phase"]["iterations"][0]
@@ -456,7 +456,7 @@ def test_walk_opt_with_a_sensory_state_horizon_and_speedup_floor(seg_run, tmp_pa
     assert np.isfinite(metrics["optimisers"]["latent3d"]["final"]["gyro_rms"]).all()
     step = metrics["baseline"]["phase_rate_rad_s"] * 0.01
     x3 = metrics["speedups"]["x3"]["phase"]
-    eps = float(cfg.optimiser.eps_theta)
+    eps = float(cfg.optimisers.phase.eps_theta)
     assert x3["phase_floor_rad"] == pytest.approx(0.3 * 3 * step)
     assert x3["phase_floor_rad"] + x3["eps_theta"] == pytest.approx(3 * (0.8 * step + eps))
 
@@ -466,7 +466,7 @@ def test_walk_opt_with_the_rbf_arx_form_and_a_lag_cost(seg_run, tmp_path):
     gaits drop it (regen.speedup.cost); the NLP still matches its dense grid."""
     from hoapexp.app import run
 
-    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "sensorimotor.order=3", "optimiser.horizon=3",
+    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "sensorimotor.order=3", "optimisers.phase.horizon=3",
                f"+regen.cost.phase.lag={{_target_:{L}.Lag,weight:1}}",
                "+regen.speedup.cost.phase={lag:null}", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
@@ -483,8 +483,8 @@ def test_walk_opt_speedup_settings_set_the_faster_gaits_optimisers(seg_run, tmp_
     longer horizon that holds each candidate's rate; metrics.json records both settings of each."""
     from hoapexp.app import run
 
-    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "optimiser.horizon=3",
-               "+regen.speedup.phase={horizon: 6, rollout_rate: held}", "+regen.latent.horizon=2",
+    cfg = _cfg(seg_run[0], "sensorimotor.form=rbf_arx", "optimisers.phase.horizon=3",
+               "+regen.speedup.phase={horizon: 6, rollout_rate: held}", "optimisers.latent3d.horizon=2",
                "+regen.speedup.latent3d={horizon: 4, rollout_rate: held}", "regen.check_every=10")
     metrics = run(cfg, tmp_path / "w")
     oc = metrics["optimiser_config"]
@@ -517,14 +517,14 @@ def test_explore_eps_theta_sets_iteration_0s_interval(seg_run, tmp_path):
 
 def test_latent_exploration_runs_go_to_the_latent_F_alone(seg_run, tmp_path):
     """regen.explore.latent_runs: that many runs move the latent point off the curve, inside the latent
-    optimiser's tube (regen.latent.tube_radius) and the joint limits; they are saved and reported with the
-    exploration, and only the latent optimiser's F is fitted on them (its training runs count them)."""
+    optimiser's tube (optimisers.latent3d.tube_radius) and the joint limits; they are saved and reported with
+    the exploration, and only the latent optimiser's F is fitted on them (its training runs count them)."""
     from hoapexp.app import run
     from hoapexp.regen.control.execute import Run
     from hoapexp.regen.study.settings import settings
     from hoapexp.tasks.regen import action_replay
 
-    cfg = _cfg(seg_run[0], "regen.explore.latent_runs=2", "regen.latent.tube_radius=0.02",
+    cfg = _cfg(seg_run[0], "regen.explore.latent_runs=2", "optimisers.latent3d.tube_radius=0.02",
                "regen.speedup.factors=[]", "regen.check_every=0")
     out = tmp_path / "w"
     metrics = run(cfg, out)
@@ -601,9 +601,9 @@ def test_eps_sweep_study_of_two_walk_opt_runs(seg_run, tmp_path):
 
     finals = {}
     for i, eps in enumerate((0.015, 0.021)):
-        cfg = _cfg(seg_run[0], f"optimiser.eps_theta={eps}", "regen.speedup.factors=[]",
+        cfg = _cfg(seg_run[0], f"optimisers.phase.eps_theta={eps}", "regen.speedup.factors=[]",
                    "regen.check_every=0")
-        job = tmp_path / f"{i}_optimiser.eps_theta={eps}"
+        job = tmp_path / f"{i}_optimisers.phase.eps_theta={eps}"
         (job / ".hydra").mkdir(parents=True)
         (job / ".hydra" / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
         finals[eps] = run(cfg, job)["optimisers"]["phase"]["final"]["gyro_rms"]
@@ -618,7 +618,7 @@ def test_eps_sweep_study_of_two_walk_opt_runs(seg_run, tmp_path):
         if x["controller"] == "phase":
             assert float(x["gyro_z"]) == pytest.approx(finals[float(x["eps_theta"])][2])
             assert float(x["own_eps_theta"]) == pytest.approx(float(x["eps_theta"]))
-        if x["controller"] == "latent3d":  # the sweep of optimiser.eps_theta leaves the latent's own
+        if x["controller"] == "latent3d":  # the sweep of optimisers.phase.eps_theta leaves the latent's own
             assert float(x["own_eps_theta"]) == pytest.approx(0.017)
     assert (tmp_path / "eps_sweep.png").stat().st_size > 10_000
 
@@ -1064,7 +1064,7 @@ def test_a_second_identical_run_reuses_the_replay_and_the_runs_without_F(seg_run
         a, b = (Run.load(tmp_path / d / "runs" / f"{name}.npz") for d in ("a", "b"))
         assert np.array_equal(a.recording.gyro, b.recording.gyro) and np.array_equal(a.extras["theta"],
                                                                                      b.extras["theta"])
-    other = stages(run(_cfg(seg_run[0], *base, "optimiser.eps_theta=0.03"), tmp_path / "c"))
+    other = stages(run(_cfg(seg_run[0], *base, "optimisers.phase.eps_theta=0.03"), tmp_path / "c"))
     assert other["walk_replay"] == other["walk_run baseline"] == other["walk_run baseline_x2"] == "reused"
     assert other["walk_run explore0"] == other["walk_run explore_x2_phase_0"] == "computed"
     # another learning seed on the same walk: the replay and the plain replays reused, the exploration not

@@ -13,11 +13,12 @@ defaults:
   - _self_
 
 sensorimotor: {form: rbf_arx, sensors: [gyro, tilt, acc], order: 4, n_centres: 32, width_scale: 1.0, ridge: 0.01}
-optimiser: {horizon: 10, compile: true, n_grid: 8, tol: 1.0e-06}
+optimisers:
+  phase: {horizon: 10, compile: true, n_grid: 8, tol: 1.0e-06}
+  latent3d: {tube_radius: 0.01, horizon: 5, hessian: limited-memory, tol: 1.0e-04, compile: true}
 regen:
   frames: true
   stabilise_optimisers: true
-  latent: {tube_radius: 0.01, horizon: 5, hessian: limited-memory, tol: 1.0e-04, compile: true}
   explore: {runs: 4, hold_steps: 1, latent_hold_steps: 10}
   speedup:
     floor: 0.3

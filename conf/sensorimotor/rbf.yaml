@@ -11,7 +11,7 @@ seed: null
 phase_steps: false
 # the sensory state F predicts: [gyro] (the papers), or also tilt (torso roll, pitch), acc, yaw and angmom
 # (the whole body's angular momentum); see hoapexp/regen/model/sensors.py. More than the gyro lets F be rolled out
-# over an optimiser.horizon, and the cost terms may then weigh the next channels too
+# over an optimisers.<kind>.horizon, and the cost terms may then weigh the next channels too
 sensors: [gyro]
 # 1: one network; N > 1: N networks on bootstrap resamples, F their mean, a horizon objective averaging the
 # members' rollout costs (so that the optimiser cannot exploit one network's error)

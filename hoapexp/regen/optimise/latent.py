@@ -123,7 +123,7 @@ class Latent3DOptimiser(StepOptimiser):
         """
         if getattr(model, "input", None) != "z":
             raise ConfigError("sensorimotor.input", getattr(model, "input", None),
-                              "'z' for optimiser=latent3d")
+                              "'z' for the latent3d optimiser")
         self._setup_objective(model, rollout_step, history_shift)
         self._check_networks(curve_params, decoder_params, x_mean, x_std, q_lower, q_upper)
         self.curve_offset_ = curve_offset

@@ -114,7 +114,7 @@ class PhaseOptimiser(StepOptimiser):
         that the robot is sent what it can follow (None: no cut)."""
         if getattr(model, "input", None) != "theta":
             raise ConfigError("sensorimotor.input", getattr(model, "input", None),
-                              "'theta' for optimiser=phase")
+                              "'theta' for the phase optimiser")
         n_past = max(1, int(model.order) - 1)
         # theta_{t-2} is in p where F's order keeps it: the last step needs no per-step value then
         self._setup_objective(model, rollout_step, history_shift, ("prev_step",) if n_past >= 2 else ())

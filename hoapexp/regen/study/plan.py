@@ -2,9 +2,9 @@
 
 ``optimiser_specs`` builds, before any work, the :class:`~hoapexp.regen.study.loop.OptimiserSpec` of each
 optimiser at 1x and its template at the faster gaits, each checked as it will be built (a bad value names
-the key the user set: ``optimiser.horizon``, ``regen.latent.tube_radius``, ``regen.speedup.phase.horizon``,
-``regen.cost.phase.lag.weight``). ``gait`` and ``at_speed`` compute the interval of a speed from the
-action's phase rate: (theta_{t-1} + floor, theta_{t-1} + floor + eps_theta].
+the key the user set: ``optimisers.phase.horizon``, ``optimisers.latent3d.tube_radius``,
+``regen.speedup.phase.horizon``, ``regen.cost.phase.lag.weight``). ``gait`` and ``at_speed`` compute the
+interval of a speed from the action's phase rate: (theta_{t-1} + floor, theta_{t-1} + floor + eps_theta].
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.components import instantiate_checked
 from hoapexp.errors import ConfigError
-from hoapexp.paths import CONF_DIR
 from hoapexp.regen.objective.terms import Objective, Predicted, Progress
 from hoapexp.regen.study.loop import Gait, OptimiserSpec
 from hoapexp.regen.study.settings import Regen
@@ -39,16 +38,17 @@ def _with(node, extra: dict | None, key: str, kind: str) -> DictConfig:
     return node
 
 
-def _node(cfg: DictConfig, kind: str, s: Regen) -> tuple[DictConfig, str]:
-    """The optimiser's settings and the config path they come from: ``cfg.optimiser`` when it is this kind,
-    else ``conf/optimiser/<kind>.yaml`` with (latent3d) ``regen.latent`` over it. Nothing of the selected
-    group is copied: an ``optimiser.eps_theta`` sweep varies that optimiser's interval only."""
-    if str(cfg.optimiser.get("_target_")) == TARGETS[kind]:
-        return cfg.optimiser, "optimiser"
-    node = OmegaConf.load(CONF_DIR / "optimiser" / f"{kind}.yaml")
-    if kind == "latent3d":
-        return _with(node, s.latent, "regen.latent", kind), "regen.latent"
-    return node, "optimiser"
+def _node(cfg: DictConfig, kind: str) -> tuple[DictConfig, str]:
+    """The optimiser's settings and their config path: the optimiser option composed at
+    ``optimisers.<kind>`` (``conf/config.yaml``'s defaults, ``optimiser@optimisers.<kind>``)."""
+    key = f"optimisers.{kind}"
+    node = OmegaConf.select(cfg, key)
+    if not isinstance(node, DictConfig):
+        raise ConfigError("regen.optimisers", kind, f"an optimiser composed at {key}: "
+                          f"+optimiser@{key}={kind}, or regen.optimisers without {kind}")
+    if str(node.get("_target_")) != TARGETS[kind]:
+        raise ConfigError(f"optimiser@{key}", node.get("_target_"), f"the {kind} option ({TARGETS[kind]})")
+    return node, key
 
 
 def merge_terms(base: dict, over: dict | None) -> dict:
@@ -98,7 +98,7 @@ def optimiser_specs(cfg: DictConfig, s: Regen, model) -> dict[str, OptimiserSpec
     :func:`at_speed`); each checked against F ``model``."""
     specs = {}
     for kind in s.optimisers:
-        node, key = _node(cfg, kind, s)
+        node, key = _node(cfg, kind)
         terms = merge_terms({}, (s.cost or {}).get(kind) or {})
         specs[kind] = OptimiserSpec(kind, node, terms, key)
         _check(specs[kind], model)

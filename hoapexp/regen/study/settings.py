@@ -200,10 +200,8 @@ class Regen:
     seed: int | None = None
     # lower end of the phase interval, as a fraction of the action's own phase step (0: the papers')
     phase_floor: float = 0.8
+    # the optimisers that run, each with its settings at optimisers.<kind> (conf/optimiser)
     optimisers: list[str] = field(default_factory=lambda: list(OPTIMISERS))
-    # settings of latent3d when it is not the selected optimiser group, over conf/optimiser/latent3d.yaml,
-    # e.g. {tube_radius: 0.05, eps_theta: 0.017}; its eps_theta is its own (optimiser.eps_theta: the phase's)
-    latent: dict[str, Any] = field(default_factory=dict)
     # the objective of each optimiser: named cost terms (the cost group, conf/cost)
     cost: dict[str, Any] = field(default_factory=dict)
     # compare the optimiser with its dense grid every this many steps (0: never)
