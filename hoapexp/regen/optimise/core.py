@@ -15,6 +15,7 @@ import logging
 import math
 import shutil
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -58,6 +59,55 @@ def check_common(eps_theta, solver: str, n_grid: int, compile: bool, s_min: floa
         raise ConfigError("horizon", horizon, f"an integer in [1, {max_horizon}] (1: the one-step objective)")
     if rollout_rate not in ("nominal", "held"):
         raise ConfigError("rollout_rate", rollout_rate, "'nominal' or 'held'")
+
+
+#: where theta'_{t-1} and the objective's scale sit in a step NLP's parameter vector (:class:`StepParams`)
+PREV, SCALE = 0, 1
+
+
+@dataclass(frozen=True)
+class StepParams:
+    """The layout of a step NLP's parameter vector ``p``, by name, in this order:
+
+    theta'_{t-1} (at :data:`PREV`: theta_{t-1} plus the policy's shift), the objective's scale (at
+    :data:`SCALE`, set per solve from the grid), ``state`` F's sensory history (``n_state`` values),
+    ``past`` F's past inputs (the past phases or latent points, ``n_past`` values), ``z_prev`` the last
+    latent point (``n_zprev`` values: 3 for the latent optimiser, 0 for the phase one) and the terms'
+    per-step values (from ``extra_at``, ``n_extra`` of them)."""
+
+    n_state: int
+    n_past: int
+    n_extra: int
+    n_zprev: int = 0
+
+    @property
+    def state(self) -> slice:
+        return slice(SCALE + 1, SCALE + 1 + self.n_state)
+
+    @property
+    def past_at(self) -> int:
+        return self.state.stop
+
+    def past_first(self, k: int) -> slice:
+        """The first ``k`` values of ``past`` (the most recent first)."""
+        return slice(self.past_at, self.past_at + k)
+
+    @property
+    def z_prev(self) -> slice:
+        at = self.past_at + self.n_past
+        return slice(at, at + self.n_zprev)
+
+    @property
+    def extra_at(self) -> int:
+        return self.past_at + self.n_past + self.n_zprev
+
+    @property
+    def size(self) -> int:
+        return self.extra_at + self.n_extra
+
+    def pack(self, prev: float, state, past, extra, z_prev=()) -> np.ndarray:
+        """``p`` for one step (at ``SCALE`` 1 until the solve sets it)."""
+        return np.concatenate([[float(prev), 1.0], state, past, z_prev, extra])
 
 
 class StepOptimiser:

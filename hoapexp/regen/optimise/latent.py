@@ -46,7 +46,7 @@ import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.regen.model.nlpca import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
-from hoapexp.regen.optimise.core import StepOptimiser, grid_info
+from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info
 from hoapexp.regen.optimise.nlp import BufferedCall, compiling, jit_options, nlp_solver, parabola
 
 log = logging.getLogger(__name__)
@@ -134,9 +134,8 @@ class Latent3DOptimiser(StepOptimiser):
         # decision x = [e (3), s]: z = curve(theta) + tube_radius * e with ||e|| <= 1 and
         # theta = theta_{t-1} + eps * s. Offsets from the curve keep the tube constraint convex and every
         # variable O(1); with z itself as the variable sqpmethod stalled on half the steps.
-        # p = [theta_{t-1}, scale, gyro_hist, z_hist, z_{t-1}, extra]
-        self.i_zprev_ = 2 + self.ns_ * self.order_ + self.n_past_
-        self.n_p_ = self.i_zprev_ + 3 + self.n_extra
+        # p: theta'_{t-1}, scale, F's sensory history, its past latent points, z_{t-1}, the terms' values
+        self.layout_ = StepParams(self.ns_ * self.order_, self.n_past_, self.n_extra, n_zprev=3)
         x, p, gamma, z, q = self._objective_expr(model)
         self.eval_ = casadi.Function("latent_eval", [x, p], [gamma, z, q])
         # the NLP's answer z alone: eval_'s z without the rollout's Gamma (horizon > 1: F over 5 steps)
@@ -153,7 +152,7 @@ class Latent3DOptimiser(StepOptimiser):
             self.ubg_ = np.concatenate([[1.0], self.q_upper_])
             zp = casadi.SX.sym("z_prev", 3)
             self._qprev_call = BufferedCall(casadi.Function("q_prev", [zp], [self._q_of(zp)]))
-            nlp = {"x": x, "p": p, "f": gamma * p[1], "g": casadi.vertcat(casadi.sumsqr(x[:3]), q)}
+            nlp = {"x": x, "p": p, "f": gamma * p[SCALE], "g": casadi.vertcat(casadi.sumsqr(x[:3]), q)}
             self._nlp_args = (nlp, self.solver, self.compile, self.max_iter, self.tol, self.hessian,
                               self.qpsol)
             self._new_solver()
@@ -181,21 +180,21 @@ class Latent3DOptimiser(StepOptimiser):
     def _objective_expr(self, model):
         """(x, p, the objective, z_t, the decoded joints q) as CasADi expressions of the decision x and the
         step's parameters p."""
-        n_g, n_past = self.ns_ * self.order_, self.n_past_
         if self.horizon > 1:
             # horizon H > 1: F's dense MX form rolled out H steps (see _rollout), one batched rollout for
             # the grids (cheaper a step than the rollout's scalar SX expression)
             self.model_ = model
-            x, p = casadi.MX.sym("x", 4), casadi.MX.sym("p", self.n_p_)
+            x, p = casadi.MX.sym("x", 4), casadi.MX.sym("p", self.layout_.size)
             e, s = x[:3], x[3]
-            gamma, z = self._rollout(e, p[0] + self.eps_theta * s, p, model.to_casadi(dense=True), 1)
+            gamma, z = self._rollout(e, p[PREV] + self.eps_theta * s, p, model.to_casadi(dense=True), 1)
         else:
-            x, p = casadi.SX.sym("x", 4), casadi.SX.sym("p", self.n_p_)
+            x, p = casadi.SX.sym("x", 4), casadi.SX.sym("p", self.layout_.size)
             e, s = x[:3], x[3]
-            z = self._curve(p[0] + self.eps_theta * s) + self.tube_radius * e
-            w = model.to_casadi()(p[2 : 2 + n_g], casadi.vertcat(z, p[2 + n_g : 2 + n_g + n_past]))
+            z = self._curve(p[PREV] + self.eps_theta * s) + self.tube_radius * e
+            L = self.layout_
+            w = model.to_casadi()(p[L.state], casadi.vertcat(z, p[L.past_first(L.n_past)]))
             gamma = self.objective_.step_cost(0, w)
-        gamma = gamma + self._phase_cost(p[0] + self.eps_theta * s, p)
+        gamma = gamma + self._phase_cost(p[PREV] + self.eps_theta * s, p)
         return x, p, gamma, z, self._q_of(z)
 
     def _curve(self, theta):
@@ -221,7 +220,7 @@ class Latent3DOptimiser(StepOptimiser):
         over = casadi.fmax(q - casadi.repmat(casadi.DM(self.q_upper_), 1, n),
                            casadi.repmat(casadi.DM(self.q_lower_), 1, n) - q)
         if self.joint_step_ is not None:
-            dq = q - casadi.repmat(self._q_of(p[self.i_zprev_ : self.i_zprev_ + 3]), 1, n)
+            dq = q - casadi.repmat(self._q_of(p[self.layout_.z_prev]), 1, n)
             over = casadi.fmax(over, casadi.fabs(dq) - self.joint_step_)
         return casadi.fmax(_column_max(over), 0)
 
@@ -235,7 +234,7 @@ class Latent3DOptimiser(StepOptimiser):
         c = self._curve(theta)
         if self.joint_step_ is None or self.tube_radius == 0:
             return casadi.MX.zeros(3, n) if isinstance(c, casadi.MX) else casadi.SX.zeros(3, n)
-        zp = casadi.repmat(p[self.i_zprev_ : self.i_zprev_ + 3], 1, n)
+        zp = casadi.repmat(p[self.layout_.z_prev], 1, n)
         q0 = self._q_of(zp)
 
         def largest(z):  # (1, N) the largest change of a decoded joint from z_{t-1}
@@ -282,8 +281,8 @@ class Latent3DOptimiser(StepOptimiser):
         p; 0.0 without any)."""
         if not self.objective_.phase_terms:
             return 0.0
-        step = theta - p[0] + self.history_shift_  # the true step: p[0] is theta_{t-1} + history_shift
-        c = self._candidates(theta, step, p, self.n_p_ - self.n_extra)
+        step = theta - p[PREV] + self.history_shift_  # the true step: p[PREV] is theta_{t-1} + history_shift
+        c = self._candidates(theta, step, p, self.layout_.extra_at)
         return self.objective_.phase_cost(c)
 
     def _rollout(self, e, theta, p, F, n: int):
@@ -294,13 +293,13 @@ class Latent3DOptimiser(StepOptimiser):
         own step kept. ``theta`` (1, n), ``e`` (3, 1) or (3, n); F: the model's dense function for n
         columns."""
         ns, o, n_past = self.ns_, self.order_, self.n_past_
-        n_g = ns * o
-        g = casadi.repmat(p[2 : 2 + n_g], 1, n)
-        zp = casadi.repmat(p[2 + n_g : 2 + n_g + n_past], 1, n)
+        L = self.layout_
+        g = casadi.repmat(p[L.state], 1, n)
+        zp = casadi.repmat(p[L.past_first(n_past)], 1, n)
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
         total, z0, th = 0.0, None, theta
-        # p[0] is theta_{t-1} + history_shift
-        step = theta - p[0] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
+        # p[PREV] is theta_{t-1} + history_shift
+        step = theta - p[PREV] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
         for h in range(self.horizon):
             zk = self._curve(th) + off
             z0 = zk if z0 is None else z0
@@ -314,9 +313,9 @@ class Latent3DOptimiser(StepOptimiser):
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         """p -> (objective (1, n), worst violation (1, n), decision x (4, n)) at the n phases s_values."""
         n = len(s_values)
-        p = casadi.MX.sym("p", self.n_p_)
+        p = casadi.MX.sym("p", self.layout_.size)
         sv = casadi.DM(s_values).T
-        theta = p[0] + self.eps_theta * sv
+        theta = p[PREV] + self.eps_theta * sv
         e = self._reach(theta, p)
         X = casadi.vertcat(e, sv)
         if self.horizon > 1:  # one batched rollout of the n points
@@ -350,7 +349,7 @@ class Latent3DOptimiser(StepOptimiser):
             )
         z_prev = zh[:3] if zh.size >= 3 else np.zeros(3)
         ex = self._extra(extra)
-        return np.concatenate([[float(theta_prev), 1.0], g, zh[: self.n_past_], z_prev, ex])
+        return self.layout_.pack(theta_prev, g, zh[: self.n_past_], ex, z_prev)
 
     def _pick(self, gam: np.ndarray, viol: np.ndarray) -> int:
         """Best grid point: feasible and lowest Gamma, else least violation."""
@@ -362,7 +361,7 @@ class Latent3DOptimiser(StepOptimiser):
 
     def _point(self, p, x) -> tuple[np.ndarray, float]:
         """(z, theta) of the decision x = [e, s] at the step's parameters p."""
-        theta = float(p[0] + self.eps_theta * x[3])
+        theta = float(p[PREV] + self.eps_theta * x[3])
         z = self.curve_point(theta) + self.tube_radius * np.asarray(x[:3], float)
         return z, theta
 
@@ -385,7 +384,7 @@ class Latent3DOptimiser(StepOptimiser):
         dist, q, step = self._check_call.call(np.asarray(z, dtype=float).ravel(), float(theta), zp)
         v = max(0.0, np.max(q - self.q_upper_), np.max(self.q_lower_ - q))
         if self.joint_step_ is not None and z_prev is not None:
-            v = max(v, float(step[0]) - self.joint_step_)
+            v = max(v, float(step[PREV]) - self.joint_step_)
         return float(dist[0]), float(v)
 
     def _solve(self, p, s0: float, info: dict, e0=(0.0, 0.0, 0.0)):
@@ -405,10 +404,10 @@ class Latent3DOptimiser(StepOptimiser):
             ne = float(np.linalg.norm(xo[:3]))
             if 1.0 < ne <= 1.0 + max(self.tol, 1e-6):
                 xo[:3] /= ne
-            f_o = float(f[0]) / p[1]
-            th_o = float(p[0] + self.eps_theta * xo[3])
+            f_o = float(f[0]) / p[SCALE]
+            th_o = float(p[PREV] + self.eps_theta * xo[3])
             z_o = self._z_call.call(xo, p)[0].copy()
-            dist, jv = self.constraints(z_o, th_o, p[self.i_zprev_ : self.i_zprev_ + 3])
+            dist, jv = self.constraints(z_o, th_o, p[self.layout_.z_prev])
             feasible = dist <= self.tube_radius + self.feas_tol and jv <= self.feas_tol
             status = str(st.get("return_status", "unknown"))
             # sqpmethod stops with this when its step is below min_step_size short of tol_du; the
@@ -439,9 +438,9 @@ class Latent3DOptimiser(StepOptimiser):
         info = grid_info(f_best, grid_feasible=bool(viol[k] <= self.feas_tol))
         if np.isfinite(f_best) and self.nlp_ is not None:
             z_best, x_best, f_best = self._refine(p, gam, k, z_best, x_best, f_best, info)
-        theta = float(p[0] + self.eps_theta * x_best[3])
+        theta = float(p[PREV] + self.eps_theta * x_best[3])
         info["tube_distance"], info["joint_violation"] = self.constraints(
-            z_best, theta, p[self.i_zprev_ : self.i_zprev_ + 3])
+            z_best, theta, p[self.layout_.z_prev])
         info["objective"] = f_best
         self._finish(info, t0, "point")
         return z_best, theta, info
@@ -452,7 +451,7 @@ class Latent3DOptimiser(StepOptimiser):
         last point outside a range, the nearest end of the range)."""
         if self.joint_step_ is None:
             return  # the ranges alone: set once by _new_solver
-        q0 = self._qprev_call.call(p[self.i_zprev_ : self.i_zprev_ + 3])[0]
+        q0 = self._qprev_call.call(p[self.layout_.z_prev])[0]
         lo = np.maximum(self.q_lower_, q0 - self.joint_step_)
         hi = np.minimum(self.q_upper_, q0 + self.joint_step_)
         lo = np.minimum(lo, self.q_upper_)
@@ -465,7 +464,7 @@ class Latent3DOptimiser(StepOptimiser):
         """The NLP from the grid's best point ``k`` (once more with a new solver where qpOASES stalled) ->
         the better of it and the grid's (z, x, objective); ``info`` updated."""
         finite = gam[np.isfinite(gam)]
-        p[1] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
+        p[SCALE] = 1.0 / max(float(np.mean(np.abs(finite))), 1e-12)
         s_best = float(x_best[3])
         e0 = tuple(float(v) for v in x_best[:3])
         if self.horizon > 1 and not np.any(x_best[:3]):
@@ -492,7 +491,7 @@ class Latent3DOptimiser(StepOptimiser):
         e0 = -ge / np.linalg.norm(ge)
         if self.joint_step_ is None:
             return tuple(e0)
-        zp = p[self.i_zprev_ : self.i_zprev_ + 3]
+        zp = p[self.layout_.z_prev]
         for _ in range(5):
             z, theta = self._point(p, [*e0, s0])
             if self.constraints(z, theta, zp)[1] <= self.feas_tol:

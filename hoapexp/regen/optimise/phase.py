@@ -29,7 +29,7 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.optimise.core import StepOptimiser, grid_info
+from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info
 from hoapexp.regen.optimise.nlp import (
     BufferedCall,
     compiling,
@@ -136,10 +136,11 @@ class PhaseOptimiser(StepOptimiser):
             raise ConfigError("joint_step", joint_step, "None, or a positive change per control step with "
                               "the joints' decoder")
         self.joints_, self.joint_step_ = joints, None if joint_step is None else float(joint_step)
-        self.extra_at_ = 2 + self.ns_ * self.order_ + self.n_past_  # where p's extra values start
+        # p: theta'_{t-1}, scale, F's sensory history, its past phases, the terms' values
+        self.layout_ = StepParams(self.ns_ * self.order_, self.n_past_, self.n_extra)
         sym = casadi.MX if dense else casadi.SX
         s = sym.sym("s")
-        p = sym.sym("p", self.extra_at_ + self.n_extra)  # [theta'_{t-1}, scale, gyro_hist, theta_hist, extra]
+        p = sym.sym("p", self.layout_.size)
         gamma = self._gamma_expr(s, p)
         self.gamma_ = casadi.Function("gamma", [s, p], [gamma])
         self.grid_fn_ = self._grid_function(self.grid_s_, "grid", self.compile)
@@ -151,7 +152,7 @@ class PhaseOptimiser(StepOptimiser):
         return self
 
     def _build_nlp(self, s, p, gamma, sym, dense: bool) -> None:
-        nlp = {"x": s, "p": p, "f": gamma * p[1]}
+        nlp = {"x": s, "p": p, "f": gamma * p[SCALE]}
         jac_fg = None
         if self._dummy_row():
             # g = s repeats the box as a constraint: CasADi 3.8's qrqp corrupted the heap (glibc abort)
@@ -166,7 +167,7 @@ class PhaseOptimiser(StepOptimiser):
                 d_extra = 0.0
                 if isinstance(extra, casadi.MX):
                     d_extra = casadi.jtimes(extra, s, casadi.MX(1), False)
-                df = (dr + d_extra) * p[1]
+                df = (dr + d_extra) * p[SCALE]
             jac_fg = forward_jac_fg(s, p, nlp["f"], nlp.get("g", sym(0, 1)), self.compile, df)
         self.nlp_ = nlp_solver("phase_nlp", nlp, self.solver, self.compile, self.max_iter, self.tol,
                                self.hessian, self.qpsol, jac_fg)
@@ -176,7 +177,7 @@ class PhaseOptimiser(StepOptimiser):
         return self.solver == "sqpmethod" and self.qpsol == "qrqp"
 
     def _gamma_expr(self, s, p, F=None):
-        """The objective at theta_t = p[0] + eps s: the Predicted terms on F's prediction (with ``horizon``
+        """The objective at theta_t = p[PREV] + eps s: the Predicted terms on F's prediction (with ``horizon``
         H > 1 summed over F rolled out H steps, theta advancing by ``rollout_step`` after theta_t and each
         predicted state fed back; with ``rollout_rate`` "held" by theta_t's own step instead, history_shift
         counted back in), plus the phase terms. ``s`` may be a row of N values, with ``F`` a model function
@@ -189,10 +190,10 @@ class PhaseOptimiser(StepOptimiser):
             return 0.0
         own = {}
         if self.n_past_ >= 2:
-            i = 2 + self.ns_ * self.order_  # theta_{t-1} + delta, then theta_{t-2} + delta, in p
+            i = self.layout_.past_at  # theta_{t-1} + delta, then theta_{t-2} + delta, in p
             own["prev_step"] = p[i] - p[i + 1]
         step = self.history_shift_ + self.eps_theta * s  # the true step theta_t - theta_{t-1}
-        c = self._candidates(p[0] + self.eps_theta * s, step, p, self.extra_at_, own)
+        c = self._candidates(p[PREV] + self.eps_theta * s, step, p, self.layout_.extra_at, own)
         return self.objective_.phase_cost(c)
 
     def _rollout(self, s, p, F, J=None):
@@ -205,9 +206,9 @@ class PhaseOptimiser(StepOptimiser):
             return total, (None if J is None else sum(b for _, b in parts) / len(parts))
         o, ns, n = self.order_, self.ns_, s.shape[1]
         eps = self.eps_theta
-        theta = p[0] + eps * s
-        gyro_hist = casadi.repmat(p[2 : 2 + ns * o], 1, n)
-        past = casadi.repmat(p[2 + ns * o : 2 + ns * o + o - 1], 1, n)
+        theta = p[PREV] + eps * s
+        gyro_hist = casadi.repmat(p[self.layout_.state], 1, n)
+        past = casadi.repmat(p[self.layout_.past_first(o - 1)], 1, n)
         cost, tangent = self.objective_.step_cost, self.objective_.step_cost_tangent
         zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
         # tangents along s: theta_t moves by eps, the histories given in p not at all
@@ -227,7 +228,7 @@ class PhaseOptimiser(StepOptimiser):
             shift = self.history_shift_
             g, dg, th = gyro_hist, zero_g, theta
             d_past = list(zero_past)
-            # the true step theta_t - theta_{t-1}: p[0] is theta_{t-1} + shift
+            # the true step theta_t - theta_{t-1}: p[PREV] is theta_{t-1} + shift
             held = self.rollout_rate == "held"
             step = eps * s + shift if held else self.rollout_step_
             d_step = d_th if held else 0.0
@@ -256,8 +257,8 @@ class PhaseOptimiser(StepOptimiser):
             vals = self.gamma_.map(n)(casadi.DM(s_values).T, casadi.repmat(p, 1, n))
         over = -casadi.DM.ones(1, n)
         if self.joint_step_ is not None:
-            theta = p[0] + self.eps_theta * casadi.DM(s_values).T
-            prev = self.joints_(p[0] - self.history_shift_)  # the true theta_{t-1}
+            theta = p[PREV] + self.eps_theta * casadi.DM(s_values).T
+            prev = self.joints_(p[PREV] - self.history_shift_)  # the true theta_{t-1}
             dq = casadi.fabs(self.joints_(theta) - casadi.repmat(prev, 1, n))
             over = dq[0, :]
             for j in range(1, dq.shape[0]):
@@ -298,14 +299,13 @@ class PhaseOptimiser(StepOptimiser):
                 "pass [theta_t-1, theta_t-2, ...]",
             )
         ex = self._extra(extra)
-        # [theta_{t-1}, objective scale (set per solve), gyro_hist, theta_hist, extra]
-        return np.concatenate([[th[0], 1.0], g, th[: self.n_past_], ex])
+        return self.layout_.pack(th[0], g, th[: self.n_past_], ex)
 
     def objective(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, theta: np.ndarray, extra=None
                   ) -> np.ndarray:
         """Gamma at phases ``theta`` (N,) for one step's histories -> (N,)."""
         p = self._params(gyro_hist, theta_hist, extra)
-        s = (np.atleast_1d(np.asarray(theta, dtype=float)) - p[0]) / self.eps_theta
+        s = (np.atleast_1d(np.asarray(theta, dtype=float)) - p[PREV]) / self.eps_theta
         return np.asarray(self.gamma_.map(len(s))(s[None, :], np.tile(p[:, None], (1, len(s))))).ravel()
 
     def dense_search(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, float]:
@@ -316,7 +316,7 @@ class PhaseOptimiser(StepOptimiser):
         vals, over = (np.asarray(a).ravel() for a in self._dense_fn(p))
         vals = np.where(np.isfinite(vals) & (over <= 0), vals, np.inf)
         k = int(np.argmin(vals))
-        return float(p[0] + self.eps_theta * self.dense_s_[k]), float(vals[k])
+        return float(p[PREV] + self.eps_theta * self.dense_s_[k]), float(vals[k])
 
     def step(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, dict]:
         """One control step -> (theta_t, info). ``extra``: the objective's per-step values (:attr:`reads`;
@@ -339,7 +339,7 @@ class PhaseOptimiser(StepOptimiser):
         if len(starts) and self.nlp_ is not None:
             self._solve(p, vals, starts, best_s, best_f, info)
             best_s, best_f = info.pop("_s"), info.pop("_f")
-        theta = float(p[0] + self.eps_theta * best_s)
+        theta = float(p[PREV] + self.eps_theta * best_s)
         info["objective"] = best_f
         self._finish(info, t0, "theta")
         return theta, info
@@ -363,7 +363,7 @@ class PhaseOptimiser(StepOptimiser):
         for k in starts:
             try:
                 x0, scale = self._start(vals, int(k), scale0)
-                p[1] = scale
+                p[SCALE] = scale
                 # nlpsol's inputs: x0, p, lbx, ubx, lbg, ubg (the dummy row's, if any), lam_x0, lam_g0
                 hi = self._s_max
                 x0 = min(x0, hi)
