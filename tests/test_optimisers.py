@@ -310,7 +310,7 @@ def test_the_compile_folder_goes_when_the_process_ends(tmp_path):
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs a C compiler")
 def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkeypatch):
     """The horizon objective of an RBF-ARX F is dense MX products, through CasADi's BLAS plugin where it has
-    one (hoapexp.regen.optimise.nlp.blas_plugin): compiled, the generated code calls dgemm_ and must link
+    one (hoapexp.regen.model.products.blas_plugin): compiled, the generated code calls dgemm_ and must link
     CasADi's OpenBLAS (an unresolved symbol would kill the process at load). Same values, same answers."""
     from hoapexp.regen.model.synthetic import servo_phase_runs
 
@@ -336,6 +336,7 @@ def test_compiled_horizon_objective_of_an_arx_model_is_the_same(tmp_path, monkey
 def test_blas_products_equal_the_reference_kernel(monkeypatch):
     """F's dense MX form with CasADi's BLAS products (the default where CasADi has the plugin) gives the
     reference kernel's numbers to rounding, in both forms; without the plugin it falls back."""
+    from hoapexp.regen.model import products
     from hoapexp.regen.model.synthetic import servo_phase_runs
     from hoapexp.regen.optimise import nlp as nlp_options
 
@@ -345,9 +346,9 @@ def test_blas_products_equal_the_reference_kernel(monkeypatch):
         model = TimeDelayRBF(order=2, n_centres=8, form=form, seed=0).fit(runs)
         G = rng.normal(size=(model.state_dim * 2, 7))
         U = rng.normal(size=(model.u_dim, 7))
-        monkeypatch.setattr(nlp_options, "_BLAS", [nlp_options.blas_plugin()])
+        monkeypatch.setattr(products, "_BLAS", [products.blas_plugin()])
         fast = np.asarray(model.to_casadi(dense=True, batch=7)(G, U))
-        monkeypatch.setattr(nlp_options, "_BLAS", [None])
+        monkeypatch.setattr(products, "_BLAS", [None])
         ref = np.asarray(model.to_casadi(dense=True, batch=7)(G, U))
         np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(ref, model.predict_batch(G.T, U.T).T, rtol=1e-10, atol=1e-12)

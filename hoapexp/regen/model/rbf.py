@@ -50,8 +50,8 @@ from sklearn.cluster import KMeans
 from sklearn.linear_model import Ridge
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.regen.model.products import cols, mm, mm2
 from hoapexp.regen.model.sensors import check_sensors, state_dim
-from hoapexp.regen.optimise.nlp import blas_plugin
 
 _INPUTS = ("theta", "z")
 _FORMS = ("rbf", "rbf_arx")
@@ -119,29 +119,7 @@ def make_histories(
     return np.concatenate(gs), np.concatenate(us), np.concatenate(ys)
 
 
-def _mm(A: np.ndarray, X):
-    """The constant matrix A times X: for MX through the BLAS plugin of
-    :func:`~hoapexp.regen.optimise.nlp.blas_plugin` (dense products; the same numbers to rounding)."""
-    plugin = blas_plugin() if isinstance(X, casadi.MX) else None
-    if plugin:
-        return casadi.mtimes(casadi.MX(casadi.DM(A)), X, plugin)
-    return casadi.mtimes(casadi.DM(A), X)
-
-
 JVP_IN = ["gyro_hist", "u_hist", "d_gyro_hist", "d_u_hist"]  # the inputs of to_casadi_jvp's functions
-
-
-def _mm2(A: np.ndarray, X, dX):
-    """(A X, A dX) from one product of A with the 2N columns [X, dX]: a small BLAS product costs about the
-    same for one column as for two, since reading A dominates."""
-    n = X.shape[1]
-    Y = _mm(A, casadi.horzcat(X, dX))
-    return Y[:, :n], Y[:, n:]
-
-
-def _cols(v: np.ndarray, n: int) -> casadi.DM:
-    """A constant column repeated for N histories."""
-    return casadi.repmat(casadi.DM(v), 1, n)
 
 
 def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -353,64 +331,88 @@ class TimeDelayRBF:
         self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
         return self
 
+    def _arx_inputs(self, gyro_hist, u_hist, d_gyro=None, d_u=None):
+        """The RBF-ARX form's scheduling input S and raw regressors R as CasADi columns (the twins of
+        :meth:`_arx_parts`): (S, R), with the tangents along (d_gyro, d_u) also (S, R, dS, dR)."""
+        w = u_width(self.input)
+        steps = range(self.u_dim - w)
+        if self.input == "theta":
+            c, s = casadi.cos(u_hist[0, :]), casadi.sin(u_hist[0, :])
+            S = casadi.vertcat(c, s)
+        else:
+            S = u_hist[0:3, :]
+        R = casadi.vertcat(gyro_hist, *[u_hist[i, :] - u_hist[i + w, :] for i in steps])
+        if d_u is None:
+            return S, R
+        dS = casadi.vertcat(-s * d_u[0, :], c * d_u[0, :]) if self.input == "theta" else d_u[0:3, :]
+        dR = casadi.vertcat(d_gyro, *[d_u[i, :] - d_u[i + w, :] for i in steps])
+        return S, R, dS, dR
+
     def _arx_casadi(self, gyro_hist, u_hist):
         """The RBF-ARX form on N histories as columns, from matrix products (SX or MX): (ns, N)."""
         n = gyro_hist.shape[1]
-        w = u_width(self.input)
-        if self.input == "theta":
-            S = casadi.vertcat(casadi.cos(u_hist[0, :]), casadi.sin(u_hist[0, :]))
-        else:
-            S = u_hist[0:3, :]
-        rows = [u_hist[i, :] - u_hist[i + w, :] for i in range(self.u_dim - w)]
-        R = casadi.vertcat(gyro_hist, *rows)
-        Ss = (S - _cols(self.s_mean_, n)) / _cols(self.s_scale_, n)
-        Rs = (R - _cols(self.mean_, n)) / _cols(self.scale_, n)
+        S, R = self._arx_inputs(gyro_hist, u_hist)
+        Ss = (S - cols(self.s_mean_, n)) / cols(self.s_scale_, n)
+        Rs = (R - cols(self.mean_, n)) / cols(self.scale_, n)
         k, ns, nr = self.centres_.shape[0], self.coef_.shape[0], Rs.shape[0]
         phi = self._units_casadi(Ss)  # (K, N)
         W = self.coef_
         M = W[:, : k * (nr + 1)].reshape(ns * k, nr + 1)  # row i*K + k: output i's gains of unit k
-        P = _mm(M, casadi.vertcat(casadi.DM.ones(1, n), Rs))  # (ns K, N)
+        P = mm(M, casadi.vertcat(casadi.DM.ones(1, n), Rs))  # (ns K, N)
         # sum each output's K units: column-major, (ns K, N) -> (K, ns N) puts them in one column
         local = casadi.reshape(casadi.sum1(casadi.reshape(casadi.repmat(phi, ns, 1) * P, k, ns * n)), ns, n)
-        return local + _mm(W[:, k * (nr + 1):], Rs) + _cols(self.intercept_, n)
+        return local + mm(W[:, k * (nr + 1):], Rs) + cols(self.intercept_, n)
 
     def _arx_casadi_jvp(self, gyro_hist, u_hist, d_gyro, d_u):
         """:meth:`_arx_casadi` and its forward directional derivative along (d_gyro, d_u), each constant
         product done once on [value, tangent] columns -> ((ns, N), (ns, N))."""
         n = gyro_hist.shape[1]
-        w = u_width(self.input)
-        if self.input == "theta":
-            c, s = casadi.cos(u_hist[0, :]), casadi.sin(u_hist[0, :])
-            S, dS = casadi.vertcat(c, s), casadi.vertcat(-s * d_u[0, :], c * d_u[0, :])
-        else:
-            S, dS = u_hist[0:3, :], d_u[0:3, :]
-        R = casadi.vertcat(gyro_hist, *[u_hist[i, :] - u_hist[i + w, :] for i in range(self.u_dim - w)])
-        dR = casadi.vertcat(d_gyro, *[d_u[i, :] - d_u[i + w, :] for i in range(self.u_dim - w)])
-        Ss = (S - _cols(self.s_mean_, n)) / _cols(self.s_scale_, n)
-        dSs = dS / _cols(self.s_scale_, n)
-        Rs = (R - _cols(self.mean_, n)) / _cols(self.scale_, n)
-        dRs = dR / _cols(self.scale_, n)
+        S, R, dS, dR = self._arx_inputs(gyro_hist, u_hist, d_gyro, d_u)
+        Ss = (S - cols(self.s_mean_, n)) / cols(self.s_scale_, n)
+        dSs = dS / cols(self.s_scale_, n)
+        Rs = (R - cols(self.mean_, n)) / cols(self.scale_, n)
+        dRs = dR / cols(self.scale_, n)
         k, ns, nr = self.centres_.shape[0], self.coef_.shape[0], Rs.shape[0]
         phi, dphi = self._units_casadi_jvp(Ss, dSs)
         W = self.coef_
         M = W[:, : k * (nr + 1)].reshape(ns * k, nr + 1)
-        P, dP = _mm2(M, casadi.vertcat(casadi.DM.ones(1, n), Rs), casadi.vertcat(casadi.DM.zeros(1, n), dRs))
+        P, dP = mm2(M, casadi.vertcat(casadi.DM.ones(1, n), Rs), casadi.vertcat(casadi.DM.zeros(1, n), dRs))
         rep, drep = casadi.repmat(phi, ns, 1), casadi.repmat(dphi, ns, 1)
 
         def units_sum(X):  # each output's K units summed, as in _arx_casadi
             return casadi.reshape(casadi.sum1(casadi.reshape(X, k, ns * n)), ns, n)
 
-        lin, dlin = _mm2(W[:, k * (nr + 1):], Rs, dRs)
-        y = units_sum(rep * P) + lin + _cols(self.intercept_, n)
+        lin, dlin = mm2(W[:, k * (nr + 1):], Rs, dRs)
+        y = units_sum(rep * P) + lin + cols(self.intercept_, n)
         return y, units_sum(drep * P + rep * dP) + dlin
+
+    def _inputs(self, gyro_hist, u_hist, d_gyro=None, d_u=None):
+        """The plain form's raw input as CasADi columns (the twin of :meth:`_features`: the state history,
+        then (cos, sin) per phase sample, interleaved, and the phase steps); with the tangents along
+        (d_gyro, d_u) also: (x, dx)."""
+        if self.input != "theta":
+            x = casadi.vertcat(gyro_hist, u_hist)
+            return x if d_u is None else (x, casadi.vertcat(d_gyro, d_u))
+        rows, drows = [], []
+        for k in range(self.order):
+            c, s = casadi.cos(u_hist[k, :]), casadi.sin(u_hist[k, :])
+            rows += [c, s]
+            if d_u is not None:
+                drows += [-s * d_u[k, :], c * d_u[k, :]]
+        if self._steps():
+            rows += [u_hist[k, :] - u_hist[k + 1, :] for k in range(self.order - 1)]
+            if d_u is not None:
+                drows += [d_u[k, :] - d_u[k + 1, :] for k in range(self.order - 1)]
+        x = casadi.vertcat(gyro_hist, *rows)
+        return x if d_u is None else (x, casadi.vertcat(d_gyro, *drows))
 
     def _units_casadi_jvp(self, xs, dxs):
         """:meth:`_units_casadi` and its tangent along dxs: (phi, dphi), each (K, N)."""
         n, C = xs.shape[1], self.centres_
-        Cx, Cdx = _mm2(C, xs, dxs)
-        d2 = casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * Cx + _cols(np.sum(C**2, axis=1), n)
+        Cx, Cdx = mm2(C, xs, dxs)
+        d2 = casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * Cx + cols(np.sum(C**2, axis=1), n)
         dd2 = casadi.repmat(2 * casadi.sum1(xs * dxs), C.shape[0], 1) - 2 * Cdx
-        w2 = _cols(self.widths_**2, n)
+        w2 = cols(self.widths_**2, n)
         phi = casadi.exp(-0.5 * d2 / w2)
         return phi, phi * (-0.5 * dd2 / w2)
 
@@ -426,34 +428,23 @@ class TimeDelayRBF:
         if self.form == "rbf_arx":
             return self._arx_casadi_jvp(gyro_hist, u_hist, d_gyro, d_u)
         n = gyro_hist.shape[1]
-        if self.input == "theta":
-            rows, drows = [], []
-            for k in range(self.order):
-                c, s = casadi.cos(u_hist[k, :]), casadi.sin(u_hist[k, :])
-                rows += [c, s]
-                drows += [-s * d_u[k, :], c * d_u[k, :]]
-            if self._steps():
-                rows += [u_hist[k, :] - u_hist[k + 1, :] for k in range(self.order - 1)]
-                drows += [d_u[k, :] - d_u[k + 1, :] for k in range(self.order - 1)]
-            x, dx = casadi.vertcat(gyro_hist, *rows), casadi.vertcat(d_gyro, *drows)
-        else:
-            x, dx = casadi.vertcat(gyro_hist, u_hist), casadi.vertcat(d_gyro, d_u)
-        xs = (x - _cols(self.mean_, n)) / _cols(self.scale_, n)
-        dxs = dx / _cols(self.scale_, n)
+        x, dx = self._inputs(gyro_hist, u_hist, d_gyro, d_u)
+        xs = (x - cols(self.mean_, n)) / cols(self.scale_, n)
+        dxs = dx / cols(self.scale_, n)
         k = self.centres_.shape[0]
         phi, dphi = self._units_casadi_jvp(xs, dxs)
         W = self.coef_
-        a, da = _mm2(W[:, :k], phi, dphi)
-        b, db = _mm2(W[:, k:], xs, dxs)
-        return a + b + _cols(self.intercept_, n), da + db
+        a, da = mm2(W[:, :k], phi, dphi)
+        b, db = mm2(W[:, k:], xs, dxs)
+        return a + b + cols(self.intercept_, n), da + db
 
     def _units_casadi(self, xs):
         """The Gaussian units on N standardised inputs as columns, (K, N), from one (K, D) product:
         ``||x - c_k||^2 = ||x||^2 - 2 c_k . x + ||c_k||^2`` (instead of K * D scalar nodes)."""
         n, C = xs.shape[1], self.centres_
-        d2 = (casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * _mm(C, xs)
-              + _cols(np.sum(C**2, axis=1), n))
-        return casadi.exp(-0.5 * d2 / _cols(self.widths_**2, n))
+        d2 = (casadi.repmat(casadi.sum1(xs**2), C.shape[0], 1) - 2 * mm(C, xs)
+              + cols(np.sum(C**2, axis=1), n))
+        return casadi.exp(-0.5 * d2 / cols(self.widths_**2, n))
 
     def predict_batch(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
         """(N, ns*order) state histories and (N, u_dim) command histories (newest first) -> (N, ns)."""
@@ -502,15 +493,7 @@ class TimeDelayRBF:
             return sum(m.casadi_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
         if self.form == "rbf_arx":
             return self._arx_casadi(gyro_hist, u_hist)
-        if self.input == "theta":
-            parts = []
-            for k in range(self.order):
-                parts += [casadi.cos(u_hist[k]), casadi.sin(u_hist[k])]
-            if self._steps():
-                parts += [u_hist[k] - u_hist[k + 1] for k in range(self.order - 1)]
-            x = casadi.vertcat(gyro_hist, *parts)
-        else:
-            x = casadi.vertcat(gyro_hist, u_hist)
+        x = self._inputs(gyro_hist, u_hist)
         xs = (x - casadi.DM(self.mean_)) / casadi.DM(self.scale_)
         k = self.centres_.shape[0]
         diff = casadi.repmat(xs.T, k, 1) - casadi.DM(self.centres_)  # (K, D), same sums as numpy
@@ -530,20 +513,12 @@ class TimeDelayRBF:
         if self.form == "rbf_arx":
             return self._arx_casadi(gyro_hist, u_hist)
         n = gyro_hist.shape[1]
-        if self.input == "theta":
-            rows = []
-            for k in range(self.order):  # (cos, sin) per sample, interleaved as in _features
-                rows += [casadi.cos(u_hist[k, :]), casadi.sin(u_hist[k, :])]
-            if self._steps():
-                rows += [u_hist[k, :] - u_hist[k + 1, :] for k in range(self.order - 1)]
-            x = casadi.vertcat(gyro_hist, *rows)
-        else:
-            x = casadi.vertcat(gyro_hist, u_hist)
-        xs = (x - _cols(self.mean_, n)) / _cols(self.scale_, n)
+        x = self._inputs(gyro_hist, u_hist)
+        xs = (x - cols(self.mean_, n)) / cols(self.scale_, n)
         k = self.centres_.shape[0]
         phi = self._units_casadi(xs)
         W = self.coef_
-        return _mm(W[:, :k], phi) + _mm(W[:, k:], xs) + _cols(self.intercept_, n)
+        return mm(W[:, :k], phi) + mm(W[:, k:], xs) + cols(self.intercept_, n)
 
     def _check_fitted(self) -> None:
         if not (hasattr(self, "coef_") or getattr(self, "members_", None)):

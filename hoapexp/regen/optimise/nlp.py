@@ -10,6 +10,7 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError
+from hoapexp.regen.model.products import blas_plugin, openblas_lib
 
 SOLVERS = ("sqpmethod", "ipopt", "grid")
 QPSOLS = ("qrqp", "qpoases")
@@ -36,27 +37,6 @@ def _jit_dir() -> str:
     return _JIT_DIR[0]
 
 
-def _openblas_lib() -> str | None:
-    """CasADi's own OpenBLAS (the library behind its "classic" BLAS plugin), or None where absent."""
-    d = os.path.dirname(casadi.__file__)
-    for name in ("libcasadi-tp-openblas.so.0", "libcasadi-tp-openblas.so"):
-        if os.path.exists(os.path.join(d, name)):
-            return os.path.join(d, name)
-    return None
-
-
-def blas_plugin() -> str | None:
-    """The BLAS plugin that dense MX products of constant matrices use (``casadi.mtimes(A, X, plugin)``):
-    "classic" (CasADi's OpenBLAS) where CasADi has it and the library can be linked into compiled code,
-    else None (CasADi's reference triple loop). Same products, about 3x faster at F's sizes."""
-    if _BLAS:
-        return _BLAS[0]
-    ok = bool(casadi.has_blas("classic")) and _openblas_lib() is not None
-    _BLAS.append("classic" if ok else None)
-    return _BLAS[0]
-
-
-_BLAS: list = []
 
 
 def jit_options(compile: bool) -> dict:
@@ -66,7 +46,7 @@ def jit_options(compile: bool) -> dict:
     if not compile:
         return {}
     jit = {"flags": ["-O2"], "verbose": False, "directory": _jit_dir()}
-    lib = _openblas_lib() if blas_plugin() else None
+    lib = openblas_lib() if blas_plugin() else None
     if lib:
         jit["linker_flags"] = [f"-L{os.path.dirname(lib)}", f"-l:{os.path.basename(lib)}",
                                f"-Wl,-rpath,{os.path.dirname(lib)}"]
