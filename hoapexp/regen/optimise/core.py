@@ -17,6 +17,7 @@ import shutil
 import time
 from dataclasses import dataclass
 
+import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
@@ -182,6 +183,31 @@ class StepOptimiser:
             self.fallback_steps_.append(len(self.solve_times_) - 1)
             log.warning("%s NLP failed at step %d (%s): using the grid's best %s", self.kind,
                         len(self.solve_times_) - 1, info["status"], what)
+
+
+def roll_out(call, state, inputs, horizon: int, n_state: int, cost, tangent=None, d_state=None):
+    """F rolled out ``horizon`` steps, the receding-horizon objective of both optimisers.
+
+    At step h F is called on the sensory history ``state`` (columns of ``n_state * order`` values, newest
+    sample first) and ``inputs(h)`` (its command history and that history's tangent); its prediction then
+    becomes the history's newest sample and the oldest drops out. ``call(state, d_state, u, du)`` -> (the
+    prediction, its tangent or None). Returns (sum_h ``cost(h, w_h)``, sum_h ``tangent(h, w_h, dw_h)``, or
+    None without ``tangent``); ``d_state``: the history's tangent (with ``tangent``)."""
+    keep = state.shape[0] - n_state
+    total = d_total = None
+    for h in range(horizon):
+        u, du = inputs(h)
+        w, dw = call(state, d_state, u, du)
+        c = cost(h, w)
+        total = c if total is None else total + c
+        if tangent is not None:
+            dc = tangent(h, w, dw)
+            d_total = dc if d_total is None else d_total + dc
+        if h + 1 < horizon:
+            state = casadi.vertcat(w, state[:keep, :])
+            if tangent is not None:
+                d_state = casadi.vertcat(dw, d_state[:keep, :])
+    return total, d_total
 
 
 def grid_info(best_f: float, **more) -> dict:

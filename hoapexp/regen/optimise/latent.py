@@ -46,7 +46,7 @@ import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.regen.model.nlpca import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
-from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info
+from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info, roll_out
 from hoapexp.regen.optimise.nlp import BufferedCall, compiling, jit_options, nlp_solver, parabola
 
 log = logging.getLogger(__name__)
@@ -292,23 +292,22 @@ class Latent3DOptimiser(StepOptimiser):
         objective); with ``rollout_rate`` "held" at theta_t + k * (theta_t - theta_{t-1}), each candidate's
         own step kept. ``theta`` (1, n), ``e`` (3, 1) or (3, n); F: the model's dense function for n
         columns."""
-        ns, o, n_past = self.ns_, self.order_, self.n_past_
         L = self.layout_
-        g = casadi.repmat(p[L.state], 1, n)
-        zp = casadi.repmat(p[L.past_first(n_past)], 1, n)
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
-        total, z0, th = 0.0, None, theta
         # p[PREV] is theta_{t-1} + history_shift
         step = theta - p[PREV] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
-        for h in range(self.horizon):
-            zk = self._curve(th) + off
-            z0 = zk if z0 is None else z0
-            w = F(g, casadi.vertcat(zk, zp))
-            total = total + self.objective_.step_cost(h, w)
-            g = casadi.vertcat(w, g[: ns * (o - 1), :])
-            zp = casadi.vertcat(zk, zp)[:n_past, :]
-            th = th + step
-        return total, z0
+        now = {"th": theta, "zp": casadi.repmat(p[L.past_first(self.n_past_)], 1, n), "z": []}
+
+        def inputs(h):
+            if h:
+                now["zp"] = casadi.vertcat(now["z"][-1], now["zp"])[: self.n_past_, :]
+                now["th"] = now["th"] + step
+            now["z"].append(self._curve(now["th"]) + off)
+            return casadi.vertcat(now["z"][-1], now["zp"]), None
+
+        total, _ = roll_out(lambda g, dg, u, du: (F(g, u), None), casadi.repmat(p[L.state], 1, n), inputs,
+                            self.horizon, self.ns_, self.objective_.step_cost)
+        return total, now["z"][0]
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         """p -> (objective (1, n), worst violation (1, n), decision x (4, n)) at the n phases s_values."""

@@ -29,7 +29,7 @@ import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info
+from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info, roll_out
 from hoapexp.regen.optimise.nlp import (
     BufferedCall,
     compiling,
@@ -204,46 +204,35 @@ class PhaseOptimiser(StepOptimiser):
             parts = [self._rollout(s, p, f, j) for f, j in zip(F, J or [None] * len(F), strict=True)]
             total = sum(a for a, _ in parts) / len(parts)
             return total, (None if J is None else sum(b for _, b in parts) / len(parts))
-        o, ns, n = self.order_, self.ns_, s.shape[1]
+        o, n = self.order_, s.shape[1]
         eps = self.eps_theta
-        theta = p[PREV] + eps * s
-        gyro_hist = casadi.repmat(p[self.layout_.state], 1, n)
-        past = casadi.repmat(p[self.layout_.past_first(o - 1)], 1, n)
-        cost, tangent = self.objective_.step_cost, self.objective_.step_cost_tangent
-        zero_g, zero_past = casadi.DM.zeros(ns * o, n), [casadi.DM.zeros(1, n)] * (o - 1)
         # tangents along s: theta_t moves by eps, the histories given in p not at all
-        d_th = casadi.DM.ones(1, n) * eps
+        now = {"th": p[PREV] + eps * s, "d_th": casadi.DM.ones(1, n) * eps}
+        past = casadi.repmat(p[self.layout_.past_first(o - 1)], 1, n)
+        now["past"] = [past[i, :] for i in range(o - 1)]
+        now["d_past"] = [casadi.DM.zeros(1, n)] * (o - 1)
+        # the model's past phases carry history_shift; the rollout's own past phases get it added. The
+        # true step theta_t - theta_{t-1}: p[PREV] is theta_{t-1} + shift
+        shift = self.history_shift_
+        held = self.rollout_rate == "held"
+        step = eps * s + shift if held else self.rollout_step_
+        d_step = now["d_th"] if held else 0.0
+
+        def inputs(h):
+            if h:
+                now["past"] = ([now["th"] + shift] + now["past"])[: o - 1]
+                now["d_past"] = ([now["d_th"]] + now["d_past"])[: o - 1]
+                now["th"], now["d_th"] = now["th"] + step, now["d_th"] + d_step
+            return [now["th"], *now["past"]], [now["d_th"], *now["d_past"]]
 
         def call(g, dg, u, du):
             if J is None:
                 return F(g, casadi.vertcat(*u)), None
             return J(g, casadi.vertcat(*u), dg, casadi.vertcat(*du))
 
-        past_list = [past[i, :] for i in range(o - 1)]
-        w, dw = call(gyro_hist, zero_g, [theta, *past_list], [d_th, *zero_past])
-        total = cost(0, w)
-        d_total = None if J is None else tangent(0, w, dw)
-        if self.horizon > 1:
-            # the model's past phases carry history_shift; the rollout's own past phases get it added
-            shift = self.history_shift_
-            g, dg, th = gyro_hist, zero_g, theta
-            d_past = list(zero_past)
-            # the true step theta_t - theta_{t-1}: p[PREV] is theta_{t-1} + shift
-            held = self.rollout_rate == "held"
-            step = eps * s + shift if held else self.rollout_step_
-            d_step = d_th if held else 0.0
-            for h in range(1, self.horizon):
-                past_list = ([th + shift] + past_list)[: o - 1]
-                d_past = ([d_th] + d_past)[: o - 1]
-                g = casadi.vertcat(w, g[: ns * (o - 1), :])
-                th, d_th = th + step, d_th + d_step
-                if J is not None:
-                    dg = casadi.vertcat(dw, dg[: ns * (o - 1), :])
-                w, dw = call(g, dg, [th, *past_list], [d_th, *d_past])
-                total = total + cost(h, w)
-                if J is not None:
-                    d_total = d_total + tangent(h, w, dw)
-        return total, d_total
+        tangent = None if J is None else self.objective_.step_cost_tangent
+        return roll_out(call, casadi.repmat(p[self.layout_.state], 1, n), inputs, self.horizon, self.ns_,
+                        self.objective_.step_cost, tangent, casadi.DM.zeros(self.ns_ * o, n))
 
     def _grid_function(self, s_values: np.ndarray, name: str, compile: bool) -> casadi.Function:
         """p -> (the objective (1, n) at the n phases s_values, the worst joint's change from theta_{t-1}'s
