@@ -1,7 +1,8 @@
 """One contract per kind of component, in the spirit of scikit-learn's estimator checks: every option of the
-``segmenter`` and of the ``reducer`` group, built from its config as a run builds it, goes through the same
-checks: every parameter declared, fit returns self and leaves the parameters as they were, the outputs tile
-the recording, a bad value of any parameter stops with an error naming it, the input is checked."""
+``segmenter``, ``reducer``, ``sensorimotor`` and ``optimiser`` groups, built from its config as a run builds
+it, goes through the same checks: every parameter declared, fit (setup) returns self and leaves the
+parameters as they were, the outputs tile the recording, a bad value of any parameter stops with an error
+naming it, the input is checked."""
 
 from __future__ import annotations
 
@@ -12,9 +13,10 @@ import numpy as np
 import pytest
 from omegaconf import open_dict
 
-from hoapexp.components import named_under
-from hoapexp.config_check import compose, group_options
+from hoapexp.components import instantiate_checked, named_under
+from hoapexp.config_check import MAPPED, compose, group_options
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.params import Component
 from hoapexp.reduce.base import Reducer
 from hoapexp.segment.base import Segmenter, check_segments
 from hoapexp.segment.models import KINDS
@@ -25,6 +27,8 @@ RATE = 50.0
 RUNTIME = {"rate_hz": RATE, "seed": 0, "progress": False}
 SEGMENTERS = group_options("segmenter")
 REDUCERS = group_options("reducer")
+SENSORIMOTORS = group_options("sensorimotor")
+OPTIMISERS = group_options("optimiser")
 
 
 #: settings shrunk for speed (the contract, not the result, is under test)
@@ -162,3 +166,76 @@ def test_every_reducer_keeps_the_contract(option):
 @pytest.mark.parametrize("option", REDUCERS)
 def test_a_bad_value_of_any_reducer_parameter_names_it(option):
     _bad_values_are_named("reducer", option)
+
+
+# ------------------------------------------------------------------------------- sensorimotor and optimisers
+def _at(group: str, option: str) -> tuple[str, str]:
+    """(where the option is composed, the override choosing it): ``optimisers.<kind>`` for an optimiser."""
+    if group in MAPPED:
+        at = f"{MAPPED[group]}.{option}"
+        return at, f"{group}@{at}"
+    return group, group
+
+
+def _instance(group: str, option: str, **values):
+    """The option's object as the walk study builds it (:func:`instantiate_checked`), ``values`` set."""
+    at, choice = _at(group, option)
+    node = copy.deepcopy(_composed(choice, option)).get(MAPPED[group]).get(option) if group in MAPPED \
+        else copy.deepcopy(_composed(group, option))[group]
+    with open_dict(node):
+        for k, v in {**SHRUNK.get((group, option), {}), **values}.items():
+            node[k] = v
+    return instantiate_checked(at, node)
+
+
+SHRUNK[("sensorimotor", "rbf")] = {"n_centres": 8}
+_MODELS = [("sensorimotor", o) for o in SENSORIMOTORS] + [("optimiser", o) for o in OPTIMISERS]
+
+
+@pytest.mark.parametrize("group,option", _MODELS)
+def test_every_model_and_optimiser_parameter_is_declared_and_a_bad_value_named(group, option):
+    obj = _instance(group, option)
+    assert isinstance(obj, Component)
+    assert set(type(obj).params) == set(type(obj).param_names())
+    at, _ = _at(group, option)
+    for name, rule in type(obj).params.items():
+        for bad in rule.refused():
+            with pytest.raises(ConfigError) as e:
+                _instance(group, option, **{name: bad}).check_params()  # a model checks on use
+            assert e.value.key == f"{at}.{name}", (name, bad, str(e.value))
+
+
+def _fitted_model(input: str):
+    from hoapexp.regen.model.synthetic import latent_curve, latent_runs, phase_runs
+
+    if input == "theta":
+        runs = phase_runs(n_runs=2, T=150, seed=0)
+        return _instance("sensorimotor", "rbf", n_centres=8).fit(runs), None
+    curve = latent_curve(0)
+    runs, _ = latent_runs(curve, n_runs=2, T=150, seed=0)
+    return _instance("sensorimotor", "rbf", n_centres=8, input="z").fit(runs), curve
+
+
+@pytest.mark.parametrize("option", SENSORIMOTORS)
+def test_fit_returns_self_and_leaves_the_model_parameters(option):
+    from hoapexp.regen.model.synthetic import phase_runs
+
+    model = _instance("sensorimotor", option)
+    before = copy.deepcopy(model.get_params())
+    assert model.fit(phase_runs(n_runs=2, T=150, seed=0)) is model
+    assert model.get_params() == before
+
+
+@pytest.mark.parametrize("option", OPTIMISERS)
+def test_setup_returns_self_and_leaves_the_optimiser_parameters(option):
+    from hoapexp.regen.model.synthetic import latent_problem
+
+    opt = _instance("optimiser", option, n_grid=4, dense_grid=20)
+    before = copy.deepcopy(opt.get_params())
+    if option == "phase":
+        model, _ = _fitted_model("theta")
+        assert opt.setup(model, rollout_step=0.1) is opt
+    else:
+        model, curve = _fitted_model("z")
+        assert opt.setup(model, curve, *latent_problem(curve), rollout_step=0.1) is opt
+    assert opt.get_params() == before

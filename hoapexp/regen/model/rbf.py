@@ -42,6 +42,7 @@ joint rates. Centres (k-means on s), widths and weights are fitted as above. ``n
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import ClassVar
 
 import casadi
 import numpy as np
@@ -49,9 +50,11 @@ from scipy.spatial.distance import cdist
 from sklearn.cluster import KMeans
 from sklearn.linear_model import Ridge
 
+from hoapexp.components import named_under
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.params import Check, Component, Constraint, Flag, Number, OneOf
 from hoapexp.regen.model.products import cols, mm, mm2
-from hoapexp.regen.model.sensors import check_sensors, state_dim
+from hoapexp.regen.model.sensors import WIDTHS, check_sensors, state_dim
 from hoapexp.seeds import child_seed
 
 _INPUTS = ("theta", "z")
@@ -130,7 +133,15 @@ def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return X.mean(axis=0), np.where(sd > 1e-12, sd, 1.0)
 
 
-class TimeDelayRBF:
+def _sensors_ok(v) -> bool:
+    try:
+        check_sensors(v)
+    except ConfigError:
+        return False
+    return True
+
+
+class TimeDelayRBF(Component):
     """Time-delay RBF network ``gyro_{t+1} = F(gyro history, command history)``; see the module docstring.
 
     Parameters: ``order`` (delays of gyro and command, 2 in the paper), ``n_centres`` (k-means centres),
@@ -145,6 +156,20 @@ class TimeDelayRBF:
     whole input; "rbf_arx": units on the newest command, each an affine function of the state history and
     the command steps, see the module docstring).
     """
+
+    params: ClassVar[dict[str, Constraint]] = {
+        "order": Number(1, integer=True),
+        "n_centres": Number(1, integer=True),
+        "width_scale": Number(0, low_open=True),
+        "ridge": Number(0),
+        "input": OneOf(*_INPUTS),
+        "seed": Number(0, integer=True, none="0"),
+        "phase_steps": Flag(),
+        "sensors": Check(_sensors_ok, "a list of distinct channels from " + ", ".join(WIDTHS)
+                         + ", with gyro first (e.g. [gyro, tilt])", ("bad!", ["tilt"], ["gyro", "gyro"])),
+        "ensemble": Number(1, integer=True, note="1: one network"),
+        "form": OneOf(*_FORMS),
+    }
 
     def __init__(
         self,
@@ -168,32 +193,19 @@ class TimeDelayRBF:
         self.width_scale = width_scale
         self.ridge = ridge
         self.input = input
-        self.seed = 0 if seed is None else seed
+        self.seed = seed
 
     def check_params(self) -> None:
-        """Raise :class:`ConfigError` for a bad hyper-parameter (the runner calls this before any work)."""
-        self._check_params()
-
-    # ------------------------------------------------------------------ helpers
-    def _check_params(self) -> None:
-        if self.input not in _INPUTS:
-            raise ConfigError("sensorimotor.input", self.input, "one of 'theta', 'z'")
-        if self.form not in _FORMS:
-            raise ConfigError("sensorimotor.form", self.form, "one of 'rbf' (the papers'), 'rbf_arx'")
-        if not (isinstance(self.order, int | np.integer) and self.order >= 1):
-            raise ConfigError("sensorimotor.order", self.order, "an integer >= 1")
-        if not (isinstance(self.n_centres, int | np.integer) and self.n_centres >= 1):
-            raise ConfigError("sensorimotor.n_centres", self.n_centres, "an integer >= 1")
-        if not self.width_scale > 0:
-            raise ConfigError("sensorimotor.width_scale", self.width_scale, "a positive number")
-        if not self.ridge >= 0:
-            raise ConfigError("sensorimotor.ridge", self.ridge, "a number >= 0")
-        if not isinstance(self.phase_steps, bool | np.bool_):
-            raise ConfigError("sensorimotor.phase_steps", self.phase_steps, "true or false")
+        """Raise :class:`ConfigError` for the first bad hyper-parameter (its key under ``sensorimotor``; the
+        runner calls this before any work, ``fit`` again); the sensors become a tuple, gyro first."""
+        with named_under("sensorimotor"):
+            super().check_params()
         self.sensors = check_sensors(self.sensors)
-        if not (isinstance(self.ensemble, int | np.integer) and not isinstance(self.ensemble, bool)
-                and self.ensemble >= 1):
-            raise ConfigError("sensorimotor.ensemble", self.ensemble, "an integer >= 1 (1: one network)")
+
+    @property
+    def _seed(self) -> int:
+        """The k-means and bootstrap seed: ``seed``, 0 where it is None."""
+        return 0 if self.seed is None else int(self.seed)
 
     @property
     def state_dim(self) -> int:
@@ -242,16 +254,16 @@ class TimeDelayRBF:
     # ------------------------------------------------------------------ API
     def fit(self, runs: Sequence) -> TimeDelayRBF:
         """Fit on several separate runs, each ``(state (T, ns), u (T,) theta | (T, 3) z)``; returns self."""
-        self._check_params()
+        self.check_params()
         G, U, Y = make_histories(runs, self.order, self.input, self.state_dim)
         if self.ensemble > 1:
             # members on bootstrap resamples of the samples, each with its own k-means seed
-            rng = np.random.default_rng(self.seed)
+            rng = np.random.default_rng(self._seed)
             self.members_ = []
             for i in range(self.ensemble):
                 idx = rng.integers(0, len(G), size=len(G))
                 m = TimeDelayRBF(order=self.order, n_centres=self.n_centres, width_scale=self.width_scale,
-                                 ridge=self.ridge, input=self.input, seed=child_seed(self.seed, i),
+                                 ridge=self.ridge, input=self.input, seed=child_seed(self._seed, i),
                                  phase_steps=self.phase_steps, sensors=self.sensors, form=self.form)
                 self.members_.append(m._fit_arrays(G[idx], U[idx], Y[idx]))
             self.n_features_in_ = self.members_[0].n_features_in_
@@ -284,7 +296,7 @@ class TimeDelayRBF:
 
     def _place_units(self, Xs: np.ndarray) -> None:
         """Centres by k-means on the standardised inputs, then their widths."""
-        km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self.seed).fit(Xs)
+        km = KMeans(n_clusters=self.n_centres, n_init=4, random_state=self._seed).fit(Xs)
         self.centres_ = km.cluster_centers_
         self.widths_ = self._widths(self.centres_)
 

@@ -15,51 +15,44 @@ import logging
 import math
 import shutil
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.params import Check, Component, Constraint, Flag, Number, OneOf
 from hoapexp.regen.objective.terms import Candidates, Objective
 from hoapexp.regen.optimise.nlp import QPSOLS, SOLVERS
 
 log = logging.getLogger(__name__)
 
 
-def _check_eps(eps_theta) -> float:
+def _eps_ok(v) -> bool:
     try:
-        ok = math.isfinite(float(eps_theta)) and 0.0 < float(eps_theta) < 2.0 * math.pi
+        return math.isfinite(float(v)) and 0.0 < float(v) < 2.0 * math.pi and not isinstance(v, bool | str)
     except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise ConfigError("eps_theta", eps_theta, "a number in the open interval (0, 2 pi)")
-    return float(eps_theta)
+        return False
 
 
-def check_common(eps_theta, solver: str, n_grid: int, compile: bool, s_min: float, hessian: str, qpsol: str,
-                 horizon: int, max_horizon: int, rollout_rate: str) -> None:
-    """ConfigError (with the parameter's own name) for a bad value of a setting both optimisers have."""
-    if not isinstance(compile, bool):
-        raise ConfigError("compile", compile, "true or false")
-    if compile and shutil.which("gcc") is None:
-        raise ConfigError("compile", compile, "false here: compiling needs gcc on the PATH (install it, "
-                          "e.g. apt install gcc, or set compile=false)")
-    _check_eps(eps_theta)
-    if solver not in SOLVERS:
-        raise ConfigError("solver", solver, "one of " + ", ".join(SOLVERS))
-    if not (isinstance(n_grid, int) and n_grid >= 2):
-        raise ConfigError("n_grid", n_grid, "an integer >= 2")
-    if not 0.0 < s_min < 1.0 / n_grid:
-        raise ConfigError("s_min", s_min, f"a number in (0, 1/n_grid = {1.0 / n_grid})")
-    if hessian not in ("exact", "limited-memory"):
-        raise ConfigError("hessian", hessian, "'exact' or 'limited-memory' (sqpmethod)")
-    if qpsol not in QPSOLS:
-        raise ConfigError("qpsol", qpsol, "one of " + ", ".join(QPSOLS))
-    if not (isinstance(horizon, int) and not isinstance(horizon, bool) and 1 <= horizon <= max_horizon):
-        raise ConfigError("horizon", horizon, f"an integer in [1, {max_horizon}] (1: the one-step objective)")
-    if rollout_rate not in ("nominal", "held"):
-        raise ConfigError("rollout_rate", rollout_rate, "'nominal' or 'held'")
+#: the settings both optimisers have, each with its constraint
+COMMON: dict[str, Constraint] = {
+    "eps_theta": Check(_eps_ok, "a number in the open interval (0, 2 pi)", ("bad!", 0.0, 2 * math.pi, None)),
+    "solver": OneOf(*SOLVERS),
+    "n_grid": Number(2, integer=True),
+    "dense_grid": Number(2, integer=True),
+    "compile": Flag(),
+    "max_iter": Number(1, integer=True),
+    "tol": Number(0, low_open=True),
+    "s_min": Number(0, 1, low_open=True, high_open=True, note="below 1/n_grid"),
+    "hessian": OneOf("exact", "limited-memory"),
+    "qpsol": OneOf(*QPSOLS),
+    "horizon": Number(1, 200, integer=True, note="1: the one-step objective"),
+    "rollout_rate": OneOf("nominal", "held"),
+    "terms": Check(lambda v: v is None or (isinstance(v, Sequence) and not isinstance(v, str)),
+                   "a list of cost terms, or null (the papers' Gamma on the predicted gyro)"),
+}
 
 
 #: where theta'_{t-1} and the objective's scale sit in a step NLP's parameter vector (:class:`StepParams`)
@@ -111,24 +104,29 @@ class StepParams:
         return np.concatenate([[float(prev), 1.0], state, past, z_prev, extra])
 
 
-class StepOptimiser:
+class StepOptimiser(Component):
     """The settings and per-step bookkeeping of a grid + NLP optimiser (see the module's docstring).
 
     ``terms``: the objective (:mod:`hoapexp.regen.objective`; None: the papers' Gamma on the predicted
-    gyro). ``setup`` of a subclass calls :meth:`_setup_objective` once it knows F."""
+    gyro). A subclass's ``__init__`` stores its settings and calls :meth:`check_params` (``params``: its
+    constraints, :data:`COMMON` among them); its ``setup`` calls :meth:`_setup_objective` once it knows F."""
 
     kind = "optimiser"
 
-    def _init_common(self, eps_theta, solver, n_grid, dense_grid, compile, max_iter, tol, s_min, hessian,
-                     qpsol, horizon, rollout_rate, terms, max_horizon: int) -> None:
-        check_common(eps_theta, solver, n_grid, compile, s_min, hessian, qpsol, horizon, max_horizon,
-                     rollout_rate)
-        self.eps_theta = float(eps_theta)
-        self.solver, self.n_grid, self.dense_grid, self.compile = solver, n_grid, dense_grid, compile
-        self.max_iter, self.tol, self.s_min = max_iter, tol, s_min
-        self.hessian, self.qpsol = hessian, qpsol
-        self.horizon, self.rollout_rate = horizon, rollout_rate
-        self.terms = None if terms is None else list(terms)
+    def _check_together(self) -> None:
+        if self.compile and shutil.which("gcc") is None:
+            raise ConfigError("compile", self.compile, "false here: compiling needs gcc on the PATH (install "
+                              "it, e.g. apt install gcc, or set compile=false)")
+        if not self.s_min < 1.0 / self.n_grid:
+            raise ConfigError("s_min", self.s_min, f"a number in (0, 1/n_grid = {1.0 / self.n_grid})")
+
+    def _stored(self, **values) -> None:
+        """Store the settings, check them, and keep eps_theta and the terms in the form the steps use."""
+        for k, v in values.items():
+            setattr(self, k, v)
+        self.check_params()
+        self.eps_theta = float(self.eps_theta)
+        self.terms = None if self.terms is None else list(self.terms)
 
     def _setup_objective(self, model, rollout_step, history_shift: float, own: tuple[str, ...] = ()) -> None:
         """The model's state and the objective's terms against it (ConfigError where they do not fit)."""

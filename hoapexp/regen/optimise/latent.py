@@ -40,13 +40,15 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import ClassVar
 
 import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.params import Constraint, Number
 from hoapexp.regen.model.nlpca import check_params, curve_casadi, curve_numpy, mlp_casadi, n_in, n_out
-from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info, roll_out
+from hoapexp.regen.optimise.core import COMMON, PREV, SCALE, StepOptimiser, StepParams, grid_info, roll_out
 from hoapexp.regen.optimise.nlp import BufferedCall, compiling, jit_options, nlp_solver, parabola
 
 log = logging.getLogger(__name__)
@@ -78,6 +80,14 @@ class Latent3DOptimiser(StepOptimiser):
 
     kind = "latent3d"
 
+    params: ClassVar[dict[str, Constraint]] = {
+        "eps_theta": COMMON["eps_theta"],
+        "tube_radius": Number(0),
+        **{k: COMMON[k] for k in ("solver", "n_grid", "dense_grid", "compile", "max_iter", "tol", "s_min")},
+        "feas_tol": Number(0, low_open=True),
+        **{k: COMMON[k] for k in ("hessian", "qpsol", "horizon", "rollout_rate", "terms")},
+    }
+
     def __init__(
         self,
         eps_theta: float = 0.1,
@@ -96,11 +106,11 @@ class Latent3DOptimiser(StepOptimiser):
         rollout_rate: str = "nominal",
         terms: list | None = None,
     ):
-        self._init_common(eps_theta, solver, n_grid, dense_grid, compile, max_iter, tol, s_min, hessian,
-                          qpsol, horizon, rollout_rate, terms, max_horizon=200)
-        if not (np.isfinite(tube_radius) and tube_radius >= 0):
-            raise ConfigError("tube_radius", tube_radius, "a finite number >= 0")
-        self.tube_radius, self.feas_tol = float(tube_radius), feas_tol
+        self._stored(eps_theta=eps_theta, tube_radius=tube_radius, solver=solver, n_grid=n_grid,
+                     dense_grid=dense_grid, compile=compile, max_iter=max_iter, tol=tol, s_min=s_min,
+                     feas_tol=feas_tol, hessian=hessian, qpsol=qpsol, horizon=horizon,
+                     rollout_rate=rollout_rate, terms=terms)
+        self.tube_radius = float(self.tube_radius)
 
     # ------------------------------------------------------------------ construction
     def setup(

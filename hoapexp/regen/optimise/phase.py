@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import ClassVar
 
 import casadi
 import numpy as np
 
 from hoapexp.errors import ConfigError, DataError
-from hoapexp.regen.optimise.core import PREV, SCALE, StepOptimiser, StepParams, grid_info, roll_out
+from hoapexp.params import Constraint, Flag, Number
+from hoapexp.regen.optimise.core import COMMON, PREV, SCALE, StepOptimiser, StepParams, grid_info, roll_out
 from hoapexp.regen.optimise.nlp import (
     BufferedCall,
     compiling,
@@ -72,6 +74,13 @@ class PhaseOptimiser(StepOptimiser):
     """
 
     kind = "phase"
+    params: ClassVar[dict[str, Constraint]] = {
+        **{k: COMMON[k] for k in ("eps_theta", "solver", "n_grid", "dense_grid", "compile")},
+        "n_starts": Number(1, integer=True),
+        **{k: COMMON[k] for k in ("max_iter", "tol", "s_min", "hessian", "qpsol", "horizon")},
+        "dense_rollout": Flag(),
+        **{k: COMMON[k] for k in ("rollout_rate", "terms")},
+    }
 
     def __init__(
         self,
@@ -91,13 +100,10 @@ class PhaseOptimiser(StepOptimiser):
         rollout_rate: str = "nominal",
         terms: list | None = None,
     ):
-        self._init_common(eps_theta, solver, n_grid, dense_grid, compile, max_iter, tol, s_min, hessian,
-                          qpsol, horizon, rollout_rate, terms, max_horizon=200)
-        if not (isinstance(n_starts, int) and n_starts >= 1):
-            raise ConfigError("n_starts", n_starts, "an integer >= 1")
-        if not isinstance(dense_rollout, bool):
-            raise ConfigError("dense_rollout", dense_rollout, "true or false")
-        self.n_starts, self.dense_rollout = n_starts, dense_rollout
+        self._stored(eps_theta=eps_theta, solver=solver, n_grid=n_grid, dense_grid=dense_grid,
+                     compile=compile, n_starts=n_starts, max_iter=max_iter, tol=tol, s_min=s_min,
+                     hessian=hessian, qpsol=qpsol, horizon=horizon, dense_rollout=dense_rollout,
+                     rollout_rate=rollout_rate, terms=terms)
 
     # ------------------------------------------------------------------ construction
     def setup(self, model, rollout_step: float | None = None, history_shift: float = 0.0, joints=None,
