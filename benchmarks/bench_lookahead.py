@@ -241,13 +241,13 @@ def model_check(run_dir: Path, sim, replay, s, H: int, a) -> str:
             self.hist = [float(theta0)] * max(1, F.order - 1)
             look.reset(theta0)
 
-        def command(self, gyro_hist, k):
+        def command(self, state_hist, k):
             if k >= skip and k % 10 == 0:
                 look.theta, look.prev = self.hist[0], replay.targets_from_theta([self.hist[0]])[0]
                 thetas = look.theta + look.candidates[:, None] + step * np.arange(H)[None, :]
                 tg = replay.targets_from_theta(thetas.ravel()).reshape(len(look.candidates), H, -1)
                 exact = np.array([look._score(t)[0] for t in tg])
-                pred = opt.objective(np.asarray(gyro_hist).ravel(), np.array(self.hist), thetas[:, 0])
+                pred = opt.objective(np.asarray(state_hist).ravel(), np.array(self.hist), thetas[:, 0])
                 rho = spearmanr(exact, pred)[0]
                 regret = (exact[np.argmin(pred)] - exact.min()) / max(exact.max() - exact.min(), 1e-12)
                 out.append((rho, regret, np.argmin(pred) == np.argmin(exact)))

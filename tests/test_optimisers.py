@@ -55,7 +55,7 @@ def latent_setup():
 
 
 def _phase_steps(run, n, seed):
-    """n random (gyro_hist, theta_hist) pairs from a held-out run, with random past phases."""
+    """n random (state_hist, theta_hist) pairs from a held-out run, with random past phases."""
     rng = np.random.default_rng(seed)
     g, th = run
     for t in rng.integers(2, len(g), size=n):

@@ -39,7 +39,7 @@ def test_to_casadi_equals_predict(order, input, steps, form):
         n_u = 2 + (order - 1) if input == "theta" else 3 + 3 * (order - 1)
     assert m.n_features_in_ == 3 * order + n_u
     F = m.to_casadi()
-    assert F.name_in() == ["gyro_hist", "u_hist"] and F.size1_in(0) == 3 * order
+    assert F.name_in() == ["state_hist", "u_hist"] and F.size1_in(0) == 3 * order
     assert F.size1_in(1) == m.u_dim == order * (1 if input == "theta" else 3)
     G = rng.normal(scale=1.0, size=(40, 3 * order))
     U = rng.uniform(-12, 12, size=(40, m.u_dim)) if input == "theta" else rng.normal(size=(40, m.u_dim))

@@ -916,8 +916,8 @@ def test_run_policy_gives_the_policy_its_sensory_state(replay):
         def reset(self, theta0):
             self.theta = theta0
 
-        def command(self, gyro_hist, k):
-            self.seen.append(np.array(gyro_hist))
+        def command(self, state_hist, k):
+            self.seen.append(np.array(state_hist))
             self.theta += rp.phase_rate * 0.01
             return self.theta, None, {}
 

@@ -77,8 +77,8 @@ class Run:
 
 
 class Policy:
-    """What picks each control step's phase. ``reset(theta0)`` once, then ``command(gyro_hist, k)``:
-    gyro_hist (order, ns) sensory states, newest first -> (theta_k, z_k or None, info dict). The state's
+    """What picks each control step's phase. ``reset(theta0)`` once, then ``command(state_hist, k)``:
+    state_hist (order, ns) sensory states, newest first -> (theta_k, z_k or None, info dict). The state's
     channels are the policy's ``sensors`` (:mod:`hoapexp.regen.model.sensors`; the gyro alone, ns = 3, unless
     the policy's F senses more)."""
 
@@ -88,7 +88,7 @@ class Policy:
     def reset(self, theta0: float) -> None:
         raise NotImplementedError
 
-    def command(self, gyro_hist: np.ndarray, k: int) -> tuple[float, np.ndarray | None, dict]:
+    def command(self, state_hist: np.ndarray, k: int) -> tuple[float, np.ndarray | None, dict]:
         raise NotImplementedError
 
 
@@ -152,11 +152,11 @@ class _Recorder:
         return Run(name, recording, extras)
 
 
-def _command(replay: ActionReplay, policy: Policy, gyro_hist: list, k: int, obs, stabiliser,
+def _command(replay: ActionReplay, policy: Policy, state_hist: list, k: int, obs, stabiliser,
              heading0: float):
     """Walking step ``k``'s servo targets -> (targets, theta, z, the policy's info); ``heading0``: the
     torso's heading when the walk started (the stabiliser's heading error is taken from it)."""
-    theta, z, info = policy.command(np.array(gyro_hist), k)
+    theta, z, info = policy.command(np.array(state_hist), k)
     if z is None:
         z = replay.z_of_theta([theta])[0]
     cmd = replay.targets_from_z(np.asarray(z, float)[None])[0]
@@ -227,7 +227,7 @@ def run_policy(
     z0 = replay.z_of_theta([replay.theta0])[0]
     q_first = replay.targets_from_z(z0[None])[0]
     home = replay.home
-    sensors, angmom, gyro_hist = _first_history(sim, policy, obs)
+    sensors, angmom, state_hist = _first_history(sim, policy, obs)
     out = _Recorder()
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
@@ -238,7 +238,7 @@ def run_policy(
         else:
             if k == n_blend:
                 heading0 = float(yaw_from_quat(obs.base_quat)[0])
-            cmd, theta, z, info = _command(replay, policy, gyro_hist, k - n_blend, obs, stabiliser, heading0)
+            cmd, theta, z, info = _command(replay, policy, state_hist, k - n_blend, obs, stabiliser, heading0)
         _check_finite(cmd, name, k)
         # the state at the start of the step, with the command sent during it
         out.add(obs, d, cmd, angmom, theta, z, k >= n_blend, info)
@@ -254,7 +254,7 @@ def run_policy(
             out.turned = True
             break
         vel = (obs.base_pos - out.rec["base_pos"][-1]) / control_dt
-        gyro_hist = [observation_state(obs, sensors, angmom, vel)] + gyro_hist[:-1]
+        state_hist = [observation_state(obs, sensors, angmom, vel)] + state_hist[:-1]
     return out.run(sim, name, control_dt)
 
 

@@ -21,7 +21,7 @@ class ConstantRate(Policy):
     def reset(self, theta0: float) -> None:
         self.theta = float(theta0)
 
-    def command(self, gyro_hist, k):
+    def command(self, state_hist, k):
         self.theta += self.step
         return self.theta, None, {}
 
@@ -39,7 +39,7 @@ class RandomRate(Policy):
         self.theta = float(theta0)
         self.rng = np.random.default_rng(self.seed)
 
-    def command(self, gyro_hist, k):
+    def command(self, state_hist, k):
         if k % self.hold == 0:
             # uniform on (low, eps]: 1 - U[0, 1) is in (0, 1]
             self.step = self.low + (self.eps_theta - self.low) * (1.0 - self.rng.random())
@@ -68,10 +68,10 @@ class RandomLatent(RandomRate):
         v = self.rng.normal(size=3)
         return v / max(np.linalg.norm(v), 1e-12) * self.rng.random() ** (1.0 / 3.0)
 
-    def command(self, gyro_hist, k):
+    def command(self, state_hist, k):
         if k % self.hold == 0:
             self.e_from, self.e_to = self.e_to, self._ball()
-        theta, _, info = super().command(gyro_hist, k)
+        theta, _, info = super().command(state_hist, k)
         w = (k % self.hold + 1) / self.hold
         e = (1.0 - w) * self.e_from + w * self.e_to
         c = self.curve(np.array([theta]))[0]
@@ -99,8 +99,8 @@ class RandomReach(RandomLatent):
         super().reset(theta0)
         self.z = self.curve(np.array([theta0]))[0]
 
-    def command(self, gyro_hist, k):
-        theta, target, info = super().command(gyro_hist, k)
+    def command(self, state_hist, k):
+        theta, target, info = super().command(state_hist, k)
         self.z = self.reach(self.z, target)
         return theta, self.z, info
 
@@ -119,7 +119,7 @@ class CycleRate(Policy):
         self.theta = float(theta0)
         self.z = self.curve(np.array([theta0]))[0]
 
-    def command(self, gyro_hist, k):
+    def command(self, state_hist, k):
         self.theta += self.step
         self.z = self.reach(self.z, self.curve(np.array([self.theta]))[0])
         return self.theta, self.z, {}

@@ -135,7 +135,7 @@ class SimulatorLookahead(Policy):
         r = self.tube_radius
         return np.where(n > r, o * (r / np.maximum(n, 1e-300)), o) if r > 0 else np.zeros((1, 3))
 
-    def command(self, gyro_hist: np.ndarray, k: int):
+    def command(self, state_hist: np.ndarray, k: int):
         t0 = time.perf_counter()
         H, S = self.horizon, len(self.candidates)
         offs = self._candidate_offsets()

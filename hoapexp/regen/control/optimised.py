@@ -37,10 +37,10 @@ class ShiftedPhaseModel:
     def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
         F = self.model.to_casadi(dense=True, batch=batch) if dense else self.model.to_casadi()
         sym = casadi.MX if dense else casadi.SX
-        g = sym.sym("gyro_hist", self.state_dim * self.order, batch)
+        g = sym.sym("state_hist", self.state_dim * self.order, batch)
         u = sym.sym("u_hist", self.order, batch)
-        return casadi.Function(name, [g, u], [F(g, u - self._shift(batch))], ["gyro_hist", "u_hist"],
-                               ["gyro_next"])
+        return casadi.Function(name, [g, u], [F(g, u - self._shift(batch))], ["state_hist", "u_hist"],
+                               ["state_next"])
 
     def _shift(self, batch: int) -> casadi.DM:
         """What F' takes off the phases it is given: 0 for theta_t, delta for each past phase."""
@@ -49,10 +49,10 @@ class ShiftedPhaseModel:
     def to_casadi_jvp(self, name: str = "F_jvp", batch: int = 1) -> casadi.Function:
         """F' and its forward directional derivative (the shift is a constant: tangents pass unchanged)."""
         J = self.model.to_casadi_jvp(batch=batch)
-        g, dg = (casadi.MX.sym(k, self.state_dim * self.order, batch) for k in ("gyro_hist", "d_gyro_hist"))
+        g, dg = (casadi.MX.sym(k, self.state_dim * self.order, batch) for k in ("state_hist", "d_state_hist"))
         u, du = (casadi.MX.sym(k, self.order, batch) for k in ("u_hist", "d_u_hist"))
         return casadi.Function(name, [g, u, dg, du], list(J(g, u - self._shift(batch), dg, du)),
-                               JVP_IN, ["gyro_next", "d_gyro_next"])
+                               JVP_IN, ["state_next", "d_state_next"])
 
 
 class _Optimised(Policy):
@@ -139,8 +139,8 @@ class PhasePolicy(_Optimised):
         self.hist = [float(theta0)] * max(1, self.order - 1)  # [theta_{k-1}, theta_{k-2}, ...]
         self._reset_values(theta0)
 
-    def command(self, gyro_hist: np.ndarray, k: int):
-        g = np.asarray(gyro_hist, float).ravel()
+    def command(self, state_hist: np.ndarray, k: int):
+        g = np.asarray(state_hist, float).ravel()
         theta_hist = np.array(self.hist) + self.delta
         extra = self._values(k)
         theta, info = self.opt.step(g, theta_hist, extra)
@@ -167,8 +167,8 @@ class LatentPolicy(_Optimised):
         self.zhist = [z0] * max(1, self.order - 1)
         self._reset_values(theta0)
 
-    def command(self, gyro_hist: np.ndarray, k: int):
-        g = np.asarray(gyro_hist, float).ravel()
+    def command(self, state_hist: np.ndarray, k: int):
+        g = np.asarray(state_hist, float).ravel()
         zh = np.concatenate(self.zhist)
         theta_prev = self.theta + self.delta
         extra = self._values(k)

@@ -9,17 +9,16 @@ across 2 pi and theta may grow without wrapping) or the 3-D latent point ``z``.
 
 History vectors are always ordered **newest first**, flattened sample by sample:
 
-- ``gyro_hist`` (3 * order,) = ``[gx_t, gy_t, gz_t, gx_{t-1}, gy_{t-1}, gz_{t-1}, ...]``
+- ``state_hist`` (3 * order,) = ``[gx_t, gy_t, gz_t, gx_{t-1}, gy_{t-1}, gz_{t-1}, ...]`` (the gyro alone)
 - ``u_hist`` for ``input="theta"``: (order,) = ``[theta_t, theta_{t-1}, ...]`` (raw angles, radians)
 - ``u_hist`` for ``input="z"``: (3 * order,) = ``[z0_t, z1_t, z2_t, z0_{t-1}, z1_{t-1}, z2_{t-1}, ...]``
 
 ``u_t`` is the command sent at step t; ``gyro_{t+1}`` is the reading it produced one control step later.
 
 With ``sensors`` beyond ``[gyro]`` (see :mod:`hoapexp.regen.model.sensors`) "gyro" above reads "sensory
-state":
-each sample is the ns = ``state_dim`` values of the channels (gyro first), the history is ns * order long
-and F predicts the whole next state, so that it can be rolled out over several steps; the objective uses
-its gyro part. ``one_step_error`` and ``train_rms_`` report the gyro part.
+state": each sample of ``state_hist`` is the ns = ``state_dim`` values of the channels (gyro first), the
+history is ns * order long and F predicts the whole next state, so that it can be rolled out over several
+steps; the objective uses its gyro part. ``one_step_error`` and ``train_rms_`` report the gyro part.
 
 The network: inputs are standardised, ``phi_k = exp(-||x_s - c_k||^2 / (2 sigma_k^2))`` with centres
 ``c_k`` from k-means and ``sigma_k = width_scale *`` (distance from ``c_k`` to its nearest other centre),
@@ -123,7 +122,7 @@ def make_histories(
     return np.concatenate(gs), np.concatenate(us), np.concatenate(ys)
 
 
-JVP_IN = ["gyro_hist", "u_hist", "d_gyro_hist", "d_u_hist"]  # the inputs of to_casadi_jvp's functions
+JVP_IN = ["state_hist", "u_hist", "d_state_hist", "d_u_hist"]  # the inputs of to_casadi_jvp's functions
 
 
 def _standardiser(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -243,7 +242,7 @@ class TimeDelayRBF(Component):
         ns = self.state_dim
         if G.shape[1] != ns * self.order:
             raise DataError(
-                "gyro_hist", f"has {G.shape[1]} values per sample, expected {ns}*order={ns * self.order}"
+                "state_hist", f"has {G.shape[1]} values per sample, expected {ns}*order={ns * self.order}"
             )
         if U.shape != (len(G), self.u_dim):
             raise DataError(
@@ -344,9 +343,9 @@ class TimeDelayRBF(Component):
         self.train_rms_ = np.sqrt(np.mean((self.predict_batch(G, U) - Y) ** 2, axis=0))[:3]
         return self
 
-    def _arx_inputs(self, gyro_hist, u_hist, d_gyro=None, d_u=None):
+    def _arx_inputs(self, state_hist, u_hist, d_state=None, d_u=None):
         """The RBF-ARX form's scheduling input S and raw regressors R as CasADi columns (the twins of
-        :meth:`_arx_parts`): (S, R), with the tangents along (d_gyro, d_u) also (S, R, dS, dR)."""
+        :meth:`_arx_parts`): (S, R), with the tangents along (d_state, d_u) also (S, R, dS, dR)."""
         w = u_width(self.input)
         steps = range(self.u_dim - w)
         if self.input == "theta":
@@ -354,17 +353,17 @@ class TimeDelayRBF(Component):
             S = casadi.vertcat(c, s)
         else:
             S = u_hist[0:3, :]
-        R = casadi.vertcat(gyro_hist, *[u_hist[i, :] - u_hist[i + w, :] for i in steps])
+        R = casadi.vertcat(state_hist, *[u_hist[i, :] - u_hist[i + w, :] for i in steps])
         if d_u is None:
             return S, R
         dS = casadi.vertcat(-s * d_u[0, :], c * d_u[0, :]) if self.input == "theta" else d_u[0:3, :]
-        dR = casadi.vertcat(d_gyro, *[d_u[i, :] - d_u[i + w, :] for i in steps])
+        dR = casadi.vertcat(d_state, *[d_u[i, :] - d_u[i + w, :] for i in steps])
         return S, R, dS, dR
 
-    def _arx_casadi(self, gyro_hist, u_hist):
+    def _arx_casadi(self, state_hist, u_hist):
         """The RBF-ARX form on N histories as columns, from matrix products (SX or MX): (ns, N)."""
-        n = gyro_hist.shape[1]
-        S, R = self._arx_inputs(gyro_hist, u_hist)
+        n = state_hist.shape[1]
+        S, R = self._arx_inputs(state_hist, u_hist)
         Ss = (S - cols(self.s_mean_, n)) / cols(self.s_scale_, n)
         Rs = (R - cols(self.mean_, n)) / cols(self.scale_, n)
         k, ns, nr = self.centres_.shape[0], self.coef_.shape[0], Rs.shape[0]
@@ -376,11 +375,11 @@ class TimeDelayRBF(Component):
         local = casadi.reshape(casadi.sum1(casadi.reshape(casadi.repmat(phi, ns, 1) * P, k, ns * n)), ns, n)
         return local + mm(W[:, k * (nr + 1):], Rs) + cols(self.intercept_, n)
 
-    def _arx_casadi_jvp(self, gyro_hist, u_hist, d_gyro, d_u):
-        """:meth:`_arx_casadi` and its forward directional derivative along (d_gyro, d_u), each constant
+    def _arx_casadi_jvp(self, state_hist, u_hist, d_state, d_u):
+        """:meth:`_arx_casadi` and its forward directional derivative along (d_state, d_u), each constant
         product done once on [value, tangent] columns -> ((ns, N), (ns, N))."""
-        n = gyro_hist.shape[1]
-        S, R, dS, dR = self._arx_inputs(gyro_hist, u_hist, d_gyro, d_u)
+        n = state_hist.shape[1]
+        S, R, dS, dR = self._arx_inputs(state_hist, u_hist, d_state, d_u)
         Ss = (S - cols(self.s_mean_, n)) / cols(self.s_scale_, n)
         dSs = dS / cols(self.s_scale_, n)
         Rs = (R - cols(self.mean_, n)) / cols(self.scale_, n)
@@ -399,13 +398,13 @@ class TimeDelayRBF(Component):
         y = units_sum(rep * P) + lin + cols(self.intercept_, n)
         return y, units_sum(drep * P + rep * dP) + dlin
 
-    def _inputs(self, gyro_hist, u_hist, d_gyro=None, d_u=None):
+    def _inputs(self, state_hist, u_hist, d_state=None, d_u=None):
         """The plain form's raw input as CasADi columns (the twin of :meth:`_features`: the state history,
         then (cos, sin) per phase sample, interleaved, and the phase steps); with the tangents along
-        (d_gyro, d_u) also: (x, dx)."""
+        (d_state, d_u) also: (x, dx)."""
         if self.input != "theta":
-            x = casadi.vertcat(gyro_hist, u_hist)
-            return x if d_u is None else (x, casadi.vertcat(d_gyro, d_u))
+            x = casadi.vertcat(state_hist, u_hist)
+            return x if d_u is None else (x, casadi.vertcat(d_state, d_u))
         rows, drows = [], []
         for k in range(self.order):
             c, s = casadi.cos(u_hist[k, :]), casadi.sin(u_hist[k, :])
@@ -416,8 +415,8 @@ class TimeDelayRBF(Component):
             rows += [u_hist[k, :] - u_hist[k + 1, :] for k in range(self.order - 1)]
             if d_u is not None:
                 drows += [d_u[k, :] - d_u[k + 1, :] for k in range(self.order - 1)]
-        x = casadi.vertcat(gyro_hist, *rows)
-        return x if d_u is None else (x, casadi.vertcat(d_gyro, *drows))
+        x = casadi.vertcat(state_hist, *rows)
+        return x if d_u is None else (x, casadi.vertcat(d_state, *drows))
 
     def _units_casadi_jvp(self, xs, dxs):
         """:meth:`_units_casadi` and its tangent along dxs: (phi, dphi), each (K, N)."""
@@ -429,19 +428,19 @@ class TimeDelayRBF(Component):
         phi = casadi.exp(-0.5 * d2 / w2)
         return phi, phi * (-0.5 * dd2 / w2)
 
-    def casadi_dense_jvp(self, gyro_hist: casadi.MX, u_hist: casadi.MX, d_gyro: casadi.MX, d_u: casadi.MX):
-        """:meth:`casadi_dense_expr` and its forward directional derivative along (d_gyro, d_u), written
+    def casadi_dense_jvp(self, state_hist: casadi.MX, u_hist: casadi.MX, d_state: casadi.MX, d_u: casadi.MX):
+        """:meth:`casadi_dense_expr` and its forward directional derivative along (d_state, d_u), written
         out so that each constant product runs once on [value, tangent] columns -> (F, dF), each (ns, N).
         CasADi's own forward mode of the dense form evaluates F again inside the derivative and does the
         tangent's products with its reference kernel: this costs about half as much (the phase NLP's
         gradient, see PhaseOptimiser)."""
         if getattr(self, "members_", None):
-            parts = [m.casadi_dense_jvp(gyro_hist, u_hist, d_gyro, d_u) for m in self.members_]
+            parts = [m.casadi_dense_jvp(state_hist, u_hist, d_state, d_u) for m in self.members_]
             return (sum(a for a, _ in parts) / len(parts), sum(b for _, b in parts) / len(parts))
         if self.form == "rbf_arx":
-            return self._arx_casadi_jvp(gyro_hist, u_hist, d_gyro, d_u)
-        n = gyro_hist.shape[1]
-        x, dx = self._inputs(gyro_hist, u_hist, d_gyro, d_u)
+            return self._arx_casadi_jvp(state_hist, u_hist, d_state, d_u)
+        n = state_hist.shape[1]
+        x, dx = self._inputs(state_hist, u_hist, d_state, d_u)
         xs = (x - cols(self.mean_, n)) / cols(self.scale_, n)
         dxs = dx / cols(self.scale_, n)
         k = self.centres_.shape[0]
@@ -459,9 +458,9 @@ class TimeDelayRBF(Component):
               + cols(np.sum(C**2, axis=1), n))
         return casadi.exp(-0.5 * d2 / cols(self.widths_**2, n))
 
-    def predict_batch(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
+    def predict_batch(self, state_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
         """(N, ns*order) state histories and (N, u_dim) command histories (newest first) -> (N, ns)."""
-        G, U = self._as_batch(gyro_hist, u_hist)
+        G, U = self._as_batch(state_hist, u_hist)
         if getattr(self, "members_", None):
             return np.mean([m.predict_batch(G, U) for m in self.members_], axis=0)
         if self.form == "rbf_arx":
@@ -469,9 +468,9 @@ class TimeDelayRBF(Component):
         Xs = (self._features(G, U) - self.mean_) / self.scale_
         return self._design(Xs) @ self.coef_.T + self.intercept_
 
-    def predict(self, gyro_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
-        """One step: gyro_hist (ns*order,), u_hist (u_dim,), both newest first -> the next state (ns,)."""
-        g = np.asarray(gyro_hist, dtype=float).reshape(1, -1)
+    def predict(self, state_hist: np.ndarray, u_hist: np.ndarray) -> np.ndarray:
+        """One step: state_hist (ns*order,), u_hist (u_dim,), both newest first -> the next state (ns,)."""
+        g = np.asarray(state_hist, dtype=float).reshape(1, -1)
         u = np.asarray(u_hist, dtype=float).reshape(1, -1)
         return self.predict_batch(g, u)[0]
 
@@ -500,13 +499,13 @@ class TimeDelayRBF(Component):
         its own and averages the costs, so that the optimiser cannot exploit one network's error."""
         return list(getattr(self, "members_", None) or [self])
 
-    def casadi_expr(self, gyro_hist: casadi.SX | casadi.MX, u_hist: casadi.SX | casadi.MX):
-        """F as a CasADi expression of column vectors gyro_hist (ns*order), u_hist (u_dim), newest first."""
+    def casadi_expr(self, state_hist: casadi.SX | casadi.MX, u_hist: casadi.SX | casadi.MX):
+        """F as a CasADi expression of column vectors state_hist (ns*order), u_hist (u_dim), newest first."""
         if getattr(self, "members_", None):
-            return sum(m.casadi_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
+            return sum(m.casadi_expr(state_hist, u_hist) for m in self.members_) / len(self.members_)
         if self.form == "rbf_arx":
-            return self._arx_casadi(gyro_hist, u_hist)
-        x = self._inputs(gyro_hist, u_hist)
+            return self._arx_casadi(state_hist, u_hist)
+        x = self._inputs(state_hist, u_hist)
         xs = (x - casadi.DM(self.mean_)) / casadi.DM(self.scale_)
         k = self.centres_.shape[0]
         diff = casadi.repmat(xs.T, k, 1) - casadi.DM(self.centres_)  # (K, D), same sums as numpy
@@ -515,18 +514,18 @@ class TimeDelayRBF(Component):
         feat = casadi.vertcat(phi, xs)
         return casadi.mtimes(casadi.DM(self.coef_), feat) + casadi.DM(self.intercept_)
 
-    def casadi_dense_expr(self, gyro_hist: casadi.MX, u_hist: casadi.MX) -> casadi.MX:
+    def casadi_dense_expr(self, state_hist: casadi.MX, u_hist: casadi.MX) -> casadi.MX:
         """F as a few dense MX matrix operations (the same function as :meth:`casadi_expr`):
         ``||x - c_k||^2 = ||x||^2 - 2 c_k . x + ||c_k||^2``, so that each call is one (K, D) product instead
         of K * D scalar nodes. Evaluating a long rollout of F (a horizon objective) is then an order of
         magnitude cheaper than through the scalar (SX) expression. The arguments may have N columns (N
         histories at once, one matrix product for all of them): the result is then (ns, N)."""
         if getattr(self, "members_", None):
-            return sum(m.casadi_dense_expr(gyro_hist, u_hist) for m in self.members_) / len(self.members_)
+            return sum(m.casadi_dense_expr(state_hist, u_hist) for m in self.members_) / len(self.members_)
         if self.form == "rbf_arx":
-            return self._arx_casadi(gyro_hist, u_hist)
-        n = gyro_hist.shape[1]
-        x = self._inputs(gyro_hist, u_hist)
+            return self._arx_casadi(state_hist, u_hist)
+        n = state_hist.shape[1]
+        x = self._inputs(state_hist, u_hist)
         xs = (x - cols(self.mean_, n)) / cols(self.scale_, n)
         k = self.centres_.shape[0]
         phi = self._units_casadi(xs)
@@ -538,7 +537,7 @@ class TimeDelayRBF(Component):
             raise DataError("TimeDelayRBF", "is not fitted", "call fit(runs) first")
 
     def to_casadi(self, name: str = "F", dense: bool = False, batch: int = 1) -> casadi.Function:
-        """``casadi.Function(name, [gyro_hist (ns*order), u_hist (u_dim)], [gyro_next (ns)])`` = predict
+        """``casadi.Function(name, [state_hist (ns*order), u_hist (u_dim)], [state_next (ns)])`` = predict
         (ns = 3 for the gyro alone; with more sensors the inputs and output are whole sensory states).
         ``dense=True``: built from MX matrix operations (:meth:`casadi_dense_expr`), for long rollouts;
         with ``batch`` N it takes N histories as columns and returns (ns, N).
@@ -549,20 +548,20 @@ class TimeDelayRBF(Component):
         if batch != 1 and not dense:
             raise DataError("to_casadi", f"batch={batch} needs dense=True")
         sym = casadi.MX if dense else casadi.SX
-        g = sym.sym("gyro_hist", self.state_dim * self.order, batch)
+        g = sym.sym("state_hist", self.state_dim * self.order, batch)
         u = sym.sym("u_hist", self.u_dim, batch)
         expr = self.casadi_dense_expr(g, u) if dense else self.casadi_expr(g, u)
-        return casadi.Function(name, [g, u], [expr], ["gyro_hist", "u_hist"], ["gyro_next"])
+        return casadi.Function(name, [g, u], [expr], ["state_hist", "u_hist"], ["state_next"])
 
     def to_casadi_jvp(self, name: str = "F_jvp", batch: int = 1) -> casadi.Function:
-        """``casadi.Function(name, [gyro_hist, u_hist, d_gyro_hist, d_u_hist], [gyro_next, d_gyro_next])``:
-        F's dense form (as ``to_casadi(dense=True, batch=batch)``) and its forward directional derivative
-        along the tangents (:meth:`casadi_dense_jvp`)."""
+        """``casadi.Function(name, [state_hist, u_hist, d_state_hist, d_u_hist], [state_next,
+        d_state_next])``: F's dense form (as ``to_casadi(dense=True, batch=batch)``) and its forward
+        directional derivative along the tangents (:meth:`casadi_dense_jvp`)."""
         self._check_fitted()
-        g = casadi.MX.sym("gyro_hist", self.state_dim * self.order, batch)
+        g = casadi.MX.sym("state_hist", self.state_dim * self.order, batch)
         u = casadi.MX.sym("u_hist", self.u_dim, batch)
-        dg = casadi.MX.sym("d_gyro_hist", self.state_dim * self.order, batch)
+        dg = casadi.MX.sym("d_state_hist", self.state_dim * self.order, batch)
         du = casadi.MX.sym("d_u_hist", self.u_dim, batch)
         y, dy = self.casadi_dense_jvp(g, u, dg, du)
         return casadi.Function(name, [g, u, dg, du], [y, dy],
-                               JVP_IN, ["gyro_next", "d_gyro_next"])
+                               JVP_IN, ["state_next", "d_state_next"])

@@ -3,7 +3,7 @@
 The decision is the latent point z_t (3,) together with the phase theta_t of the curve point it stays
 near, theta_t = theta_{t-1} + eps_theta * s with s in [s_min, 1]::
 
-    min  Gamma(F(gyro_hist, [z_t, z_{t-1}, ...]))
+    min  Gamma(F(state_hist, [z_t, z_{t-1}, ...]))
     s.t. ||z_t - curve(theta_t)||^2 <= tube_radius^2           (curve: the action's CNLPCA decoder)
          q_lower <= q(z_t) <= q_upper                            (q: NLPCA decoder, inverse z-scoring)
          |q(z_t) - q(z_{t-1})| <= joint_step                     (per joint: the joint speed limit)
@@ -28,7 +28,7 @@ dense MX form (one batched rollout for each grid).
 
 History orderings (newest first, as in :mod:`hoapexp.regen.model.rbf`):
 
-- ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
+- ``state_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]`` (with more ``sensors``, ns*order: whole
   sensory states, gyro first; the objective's ``Predicted`` terms weigh the predicted state's
   channels);
 - ``z_hist`` (>= max(3, 3*(order-1)),) = ``[z_{t-1} (3), z_{t-2} (3), ...]``: the latent points already
@@ -338,14 +338,14 @@ class Latent3DOptimiser(StepOptimiser):
             return casadi.Function(name, [p], [g, v, X], jit_options(compile))
 
     # ------------------------------------------------------------------ per step
-    def _params(self, gyro_hist, z_hist, theta_prev, extra=None) -> np.ndarray:
+    def _params(self, state_hist, z_hist, theta_prev, extra=None) -> np.ndarray:
         if not hasattr(self, "eval_"):
             raise DataError("Latent3DOptimiser", "is not set up", "call setup(...) first")
-        g = np.asarray(gyro_hist, dtype=float).ravel()
+        g = np.asarray(state_hist, dtype=float).ravel()
         zh = np.asarray(z_hist, dtype=float).ravel()
         if g.size != self.ns_ * self.order_:
             raise DataError(
-                "gyro_hist", f"has {g.size} values, expected {self.ns_}*order = {self.ns_ * self.order_}"
+                "state_hist", f"has {g.size} values, expected {self.ns_}*order = {self.ns_ * self.order_}"
             )
         # z_{t-1} is needed for F's history (order >= 2) and for the joint speed limit
         need = max(3 if self.joint_step_ is not None else 0, self.n_past_)
@@ -374,10 +374,10 @@ class Latent3DOptimiser(StepOptimiser):
         z = self.curve_point(theta) + self.tube_radius * np.asarray(x[:3], float)
         return z, theta
 
-    def dense_search(self, gyro_hist, z_hist, theta_prev, extra=None) -> tuple[np.ndarray, float, float]:
+    def dense_search(self, state_hist, z_hist, theta_prev, extra=None) -> tuple[np.ndarray, float, float]:
         """Reference: the best of ``dense_grid`` grid points (each phase's reachable point) -> (z, theta,
         Gamma)."""
-        p = self._params(gyro_hist, z_hist, theta_prev, extra)
+        p = self._params(state_hist, z_hist, theta_prev, extra)
         if self._dense_fn is None:
             self._dense_fn = self._grid_function(self.dense_s_, "latent_dense", False)
         gam, viol, X = (np.asarray(a) for a in self._dense_fn(p))
@@ -432,12 +432,12 @@ class Latent3DOptimiser(StepOptimiser):
             info["status"] = f"exception: {exc}"
         return ok, xo, f_o, z_o
 
-    def step(self, gyro_hist, z_hist, theta_prev: float, extra=None) -> tuple[np.ndarray, float, dict]:
+    def step(self, state_hist, z_hist, theta_prev: float, extra=None) -> tuple[np.ndarray, float, dict]:
         """One control step -> (z_t (3,), theta_t, info); info as the phase optimiser's plus
         ``tube_distance`` and ``joint_violation`` (both of the returned point). ``extra``: the objective's
         per-step values (:attr:`reads`)."""
         t0 = time.perf_counter()
-        p = self._params(gyro_hist, z_hist, theta_prev, extra)
+        p = self._params(state_hist, z_hist, theta_prev, extra)
         gam, viol, X = (a.copy() for a in self._grid_call.call(p))
         X = X.reshape(len(gam), 4).T  # CasADi's column-major (4, n)
         k = self._pick(gam, viol)

@@ -1,6 +1,6 @@
 """Per-step phase optimiser (paper 1 Eqs 9-11): the best theta_t in (theta_{t-1}, theta_{t-1} + eps_theta].
 
-Gamma(theta_t) = lx w_x^2 + ly w_y^2 + lz w_z^2 of ``w = F(gyro_hist, [theta_t, theta_{t-1}, ...])`` (the
+Gamma(theta_t) = lx w_x^2 + ly w_y^2 + lz w_z^2 of ``w = F(state_hist, [theta_t, theta_{t-1}, ...])`` (the
 objective's terms, :mod:`hoapexp.regen.objective`; the papers' Gamma by default). Gamma is not convex in
 theta, so each step (the core of :mod:`hoapexp.regen.optimise.core`) first evaluates it on a coarse grid
 over the interval (one vectorised CasADi call, ``F.map``), then solves one small bounded NLP in the scaled
@@ -13,7 +13,7 @@ in s), and returns the better of the two. If the NLP fails the grid's best is re
 
 History orderings (newest first, as in :mod:`hoapexp.regen.model.rbf`):
 
-- ``gyro_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``: the latest reading first (with more
+- ``state_hist`` (3*order,) = ``[gyro_t (3), gyro_{t-1} (3), ...]``: the latest reading first (with more
   ``sensors``, ns*order: whole sensory states, gyro first; the objective's ``Predicted`` terms weigh the
   predicted state's channels, and a horizon rollout feeds the whole predicted state back);
 - ``theta_hist`` (>= max(1, order-1),) = ``[theta_{t-1}, theta_{t-2}, ...]``: the phases already sent;
@@ -276,14 +276,14 @@ class PhaseOptimiser(StepOptimiser):
         return np.where(np.arange(len(vals)) < j, vals, np.inf), s_max
 
     # ------------------------------------------------------------------ per step
-    def _params(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> np.ndarray:
+    def _params(self, state_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> np.ndarray:
         if not hasattr(self, "gamma_"):
             raise DataError("PhaseOptimiser", "is not set up", "call setup(model) first")
-        g = np.asarray(gyro_hist, dtype=float).ravel()
+        g = np.asarray(state_hist, dtype=float).ravel()
         th = np.asarray(theta_hist, dtype=float).ravel()
         if g.size != self.ns_ * self.order_:
             raise DataError(
-                "gyro_hist",
+                "state_hist",
                 f"has {g.size} values, expected {self.ns_}*order = {self.ns_ * self.order_}",
                 "pass [state_t, state_t-1, ...] flattened (the model's sensors, gyro first)",
             )
@@ -296,16 +296,16 @@ class PhaseOptimiser(StepOptimiser):
         ex = self._extra(extra)
         return self.layout_.pack(th[0], g, th[: self.n_past_], ex)
 
-    def objective(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, theta: np.ndarray, extra=None
+    def objective(self, state_hist: np.ndarray, theta_hist: np.ndarray, theta: np.ndarray, extra=None
                   ) -> np.ndarray:
         """Gamma at phases ``theta`` (N,) for one step's histories -> (N,)."""
-        p = self._params(gyro_hist, theta_hist, extra)
+        p = self._params(state_hist, theta_hist, extra)
         s = (np.atleast_1d(np.asarray(theta, dtype=float)) - p[PREV]) / self.eps_theta
         return np.asarray(self.gamma_.map(len(s))(s[None, :], np.tile(p[:, None], (1, len(s))))).ravel()
 
-    def dense_search(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, float]:
+    def dense_search(self, state_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, float]:
         """Reference: the best of ``dense_grid`` evenly spaced phases of the interval -> (theta, Gamma)."""
-        p = self._params(gyro_hist, theta_hist, extra)
+        p = self._params(state_hist, theta_hist, extra)
         if self._dense_fn is None:
             self._dense_fn = self._grid_function(self.dense_s_, "dense", False)
         vals, over = (np.asarray(a).ravel() for a in self._dense_fn(p))
@@ -313,7 +313,7 @@ class PhaseOptimiser(StepOptimiser):
         k = int(np.argmin(vals))
         return float(p[PREV] + self.eps_theta * self.dense_s_[k]), float(vals[k])
 
-    def step(self, gyro_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, dict]:
+    def step(self, state_hist: np.ndarray, theta_hist: np.ndarray, extra=None) -> tuple[float, dict]:
         """One control step -> (theta_t, info). ``extra``: the objective's per-step values (:attr:`reads`;
         none for the papers' Gamma).
 
@@ -322,7 +322,7 @@ class PhaseOptimiser(StepOptimiser):
         ``source`` ("nlp" or "grid").
         """
         t0 = time.perf_counter()
-        p = self._params(gyro_hist, theta_hist, extra)
+        p = self._params(state_hist, theta_hist, extra)
         vals, over = (a.copy() for a in self._grid_call.call(p))
         vals, self._s_max = self._followable(vals, over)
         starts = discrete_minima(vals, self.n_starts)
