@@ -62,7 +62,7 @@ def test_registry_and_unknown_name():
     assert len(spec.motion_joints) == 20 and set(spec.motion_joints) <= set(spec.joints)
     assert spec.joints[:7] == ("body_joint_1", *(f"lleg_joint_{i}" for i in range(1, 7)))
     assert spec.model_file.is_file() and spec.scene_file.is_file()
-    with pytest.raises(ConfigError, match="one of: hoap2") as e:
+    with pytest.raises(ConfigError, match="one of: g1, hoap2") as e:
         get_robot("nosuchrobot")
     assert e.value.key == "robot.name"
 

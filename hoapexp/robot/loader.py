@@ -153,16 +153,22 @@ class LoadedRobot:
 
 
 def load_robot(name_or_spec: str | RobotSpec) -> LoadedRobot:
-    """Load a registered robot (name or spec): MuJoCo from the scene file, Pinocchio from the robot file."""
+    """Load a registered robot (name or spec): MuJoCo from the scene file, Pinocchio from the robot file
+    (MJCF, or URDF with a free-flyer root)."""
     spec = get_robot(name_or_spec) if isinstance(name_or_spec, str) else name_or_spec
     _check_file(spec.model_file, "robot model file")
     _check_file(spec.scene_file, "robot scene file")
     try:
-        mj_model = mujoco.MjModel.from_xml_path(str(spec.scene_file))
+        scene = str(spec.scene_file)
+        mj_model = mujoco.MjModel.from_binary_path(scene) if scene.endswith(".mjb") else \
+            mujoco.MjModel.from_xml_path(scene)
     except ValueError as e:
         raise DataError(str(spec.scene_file), f"MuJoCo cannot load it: {e}".splitlines()[0]) from e
     try:
-        pin_model = pin.buildModelFromMJCF(str(spec.model_file))
+        if Path(spec.model_file).suffix == ".urdf":
+            pin_model = pin.buildModelFromUrdf(str(spec.model_file), pin.JointModelFreeFlyer())
+        else:
+            pin_model = pin.buildModelFromMJCF(str(spec.model_file))
     except (RuntimeError, ValueError) as e:
         raise DataError(str(spec.model_file), f"Pinocchio cannot load it: {e}".splitlines()[0]) from e
     if pin_model.joints[1].shortname() != "JointModelFreeFlyer":

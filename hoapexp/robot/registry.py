@@ -56,8 +56,29 @@ HOAP2 = RobotSpec(
 ROBOTS: dict[str, RobotSpec] = {HOAP2.name: HOAP2}
 
 
+def _g1() -> RobotSpec:
+    """The Unitree G1 of example-robot-data (29 hinges; :mod:`hoapexp.robot.erd` builds its scene)."""
+    from hoapexp.robot.erd import ERD_ROBOTS, joint_limits, scene_file, urdf_path
+
+    urdf = urdf_path(ERD_ROBOTS["g1"])
+    limits = joint_limits(urdf)
+    joints = tuple(limits)
+    arms = tuple(n for n in joints if "shoulder" in n or "elbow" in n)
+    legs = tuple(n for n in joints if any(k in n for k in ("hip", "knee", "ankle")))
+    return RobotSpec(
+        name="g1", model_file=urdf, scene_file=scene_file("g1"), joints=joints, motion_joints=(*legs, *arms),
+        base_body="pelvis", max_torque=max(e for e, _ in limits.values()),
+        max_joint_speed=min(v for _, v in limits.values()))
+
+
+#: robots whose spec is built on first use (their files come from a package)
+_BUILT = {"g1": _g1}
+
+
 def get_robot(name: str) -> RobotSpec:
     """The registered robot called ``name``; raises :class:`ConfigError` for unknown names."""
+    if name not in ROBOTS and name in _BUILT:
+        ROBOTS[name] = _BUILT[name]()
     if name not in ROBOTS:
-        raise ConfigError("robot.name", name, "one of: " + ", ".join(sorted(ROBOTS)))
+        raise ConfigError("robot.name", name, "one of: " + ", ".join(sorted({*ROBOTS, *_BUILT})))
     return ROBOTS[name]

@@ -49,6 +49,6 @@ def run_info(cfg: DictConfig, out: Path, hold_s: float = 2.0) -> dict:
         "mujoco_warnings": int(sum(w.number for w in d.warning)),
     }
     write_json(out / "robot_info.json", info)
-    log.info("%s: %.3f kg, torso origin %.3f m after %.0f s on home (sink %.2f mm)", spec.name,
-             info["mass_mujoco_kg"], z1, hold_s, info["sink_over_hold_mm"])
+    log.info("%s: %.3f kg, %s origin %.3f m after %.0f s on home (sink %.2f mm)", spec.name,
+             info["mass_mujoco_kg"], spec.base_body, z1, hold_s, info["sink_over_hold_mm"])
     return info
