@@ -21,6 +21,9 @@ Cases, each on a fresh copy of the model:
 Each MuJoCo version runs in a process of its own: the installed one as it is, another from a folder it is
 installed into once (``pip install --no-deps --target``, under ``--out``/mujoco-VERSION).
 
+A reference beside them: the robot standing on its ``home`` pose for 6 s, each case applied (pushes at 3 s):
+what the body survives on both feet, with no gait and no feedback.
+
 Per case: fell or not (and when), for the session each behaviour against the session's bounds (walks >= 0.3
 m per 10 s and within 15 degrees, turns >= 60 degrees, side-steps >= 0.15 m the right way and < 0.1 m
 forward), the walk's distance and heading change against the nominal case of the same version. Written to
@@ -192,6 +195,31 @@ def replay_case(case, push_at: float | None, out: Path) -> dict:
     return out
 
 
+STAND_S, STAND_PUSH_AT = 6.0, 3.0  # the standing reference: its length and when it is pushed
+
+
+def stand_case(case, push_at: float | None, out: Path | None = None) -> dict:
+    """The robot holding its ``home`` pose for STAND_S, pushed at STAND_PUSH_AT: what the body survives with
+    both feet down and no gait (fell or not, its largest tilt)."""
+    sim = perturbed(case, push_at)("hoap2")
+    home = sim.robot.joint_vector(sim.robot.home_qpos())
+    n = int(round(STAND_S / sim.sim_dt))
+    rec = sim.run(np.tile(home, (n, 1)), np.zeros(n, int), ["stand"], record_every=10, progress=False)
+    up = np.array([_up(q) for q in rec.base_quat])
+    return {"fell": bool(sim.fallen), "fall_time": sim.fall_time, "walk_fwd_m": 0.0,
+            "heading_deg": float(np.degrees(_yaw(rec.base_quat)[-1] - _yaw(rec.base_quat)[0])),
+            "max_tilt_deg": float(np.degrees(np.arccos(np.clip(up, -1.0, 1.0))).max())}
+
+
+def _up(quat: np.ndarray) -> float:
+    """The z component of the base's up axis for a quaternion (w, x, y, z)."""
+    w, x, y, z = quat / np.linalg.norm(quat)
+    return 1.0 - 2.0 * (x * x + y * y)
+
+
+RUNS = {"session": session_case, "replay": replay_case, "stand": stand_case}
+
+
 def _one(args) -> dict:
     what, name, case, push_at, out = args
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -202,7 +230,7 @@ def _one(args) -> dict:
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = (session_case if what == "session" else replay_case)(case, push_at, out)
+        r = RUNS[what](case, push_at, out)
     return {"run": what, "case": name, "mujoco": mujoco.__version__, "seconds": time.perf_counter() - t0, **r}
 
 
@@ -213,7 +241,8 @@ def worker(jobs: int, out: Path) -> list[dict]:
         at = {r["run"]: r["push_at"] for r in nominal}
         rest = [(w, n, c, at[w] if c[0] == "push" else None, out) for w in ("session", "replay")
                 for n, c in CASES[1:]]
-        return nominal + list(pool.map(_one, rest))
+        stand = [("stand", n, c, STAND_PUSH_AT if c and c[0] == "push" else None, out) for n, c in CASES]
+        return nominal + list(pool.map(_one, rest + stand))
 
 
 # ---------------------------------------------------------------------------------------------- versions
@@ -248,9 +277,19 @@ def run_version(version: str, out: Path, jobs: int) -> list[dict]:
     return json.loads(path.read_text())
 
 
+def stand_table(rows: list[dict]) -> str:
+    """The standing reference's cases: fell or not, the largest tilt."""
+    from tabulate import tabulate
+
+    return tabulate([[r["mujoco"], r["case"], "FELL" if r["fell"] else "-", r["max_tilt_deg"]]
+                     for r in rows if r["run"] == "stand"], floatfmt=".1f",
+                    headers=["mujoco", "case (standing on home)", "fell", "max tilt deg"])
+
+
 def table(rows: list[dict]) -> str:
     from tabulate import tabulate
 
+    rows = [r for r in rows if r["run"] != "stand"]
     nom = {(r["run"], r["mujoco"]): r for r in rows if r["case"] == "nominal"}
     ref = nom.get(("session", "4.0.1")), nom.get(("replay", "4.0.1"))
     lines = []
@@ -294,7 +333,7 @@ def targets(rows: list[dict]) -> list[tuple[str, bool]]:
                             f"(within 10 %), heading {dh:+.1f} deg (within 10)", abs(dist - 1) <= 0.1
                             and abs(dh) <= 10 and not r["fell"]))
     for v in sorted({r["mujoco"] for r in rows}):
-        six = [r for r in rows if r["mujoco"] == v and r["case"].endswith("6%")]
+        six = [r for r in rows if r["mujoco"] == v and r["case"].endswith("6%") and r["run"] != "stand"]
         out.append((f"MuJoCo {v}: the 6 % pushes (session and replay, forward and left) fail at most one of "
                     f"{len(six)} ({sum(not r['ok'] for r in six)} fail)", sum(not r["ok"] for r in six) <= 1))
     rt = [r["real_time_x"] for r in rows if r["run"] == "session" and r["case"] == "nominal"]
@@ -327,6 +366,9 @@ def main(argv: list[str] | None = None) -> int:
     print(table(rows))
     print("  distance / nominal, heading - nominal: against the same version's nominal run (a version's "
           "nominal against 4.0.1's); walk m: the session's walks' forward travel, the replay's distance")
+    print(stand_table(rows))
+    print(f"  the reference: the robot holding its home pose, pushed at {STAND_PUSH_AT:g} s (what the body "
+          "survives on both feet without a gait or feedback)")
     checks = targets(rows)
     print("\n== targets")
     for text, ok in checks:

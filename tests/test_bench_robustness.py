@@ -41,3 +41,13 @@ def test_targets_name_the_cases_that_fall(script):
     assert not checks[falls] and "gains x0.7 (4.0.1)" in falls
     assert checks[[t for t in checks if t.startswith("MuJoCo 4.0.1: the 6 %")][0]]  # one of two: allowed
     assert checks[[t for t in checks if "mass x1.1" in t][0]]
+
+
+def test_the_standing_reference_survives_a_small_push_and_not_a_large_one(script):
+    bench = script("benchmarks/bench_robustness.py")
+    small = bench.stand_case(("push", "left", 2), bench.STAND_PUSH_AT)
+    large = bench.stand_case(("push", "forward", 6), bench.STAND_PUSH_AT)
+    assert not small["fell"] and small["max_tilt_deg"] < 10
+    assert large["fell"] and large["fall_time"] > bench.STAND_PUSH_AT
+    rows = [{"run": "stand", "mujoco": "4.0.1", "case": "push left 2%", **small}]
+    assert "push left 2%" in bench.stand_table(rows)
