@@ -58,7 +58,6 @@ from scipy.ndimage import uniform_filter1d
 from hoapexp.errors import DataError
 from hoapexp.params import Flag, Names, Number, OneOf
 from hoapexp.progress import progress_bar
-from hoapexp.seeds import child_seed
 from hoapexp.segment.base import Segment, Segmenter, merge_adjacent
 from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.incremental import _noise_variance
@@ -152,11 +151,9 @@ class CurveSegmenter(Segmenter):
         return int(np.ceil(2 * self.default_period_s * self.rate_hz))
 
     # ------------------------------------------------------------------ models
-    def _net_args(self, k: int, kind: int = 0) -> dict:
-        """The settings of the k-th model fitted (``kind`` 0: a closed curve, 1: an open one), seeded with its
-        own child of the segmenter's seed (:func:`hoapexp.seeds.child_seed`)."""
+    def _net_args(self, k: int) -> dict:
         return dict(hidden=self.hidden, weight_decay=self.weight_decay, max_iter=self.max_iter,
-                    restarts=self.restarts, backend=self.backend, seed=child_seed(self.seed, kind, k))
+                    restarts=self.restarts, backend=self.backend, seed=self.seed + 7919 * k)
 
     def _fit(self, X: np.ndarray, a: int = 0) -> _Part:
         """A part [a, a + len(X)) with the closed curve (CNLPCA net) of X (n, d): the model every comparison
@@ -174,7 +171,7 @@ class CurveSegmenter(Segmenter):
         k, e = self._k, self._edge
         inner = X[e : len(X) - e] if len(X) > 4 * e else X
         return fit_segment_model(inner, self.noise_var_, lambda: CNLPCA(**self._net_args(k)),
-                                 lambda: OpenCurve(**self._net_args(k, 1)), kinds=tuple(self.kinds),
+                                 lambda: OpenCurve(**self._net_args(k + 100003)), kinds=tuple(self.kinds),
                                  max_points=self.max_train)
 
     def _d(self, Zw: np.ndarray, p: _Part, q: _Part) -> float:
