@@ -330,3 +330,18 @@ def test_a_glob_sweep_of_a_group_is_checked_before_launch():
     precheck_command_line(["+experiment=walk_conditions", "--multirun", "+condition=glob(period_*)"])
     with pytest.raises(ConfigError, match="condition.*a glob matching options of"):
         precheck_command_line(["+experiment=walk_conditions", "--multirun", "+condition=glob(nothing*)"])
+
+
+@pytest.mark.parametrize("override", ["optimiser.eps_theta=0.05", "regen.latent.tube_radius=0.02",
+                                      "optimiser=latent3d"])
+def test_an_optimiser_setting_outside_optimisers_names_where_they_are(override):
+    with pytest.raises(ConfigError) as e:
+        precheck_command_line(["+experiment=walk_opt", override])
+    assert e.value.key == override.split("=")[0]
+    assert "optimisers.latent3d, optimisers.phase" in str(e.value)
+
+
+def test_a_nested_key_under_no_mapping_names_the_first_wrong_part():
+    with pytest.raises(ConfigError) as e:
+        precheck_command_line(["+experiment=walk_opt", "optimisers.bogus.x=1"])
+    assert e.value.key == "optimisers.bogus" and "latent3d, phase" in str(e.value)
