@@ -22,15 +22,9 @@ def main(n_states: int = 200, seed: int = 0) -> None:
           f"diff {abs(pin_mass - robot.total_mass()):.2e}")
 
     rng = np.random.default_rng(seed)
-    lo, hi = m.jnt_range[[m.joint(n).id for n in robot.spec.joints]].T
     com_err = h_err = h_rel = 0.0
     for _ in range(n_states):
-        qpos = robot.home_qpos()
-        robot.set_joints(qpos, rng.uniform(lo, hi))
-        qpos[0:3] = rng.normal(0.0, 0.3, 3)
-        quat = rng.normal(size=4)
-        qpos[3:7] = quat / np.linalg.norm(quat)
-        d.qpos[:], d.qvel[:] = qpos, rng.normal(0.0, 2.0, m.nv)
+        d.qpos[:], d.qvel[:] = robot.random_state(rng)
         mujoco.mj_forward(m, d)
         h_mj = robot.angular_momentum_mj(d)
         dh = np.linalg.norm(robot.centroidal_angular_momentum_pin(d.qpos, d.qvel) - h_mj)

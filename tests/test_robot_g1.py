@@ -44,15 +44,9 @@ def test_masses_joints_and_angular_momentum_agree(g1):
     assert g1.total_mass() == pytest.approx(33.34, abs=0.01)
     d = mujoco.MjData(m)
     rng = np.random.default_rng(0)
-    rng_lo, rng_hi = np.array([m.jnt_range[m.joint(n).id] for n in g1.spec.joints]).T
     worst = 0.0
     for _ in range(100):
-        qpos = g1.home_qpos()
-        g1.set_joints(qpos, rng.uniform(rng_lo, rng_hi))
-        qpos[0:3] = rng.normal(0.0, 0.3, 3)
-        quat = rng.normal(size=4)
-        qpos[3:7] = quat / np.linalg.norm(quat)
-        d.qpos[:], d.qvel[:] = qpos, rng.normal(0.0, 2.0, m.nv)
+        d.qpos[:], d.qvel[:] = g1.random_state(rng)
         mujoco.mj_forward(m, d)
         h_mj = g1.angular_momentum_mj(d)
         h_pin = g1.centroidal_angular_momentum_pin(d.qpos, d.qvel)

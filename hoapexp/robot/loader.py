@@ -114,6 +114,19 @@ class LoadedRobot:
         ctrl[[self.mj_actuator_id[n] for n in self.spec.joints]] = _vec(q25, len(self.spec.joints), "q25")
         return ctrl
 
+    def random_state(self, rng: np.random.Generator, spread: float = 0.3, speed: float = 2.0
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """A random moving state for model checks: (nq,) qpos with every joint uniform in its range, the base
+        at a normal offset (``spread`` m) in a uniformly random orientation; (nv,) qvel normal (``speed``)."""
+        m = self.mj_model
+        lo, hi = m.jnt_range[[m.joint(n).id for n in self.spec.joints]].T
+        qpos = self.home_qpos()
+        self.set_joints(qpos, rng.uniform(lo, hi))
+        qpos[self._root_q : self._root_q + 3] = rng.normal(0.0, spread, 3)
+        quat = rng.normal(size=4)
+        qpos[self._root_q + 3 : self._root_q + 7] = quat / np.linalg.norm(quat)
+        return qpos, rng.normal(0.0, speed, m.nv)
+
     def mj_to_pin(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """MuJoCo (nq,) qpos and (nv,) qvel -> Pinocchio (nq,) q and (nv,) v (see module docstring)."""
         qpos = _vec(qpos, self.mj_model.nq, "qpos")
