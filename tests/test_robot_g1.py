@@ -74,3 +74,18 @@ def test_the_scene_is_built_once_per_key(tmp_path):
     stamp = first.stat().st_mtime_ns
     assert scene_file("g1", tmp_path) == first and first.stat().st_mtime_ns == stamp
     assert (first.parent / "scene.xml").is_file()
+
+
+def test_the_pipeline_refuses_the_g1_in_one_line():
+    """The soccer session's gait and the walk study are HOAP-2's: robot=g1 stops before any work."""
+    from hoapexp.config_check import compose, precheck_command_line
+    from hoapexp.errors import ConfigError
+    from hoapexp.tasks.regen import check_regen
+
+    for preset in ("soccer_seg", "soccer_data", "walk_opt"):
+        with pytest.raises(ConfigError) as e:
+            precheck_command_line(["robot=g1", f"+experiment={preset}"])
+        assert e.value.key == "data.robot" and "hoap2" in str(e.value)
+    with pytest.raises(ConfigError) as e:
+        check_regen(compose(["robot=g1", "+experiment=walk_opt"]))
+    assert e.value.key == "robot"

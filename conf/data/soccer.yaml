@@ -1,7 +1,8 @@
 # The simulated soccer session: the papers' seven behaviours, gait generator -> MuJoCo, cached by config and
 # code (in the run's cache_dir).
 _target_: hoapexp.data.soccer.SoccerSession
-robot: hoap2
+# the robot of the robot group (the session's gait is HOAP-2's: robot=hoap2)
+robot: ${robot.name}
 behaviours: [walk, turn_right, turn_left, walk, side_step_right, side_step_left, kick]
 steps_per_behaviour: 16
 rate_hz: 100.0

@@ -33,6 +33,8 @@ log = logging.getLogger(__name__)
 #: the papers' session, in their order (the two walks share one label)
 DEFAULT_BEHAVIOURS = ("walk", "turn_right", "turn_left", "walk", "side_step_right", "side_step_left", "kick")
 #: the modules whose source makes a session: their hash is part of the cache key
+#: the robots the pattern generator walks (its leg geometry and IK are HOAP-2's)
+GAIT_ROBOTS = ("hoap2",)
 SESSION_CODE = ("hoapexp.gait", "hoapexp.sim.simulator", "hoapexp.robot", "hoapexp.data.soccer",
                 "hoapexp.data.recording")
 NOISE_CHANNELS = ("q", "gyro", "acc", "foot_force", "base_pos")
@@ -143,10 +145,9 @@ class SoccerSession:
 
     def validate(self) -> SoccerSession:
         """Raise :class:`ConfigError` for a bad configuration (nothing is simulated)."""
-        from hoapexp.robot.registry import ROBOTS
-
-        require(isinstance(self.robot, str) and self.robot in ROBOTS, "robot", self.robot,
-                "a robot name: " + ", ".join(sorted(ROBOTS)))
+        require(isinstance(self.robot, str) and self.robot in GAIT_ROBOTS, "robot", self.robot,
+                "a robot the session's gait walks: " + ", ".join(GAIT_ROBOTS)
+                + " (other robots: task=info loads their model)")
         for key in self.NUMBERS:
             require_number(key, getattr(self, key), "a number")
         require(isinstance(self.progress, bool), "progress", self.progress, "true or false")

@@ -25,9 +25,14 @@ def check_regen(cfg: DictConfig):
     """Every check of a regen run that needs no files (the precheck runs it before Hydra makes the run
     folder): the ``regen`` settings, each optimiser and its cost terms as they will be built, F for both
     inputs -> (settings, optimiser specs by kind)."""
+    from hoapexp.data.soccer import GAIT_ROBOTS
     from hoapexp.regen.study.plan import check_specs
     from hoapexp.regen.study.settings import settings
 
+    robot = cfg.robot.get("name")
+    if robot not in GAIT_ROBOTS:  # the replayed action comes from the robot's own soccer session
+        raise ConfigError("robot", robot, "a robot the soccer session's gait walks: "
+                          + ", ".join(GAIT_ROBOTS))
     s = settings(cfg)
     stab = instantiate_checked("stabiliser", cfg.stabiliser)
     if s.stabilise_optimisers and not getattr(stab, "active", False):
