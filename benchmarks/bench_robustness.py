@@ -205,16 +205,13 @@ def stand_case(case, push_at: float | None, out: Path | None = None) -> dict:
     home = sim.robot.joint_vector(sim.robot.home_qpos())
     n = int(round(STAND_S / sim.sim_dt))
     rec = sim.run(np.tile(home, (n, 1)), np.zeros(n, int), ["stand"], record_every=10, progress=False)
-    up = np.array([_up(q) for q in rec.base_quat])
+    from hoapexp.regen.model.sensors import tilt_from_quat
+
+    roll, pitch = tilt_from_quat(rec.base_quat).T  # the up axis from vertical: cos = cos roll cos pitch
+    tilt = np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0))
     return {"fell": bool(sim.fallen), "fall_time": sim.fall_time, "walk_fwd_m": 0.0,
             "heading_deg": float(np.degrees(_yaw(rec.base_quat)[-1] - _yaw(rec.base_quat)[0])),
-            "max_tilt_deg": float(np.degrees(np.arccos(np.clip(up, -1.0, 1.0))).max())}
-
-
-def _up(quat: np.ndarray) -> float:
-    """The z component of the base's up axis for a quaternion (w, x, y, z)."""
-    w, x, y, z = quat / np.linalg.norm(quat)
-    return 1.0 - 2.0 * (x * x + y * y)
+            "max_tilt_deg": float(np.degrees(tilt).max())}
 
 
 RUNS = {"session": session_case, "replay": replay_case, "stand": stand_case}

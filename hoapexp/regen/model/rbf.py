@@ -53,7 +53,7 @@ from hoapexp.components import named_under
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.params import Check, Component, Constraint, Flag, Number, OneOf
 from hoapexp.regen.model.products import cols, mm, mm2
-from hoapexp.regen.model.sensors import WIDTHS, check_sensors, state_dim
+from hoapexp.regen.model.sensors import SENSORS_ALLOWED, check_sensors, state_dim
 
 _INPUTS = ("theta", "z")
 _FORMS = ("rbf", "rbf_arx")
@@ -163,8 +163,7 @@ class TimeDelayRBF(Component):
         "input": OneOf(*_INPUTS),
         "seed": Number(0, integer=True, none="0"),
         "phase_steps": Flag(),
-        "sensors": Check(_sensors_ok, "a list of distinct channels from " + ", ".join(WIDTHS)
-                         + ", with gyro first (e.g. [gyro, tilt])", ("bad!", ["tilt"], ["gyro", "gyro"])),
+        "sensors": Check(_sensors_ok, SENSORS_ALLOWED, ("bad!", ["tilt"], ["gyro", "gyro"])),
         "ensemble": Number(1, integer=True, note="1: one network"),
         "form": OneOf(*_FORMS),
     }

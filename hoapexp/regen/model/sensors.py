@@ -42,9 +42,13 @@ ANGMOM_SCALE = 3.0
 VEL_SCALE = 10.0
 
 
+#: what ``sensors`` may hold, in words
+SENSORS_ALLOWED = f"a list of distinct channels from {', '.join(WIDTHS)}, with gyro first (e.g. [gyro, tilt])"
+
+
 def check_sensors(sensors, key: str = "sensorimotor.sensors") -> tuple[str, ...]:
     """The channels as a tuple, gyro first; a ConfigError naming ``key`` for anything else."""
-    want = f"a list of distinct channels from {', '.join(WIDTHS)}, with gyro first (e.g. [gyro, tilt])"
+    want = SENSORS_ALLOWED
     if isinstance(sensors, str) or not isinstance(sensors, Sequence) or len(sensors) == 0:
         raise ConfigError(key, sensors, want)
     out = tuple(str(s) for s in sensors)

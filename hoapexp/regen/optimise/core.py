@@ -82,6 +82,10 @@ class StepParams:
     def past_at(self) -> int:
         return self.state.stop
 
+    @property
+    def past(self) -> slice:
+        return self.past_first(self.n_past)
+
     def past_first(self, k: int) -> slice:
         """The first ``k`` values of ``past`` (the most recent first)."""
         return slice(self.past_at, self.past_at + k)

@@ -80,13 +80,8 @@ class Latent3DOptimiser(StepOptimiser):
 
     kind = "latent3d"
 
-    params: ClassVar[dict[str, Constraint]] = {
-        "eps_theta": COMMON["eps_theta"],
-        "tube_radius": Number(0),
-        **{k: COMMON[k] for k in ("solver", "n_grid", "dense_grid", "compile", "max_iter", "tol", "s_min")},
-        "feas_tol": Number(0, low_open=True),
-        **{k: COMMON[k] for k in ("hessian", "qpsol", "horizon", "rollout_rate", "terms")},
-    }
+    params: ClassVar[dict[str, Constraint]] = {**COMMON, "tube_radius": Number(0),
+                                               "feas_tol": Number(0, low_open=True)}
 
     def __init__(
         self,
@@ -202,7 +197,7 @@ class Latent3DOptimiser(StepOptimiser):
             e, s = x[:3], x[3]
             z = self._curve(p[PREV] + self.eps_theta * s) + self.tube_radius * e
             L = self.layout_
-            w = model.to_casadi()(p[L.state], casadi.vertcat(z, p[L.past_first(L.n_past)]))
+            w = model.to_casadi()(p[L.state], casadi.vertcat(z, p[L.past]))
             gamma = self.objective_.step_cost(0, w)
         gamma = gamma + self._phase_cost(p[PREV] + self.eps_theta * s, p)
         return x, p, gamma, z, self._q_of(z)
@@ -306,7 +301,7 @@ class Latent3DOptimiser(StepOptimiser):
         off = self.tube_radius * (e if e.shape[1] == n else casadi.repmat(e, 1, n))
         # p[PREV] is theta_{t-1} + history_shift
         step = theta - p[PREV] + self.history_shift_ if self.rollout_rate == "held" else self.rollout_step_
-        now = {"th": theta, "zp": casadi.repmat(p[L.past_first(self.n_past_)], 1, n), "z": []}
+        now = {"th": theta, "zp": casadi.repmat(p[L.past], 1, n), "z": []}
 
         def inputs(h):
             if h:

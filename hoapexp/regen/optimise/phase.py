@@ -74,13 +74,8 @@ class PhaseOptimiser(StepOptimiser):
     """
 
     kind = "phase"
-    params: ClassVar[dict[str, Constraint]] = {
-        **{k: COMMON[k] for k in ("eps_theta", "solver", "n_grid", "dense_grid", "compile")},
-        "n_starts": Number(1, integer=True),
-        **{k: COMMON[k] for k in ("max_iter", "tol", "s_min", "hessian", "qpsol", "horizon")},
-        "dense_rollout": Flag(),
-        **{k: COMMON[k] for k in ("rollout_rate", "terms")},
-    }
+    params: ClassVar[dict[str, Constraint]] = {**COMMON, "n_starts": Number(1, integer=True),
+                                               "dense_rollout": Flag()}
 
     def __init__(
         self,
