@@ -407,6 +407,7 @@ BAD_REGEN = [
     ("+regen.cost.phase.lag={weight:1}", "regen.cost.phase.lag._target_"),
     ("+regen.speedup.cost.phase.gyro.weights=[1.0,-1.0,1.0]", "regen.speedup.cost.phase.gyro.weights"),
     ("+regen.cost.bogus={}", "regen.cost.bogus"),
+    ("+regen.speedup.cost.bogus={}", "regen.speedup.cost.bogus"),
     ("sensorimotor.form=arx", "sensorimotor.form"),
     ("+regen.speedup.phase.bogus=1", "regen.speedup.phase.bogus"),
     ("+regen.speedup.phase.rollout_rate=fast", "regen.speedup.phase.rollout_rate"),

@@ -99,13 +99,13 @@ def optimiser_specs(cfg: DictConfig, s: Regen, model) -> dict[str, OptimiserSpec
     specs = {}
     for kind in s.optimisers:
         node, key = _node(cfg, kind)
-        terms = merge_terms({}, (s.cost or {}).get(kind) or {})
+        terms = merge_terms({}, s.cost.of(kind))
         specs[kind] = OptimiserSpec(kind, node, terms, key)
         _check(specs[kind], model)
         if s.speedup.factors:
             over = getattr(s.speedup, kind)
             fast = OptimiserSpec(kind, _with(node, over, f"regen.speedup.{kind}", kind),
-                                 merge_terms(terms, s.speedup.cost.get(kind)),
+                                 merge_terms(terms, s.speedup.cost.of(kind)),
                                  f"regen.speedup.{kind}" if over else key, "regen.speedup.cost")
             _check(fast, model)
             specs[f"{kind}@speedup"] = fast

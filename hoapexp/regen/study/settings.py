@@ -13,14 +13,31 @@ faster gaits (a term set to null is dropped there).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
 from hoapexp.errors import ConfigError, is_number
 
-OPTIMISERS = ("phase", "latent3d")
+
+
+@dataclass
+class ByOptimiser:
+    """Something per optimiser of the walk study, one key per optimiser (``phase``, ``latent3d``): its cost
+    terms by name (``regen.cost``, ``regen.speedup.cost``) or its settings at the faster gaits
+    (``regen.speedup.phase``). A key that names no optimiser stops when the config is composed."""
+
+    phase: dict[str, Any] = field(default_factory=dict)
+    latent3d: dict[str, Any] = field(default_factory=dict)
+
+    def of(self, kind: str) -> dict[str, Any]:
+        """The entry of optimiser ``kind`` (empty where none is set)."""
+        return dict(getattr(self, kind) or {})
+
+
+#: the walk study's optimisers (each composed at ``optimisers.<kind>``, conf/optimiser)
+OPTIMISERS = tuple(f.name for f in fields(ByOptimiser))
 
 
 def _int(v, low: int = 0) -> bool:
@@ -143,12 +160,12 @@ class Speedup:
     floor: float | None = None
     duration_s: float | None = None
     iterations: int = 1
-    # settings of each optimiser at the faster gaits, over its 1x settings, e.g. {horizon: 30,
+    # settings of each optimiser at the faster gaits, over its 1x settings, e.g. phase: {horizon: 30,
     # rollout_rate: held}: a long horizon that keeps each candidate's rate shows where a rate leads
     phase: dict[str, Any] = field(default_factory=dict)
     latent3d: dict[str, Any] = field(default_factory=dict)
     # cost terms at the faster gaits, by optimiser, merged over regen.cost (a term set to null is dropped)
-    cost: dict[str, Any] = field(default_factory=dict)
+    cost: ByOptimiser = field(default_factory=ByOptimiser)
     cycle: Cycle = field(default_factory=Cycle)
     # measure the pattern generator's ceiling (hoapexp.gait.ceiling: a sweep of about 70 simulated walks,
     # a stage of the cache, once per robot and gait) and give each speed as a fraction of it
@@ -165,9 +182,6 @@ class Speedup:
             raise ConfigError("duration_s", self.duration_s, "null or a positive number of seconds")
         if not _int(self.iterations, 1):
             raise ConfigError("iterations", self.iterations, "an integer >= 1")
-        bad = sorted(set(self.cost) - set(OPTIMISERS))
-        if bad:
-            raise ConfigError(f"cost.{bad[0]}", self.cost[bad[0]], "keys: " + ", ".join(OPTIMISERS))
         if not isinstance(self.ceiling, bool):
             raise ConfigError("ceiling", self.ceiling, "true or false")
         try:
@@ -203,7 +217,7 @@ class Regen:
     # the optimisers that run, each with its settings at optimisers.<kind> (conf/optimiser)
     optimisers: list[str] = field(default_factory=lambda: list(OPTIMISERS))
     # the objective of each optimiser: named cost terms (the cost group, conf/cost)
-    cost: dict[str, Any] = field(default_factory=dict)
+    cost: ByOptimiser = field(default_factory=ByOptimiser)
     # compare the optimiser with its dense grid every this many steps (0: never)
     check_every: int = 20
     # frames of the walks side by side (offscreen MuJoCo in software: slow)
@@ -245,9 +259,6 @@ class Regen:
         a = self.action
         if a is not None and not (_int(a) or (isinstance(a, str) and a)):
             raise ConfigError("action", a, "null (the walk), an action id >= 0, or a behaviour's name")
-        bad = sorted(set(self.cost) - set(OPTIMISERS))
-        if bad:
-            raise ConfigError(f"cost.{bad[0]}", self.cost[bad[0]], "keys: " + ", ".join(OPTIMISERS))
 
     def _check_numbers(self) -> None:
         for key in ("duration_s", "control_dt", "max_joint_speed"):
