@@ -3,9 +3,10 @@ mass, friction and servo gains.
 
     python benchmarks/bench_robustness.py [--versions 4.0.1,4.1.0,4.2.0] [--jobs 2] [--out DIR]
 
-Every case runs open-loop, as the project runs every walk: the pattern generator's joint targets (the
-session) or the walk study's 1x plain replay (``walk_opt``'s walk action of its segmentation of the default
-session, decoded along its phase at the recorded pace, for the study's walk duration), sent as they are.
+Three runs of each case: the pattern generator's joint targets (the session) and the walk study's 1x plain
+replay (``walk_opt``'s walk action of its segmentation of the default session, decoded along its phase at
+the recorded pace, for the study's walk duration), each sent as they are (open loop, the project's
+default); and the session with its balance feedback (``data.balance=true``, :mod:`hoapexp.gait.balance`).
 Cases, each on a fresh copy of the model:
 
 - nominal;
@@ -17,6 +18,10 @@ Cases, each on a fresh copy of the model:
 - friction x0.5 and x1.5 (every geom's: a contact takes the larger of its two geoms' coefficients, so
   scaling the floor alone would not change a contact with the feet);
 - the servos' gains x0.7 and x1.3 (the position actuators' stiffness and damping).
+
+Beside them, a push-timing sweep: a walk of 10 steps pushed (each push above) at the middle of every
+single support but its first and last, open loop and balanced; one push time of the session samples one
+phase of the gait, the sweep samples them all.
 
 Each MuJoCo version runs in a process of its own: the installed one as it is, another from a folder it is
 installed into once (``pip install --no-deps --target``, under ``--out``/mujoco-VERSION).
@@ -135,10 +140,10 @@ def behaviours(rec) -> list[dict]:
     return out
 
 
-def session_case(case, push_at: float | None, out: Path | None = None) -> dict:
+def session_case(case, push_at: float | None, out: Path | None = None, balance: bool = False) -> dict:
     from hoapexp.data.soccer import SoccerSession
 
-    ss = SoccerSession(progress=False, cache_dir="", allow_fall=True)
+    ss = SoccerSession(progress=False, cache_dir="", allow_fall=True, balance=balance)
     t0 = time.perf_counter()
     rec = ss.generate(simulator=perturbed(case, push_at))
     wall = time.perf_counter() - t0
@@ -214,7 +219,43 @@ def stand_case(case, push_at: float | None, out: Path | None = None) -> dict:
             "max_tilt_deg": float(np.degrees(tilt).max())}
 
 
-RUNS = {"session": session_case, "replay": replay_case, "stand": stand_case}
+def balanced_case(case, push_at: float | None, out: Path | None = None) -> dict:
+    """The session with its balance feedback (pushed where the open-loop session is)."""
+    return session_case(case, push_at, out, balance=True)
+
+
+#: the push-timing sweep: a walk of 10 steps pushed at the middle of each single support but its first and
+#: last, open loop and balanced (one push time of the session is one sample of the gait's phase)
+SWEEP_WALK = {"behaviours": ["walk"], "steps_per_behaviour": 10}
+
+
+def sweep_case(case, push_at: float | None, out: Path | None = None, balance: bool = False) -> dict:
+    """The sweep's walk under ``case`` pushed at ``push_at`` (nominal: its push times)."""
+    from hoapexp.data.soccer import SoccerSession
+
+    ss = SoccerSession(progress=False, cache_dir="", allow_fall=True, balance=balance, **SWEEP_WALK)
+    rec = ss.generate(simulator=perturbed(case, push_at))
+    travel = float(np.linalg.norm(rec.base_pos[-1, :2] - rec.base_pos[0, :2]))
+    yaw = _yaw(rec.base_quat)
+    r = {"fell": bool(ss.fell_), "walk_fwd_m": travel, "heading_deg": float(np.degrees(yaw[-1] - yaw[0])),
+         "push_at": push_at}
+    if case is None:
+        f = rec.foot_force
+        single = (f.min(1) < 0.05 * f.sum(1).max()) & (f.max(1) > 0)
+        t = rec.t[single]
+        runs = np.split(t, np.flatnonzero(np.diff(t) > 1.5 * rec.dt) + 1)
+        r["push_times"] = [float(0.5 * (a[0] + a[-1])) for a in runs[1:-1]]
+    return r
+
+
+def sweep_balanced_case(case, push_at: float | None, out: Path | None = None) -> dict:
+    return sweep_case(case, push_at, out, balance=True)
+
+
+RUNS = {"session": session_case, "balanced": balanced_case, "replay": replay_case, "stand": stand_case,
+        "sweep": sweep_case, "sweep balanced": sweep_balanced_case}
+WALKS = ("session", "balanced", "replay")  # the runs that walk (the stand is the reference beside them)
+SWEEPS = ("sweep", "sweep balanced")
 
 
 def _one(args) -> dict:
@@ -234,12 +275,14 @@ def _one(args) -> dict:
 def worker(jobs: int, out: Path) -> list[dict]:
     """Every case of this process's MuJoCo: the nominal runs first (they place the pushes)."""
     with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1) as pool:
-        nominal = list(pool.map(_one, [(w, "nominal", None, None, out) for w in ("session", "replay")]))
-        at = {r["run"]: r["push_at"] for r in nominal}
-        rest = [(w, n, c, at[w] if c[0] == "push" else None, out) for w in ("session", "replay")
-                for n, c in CASES[1:]]
+        nominal = list(pool.map(_one, [(w, "nominal", None, None, out) for w in (*WALKS, "sweep")]))
+        at = {r["run"]: r.get("push_at") for r in nominal}
+        at["balanced"] = at["session"]
+        rest = [(w, n, c, at[w] if c[0] == "push" else None, out) for w in WALKS for n, c in CASES[1:]]
         stand = [("stand", n, c, STAND_PUSH_AT if c and c[0] == "push" else None, out) for n, c in CASES]
-        return nominal + list(pool.map(_one, rest + stand))
+        times = next(r["push_times"] for r in nominal if r["run"] == "sweep")
+        sweep = [(w, n, c, t, out) for n, c in CASES if c and c[0] == "push" for t in times for w in SWEEPS]
+        return [r for r in nominal if r["run"] != "sweep"] + list(pool.map(_one, rest + stand + sweep))
 
 
 # ---------------------------------------------------------------------------------------------- versions
@@ -274,6 +317,23 @@ def run_version(version: str, out: Path, jobs: int) -> list[dict]:
     return json.loads(path.read_text())
 
 
+def sweep_table(rows: list[dict]) -> str:
+    """The push-timing sweep: per MuJoCo and push, the falls over the push times, open loop and balanced."""
+    from tabulate import tabulate
+
+    keys = sorted({(r["mujoco"], r["case"]) for r in rows if r["run"] in SWEEPS}, key=lambda k: (k[0], k[1]))
+    lines = []
+    for v, case in keys:
+        cell = []
+        for w in SWEEPS:
+            mine = sorted((r for r in rows if r["run"] == w and (r["mujoco"], r["case"]) == (v, case)),
+                          key=lambda r: r["push_at"])
+            cell.append(f"{sum(r['fell'] for r in mine)} of {len(mine)}  "
+                        + "".join("F" if r["fell"] else "." for r in mine))
+        lines.append([v, case, *cell])
+    return tabulate(lines, headers=["mujoco", "case (a 10-step walk)", "falls, open loop", "falls, balanced"])
+
+
 def stand_table(rows: list[dict]) -> str:
     """The standing reference's cases: fell or not, the largest tilt."""
     from tabulate import tabulate
@@ -286,13 +346,13 @@ def stand_table(rows: list[dict]) -> str:
 def table(rows: list[dict]) -> str:
     from tabulate import tabulate
 
-    rows = [r for r in rows if r["run"] != "stand"]
+    rows = [r for r in rows if r["run"] in WALKS]
     nom = {(r["run"], r["mujoco"]): r for r in rows if r["case"] == "nominal"}
-    ref = nom.get(("session", "4.0.1")), nom.get(("replay", "4.0.1"))
+    ref = {w: nom.get((w, "4.0.1")) for w in WALKS}
     lines = []
     for r in rows:
         n = nom[(r["run"], r["mujoco"])]
-        base = {"session": ref[0], "replay": ref[1]}[r["run"]] if r["case"] == "nominal" else n
+        base = ref[r["run"]] if r["case"] == "nominal" else n
         base = base or n
         dist = r["walk_fwd_m"] / base["walk_fwd_m"] if base["walk_fwd_m"] else float("nan")
         lines.append([r["run"], r["mujoco"], r["case"], "FELL" if r["fell"] else "-",
@@ -306,16 +366,16 @@ def table(rows: list[dict]) -> str:
 def targets(rows: list[dict]) -> list[tuple[str, bool]]:
     """The study's targets, each with PASS or MISS."""
     nom = {(r["run"], r["mujoco"]): r for r in rows if r["case"] == "nominal"}
-    ref = {w: nom.get((w, "4.0.1")) for w in ("session", "replay")}
+    ref = {w: nom.get((w, "4.0.1")) for w in WALKS}
     out = []
     for r in rows:
         r["ok"] = not r["fell"] and r.get("behaviours_ok", 0) == r.get("behaviours", 0)
-    for w in ("session", "replay"):
+    for w in WALKS:
         mine = [r for r in rows if r["run"] == w]
         rest = [r for r in mine if not r["case"].endswith("6%")]
         bad = [f"{r['case']} ({r['mujoco']})" for r in rest if not r["ok"]]
         out.append((f"{w}: every case but the 6 % pushes walks without a fall"
-                    + (", each behaviour within its bounds" if w == "session" else "")
+                    + (", each behaviour within its bounds" if w != "replay" else "")
                     + f": {len(rest) - len(bad)} of {len(rest)}" + (f" (not: {', '.join(bad[:6])}"
                                                                    + (", ..." if len(bad) > 6 else "") + ")"
                                                                    if bad else ""), not bad))
@@ -330,13 +390,16 @@ def targets(rows: list[dict]) -> list[tuple[str, bool]]:
                             f"(within 10 %), heading {dh:+.1f} deg (within 10)", abs(dist - 1) <= 0.1
                             and abs(dh) <= 10 and not r["fell"]))
     for v in sorted({r["mujoco"] for r in rows}):
-        six = [r for r in rows if r["mujoco"] == v and r["case"].endswith("6%") and r["run"] != "stand"]
-        out.append((f"MuJoCo {v}: the 6 % pushes (session and replay, forward and left) fail at most one of "
-                    f"{len(six)} ({sum(not r['ok'] for r in six)} fail)", sum(not r["ok"] for r in six) <= 1))
-    rt = [r["real_time_x"] for r in rows if r["run"] == "session" and r["case"] == "nominal"]
-    if rt:
-        out.append((f"session: simulated at {min(rt):.1f}x real time or faster on one core (>= 10x)",
-                    min(rt) >= 10))
+        for runs in (("session", "replay"), ("balanced", "replay")):
+            six = [r for r in rows if r["mujoco"] == v and r["case"].endswith("6%") and r["run"] in runs]
+            bad = sum(not r["ok"] for r in six)
+            out.append((f"MuJoCo {v}: the 6 % pushes ({runs[0]} and replay, forward and left) fail at most "
+                        f"one of {len(six)} ({bad} fail)", bad <= 1))
+    for w in ("session", "balanced"):
+        rt = [r["real_time_x"] for r in rows if r["run"] == w and r["case"] == "nominal"]
+        if rt:
+            out.append((f"{w}: simulated at {min(rt):.1f}x real time or faster on one core (>= 10x)",
+                        min(rt) >= 10))
     return out
 
 
@@ -358,11 +421,15 @@ def main(argv: list[str] | None = None) -> int:
     versions = args.versions.split(",") if args.versions else [mujoco.__version__]
     rows = []
     for v in versions:
-        print(f"MuJoCo {v}: {len(CASES)} cases of the session and of the replay ...", flush=True)
+        print(f"MuJoCo {v}: {len(CASES)} cases of the session (open loop and balanced) and of the replay ...",
+              flush=True)
         rows += run_version(v.strip(), out, args.jobs)
     print(table(rows))
     print("  distance / nominal, heading - nominal: against the same version's nominal run (a version's "
           "nominal against 4.0.1's); walk m: the session's walks' forward travel, the replay's distance")
+    print(sweep_table(rows))
+    print("  each push at the middle of every single support of the walk but its first and last, in time "
+          "order (F: a fall)")
     print(stand_table(rows))
     print(f"  the reference: the robot holding its home pose, pushed at {STAND_PUSH_AT:g} s (what the body "
           "survives on both feet without a gait or feedback)")

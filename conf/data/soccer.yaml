@@ -21,3 +21,5 @@ arm_swing: 0.3
 kick_foot: right
 kick_reach: 0.08
 allow_fall: false
+# close the loop with the balance feedback (capture-point foot placement, ankle damping; hoapexp.gait.balance)
+balance: false

@@ -59,6 +59,9 @@ class SoccerSession:
         step_length, lateral_step, yaw_per_step, step_period, double_support_ratio, lift, knee_bend,
         arm_swing, kick_foot, kick_reach: gait parameters (see :class:`StepParams`, :class:`KickParams`).
         allow_fall: return the recording even if the robot fell (otherwise a fall raises DataError).
+        balance: close the loop with the balance feedback (:mod:`hoapexp.gait.balance`: capture-point foot
+            placement and ankle damping, gains from the robot's model); false: the plan's targets as they
+            are (open loop).
     Attributes (after :meth:`load`): from_cache_ (bool), cache_path_ (Path or None), wall_time_ (s),
         fell_ (bool).
     """
@@ -84,6 +87,7 @@ class SoccerSession:
         kick_foot: str = "right",
         kick_reach: float = 0.08,
         allow_fall: bool = False,
+        balance: bool = False,
     ):
         self.robot = robot
         self.behaviours = behaviours
@@ -104,6 +108,7 @@ class SoccerSession:
         self.kick_foot = kick_foot
         self.kick_reach = kick_reach
         self.allow_fall = allow_fall
+        self.balance = balance
 
     # ------------------------------------------------------------------ configuration
     def _noise(self) -> dict[str, float]:
@@ -184,6 +189,7 @@ class SoccerSession:
         require(self.lift >= 0.02, "lift", self.lift, ">= 0.02 m (lower swing heights scuff the toes)")
         require(0.3 <= self.knee_bend <= 1.6, "knee_bend", self.knee_bend, "in [0.3, 1.6] rad")
         require(isinstance(self.allow_fall, bool), "allow_fall", self.allow_fall, "true or false")
+        require(isinstance(self.balance, bool), "balance", self.balance, "true (balance feedback) or false")
         self._step_params().validate()
         try:
             self._kick_params().validate()
@@ -223,6 +229,7 @@ class SoccerSession:
             "kick_foot": self.kick_foot,
             "kick_reach": float(self.kick_reach),
             "allow_fall": bool(self.allow_fall),
+            "balance": bool(self.balance),
             "code": code_hash(*SESSION_CODE),
         }
 
@@ -295,6 +302,7 @@ class SoccerSession:
         """Plan, simulate and record the session (no cache). ``simulator``: a callable (robot, sim_dt) ->
         :class:`~hoapexp.sim.simulator.Simulator` to run it on (a perturbed model, a push); the default
         simulator otherwise."""
+        from hoapexp.gait.balance import BalanceFeedback
         from hoapexp.sim.simulator import Simulator  # the simulator is only needed when generating
 
         self.validate()
@@ -311,6 +319,7 @@ class SoccerSession:
         )
         traj = gen.generate(list(self.behaviours), int(self.steps_per_behaviour))
         sim = (simulator or Simulator)(gen.robot, sim_dt=CONTROL_DT)
+        feedback = BalanceFeedback(traj, gen.com_height(), gen.robot) if self.balance else None
         rec = sim.run(
             traj.q_cmd,
             traj.labels,
@@ -318,6 +327,7 @@ class SoccerSession:
             record_every=self._record_every(),
             progress=self.progress,
             source=f"soccer session {self.cache_key()}",
+            feedback=feedback,
         )
         self.fell_ = sim.fallen
         if sim.fallen:

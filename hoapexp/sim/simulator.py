@@ -133,12 +133,18 @@ class Simulator:
         progress: bool = True,
         reset: bool = True,
         source: str = "simulation",
+        feedback=None,
     ) -> Recording:
         """Execute (N, 25) targets (one per physics step) and record every ``record_every``-th state.
 
         Sample i of the recording is the state at time ``i * record_every * sim_dt`` with the target applied
-        from then on (``q_cmd[i * record_every]``) and its label. A fall does not stop the run: it sets
-        :attr:`fallen` and :attr:`fall_time`.
+        from then on (``q_cmd[i * record_every]``, plus the feedback's offsets) and its label. A fall does
+        not stop the run: it sets :attr:`fallen` and :attr:`fall_time`.
+
+        ``feedback``: a closed-loop correction of the targets (:class:`hoapexp.gait.balance.BalanceFeedback`):
+        ``feedback.start(sim)`` after the reset, then every ``feedback.every`` steps ``feedback.update(k)``
+        gives (25,) offsets added to the targets from step k on (within the actuators' ranges); the
+        recording's ``q_cmd`` then holds the targets sent.
         """
         q_cmd = self._checked_targets(q_cmd, labels, record_every)
         J = len(self.joint_names)
@@ -151,9 +157,17 @@ class Simulator:
         gyro, acc, pos = np.empty((T, 3)), np.empty((T, 3)), np.empty((T, 3))
         quat, force = np.empty((T, 4)), np.empty((T, 2))
         d, r, s = self.data, self._root, self.data.sensordata
+        sent = q_cmd[idx].copy()
+        if feedback is not None:
+            feedback.start(self)
+        every = int(feedback.every) if feedback is not None else 0
         i = 0
         for k in progress_bar(range(N), progress=progress, desc="simulating", unit="step", mininterval=1.0):
+            if every and k % every == 0:
+                off = feedback.update(k)
+            cmd = q_cmd[k] if not every else np.clip(q_cmd[k] + off, self._ctrl_lo, self._ctrl_hi)
             if k % record_every == 0:
+                sent[i] = cmd
                 q[i] = d.qpos[self._qadr]
                 gyro[i] = s[self._gyro]
                 acc[i] = s[self._acc]
@@ -161,14 +175,14 @@ class Simulator:
                 quat[i] = d.qpos[r + 3 : r + 7]
                 force[i] = (s[self._touch[0]], s[self._touch[1]])
                 i += 1
-            self._advance(q_cmd[k])
+            self._advance(cmd)
         dt = record_every * self.sim_dt
         return Recording(
             t=np.arange(T) * dt,
             q=q,
             joint_names=list(self.joint_names),
             dt=dt,
-            q_cmd=q_cmd[idx].copy(),
+            q_cmd=sent,
             gyro=gyro,
             acc=acc,
             base_pos=pos,
