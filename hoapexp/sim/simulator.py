@@ -161,11 +161,12 @@ class Simulator:
         if feedback is not None:
             feedback.start(self)
         every = int(feedback.every) if feedback is not None else 0
+        lo, hi = self._ctrl_lo, self._ctrl_hi
         i = 0
         for k in progress_bar(range(N), progress=progress, desc="simulating", unit="step", mininterval=1.0):
             if every and k % every == 0:
                 off = feedback.update(k)
-            cmd = q_cmd[k] if not every else np.clip(q_cmd[k] + off, self._ctrl_lo, self._ctrl_hi)
+            cmd = q_cmd[k] if not every else np.minimum(np.maximum(q_cmd[k] + off, lo), hi)
             if k % record_every == 0:
                 sent[i] = cmd
                 q[i] = d.qpos[self._qadr]
