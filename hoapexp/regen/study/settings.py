@@ -21,7 +21,6 @@ from omegaconf import DictConfig, OmegaConf
 from hoapexp.errors import ConfigError, is_number
 
 
-
 @dataclass
 class ByOptimiser:
     """Something per optimiser of the walk study, one key per optimiser (``phase``, ``latent3d``): its cost
