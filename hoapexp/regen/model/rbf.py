@@ -54,6 +54,7 @@ from hoapexp.errors import ConfigError, DataError
 from hoapexp.params import Check, Component, Constraint, Flag, Number, OneOf
 from hoapexp.regen.model.products import cols, mm, mm2
 from hoapexp.regen.model.sensors import SENSORS_ALLOWED, check_sensors, state_dim
+from hoapexp.seeds import child_seed
 
 _INPUTS = ("theta", "z")
 _FORMS = ("rbf", "rbf_arx")
@@ -260,7 +261,7 @@ class TimeDelayRBF(Component):
             for i in range(self.ensemble):
                 idx = rng.integers(0, len(G), size=len(G))
                 m = TimeDelayRBF(order=self.order, n_centres=self.n_centres, width_scale=self.width_scale,
-                                 ridge=self.ridge, input=self.input, seed=self._seed + 1 + i,
+                                 ridge=self.ridge, input=self.input, seed=child_seed(self._seed, i),
                                  phase_steps=self.phase_steps, sensors=self.sensors, form=self.form)
                 self.members_.append(m._fit_arrays(G[idx], U[idx], Y[idx]))
             self.n_features_in_ = self.members_[0].n_features_in_

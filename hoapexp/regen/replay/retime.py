@@ -20,6 +20,7 @@ import torch
 
 from hoapexp.errors import DataError
 from hoapexp.models_io import MLPPhaseModel, Pipeline, refit_output
+from hoapexp.seeds import child_seed
 from hoapexp.segment.base import Segment
 
 
@@ -113,8 +114,8 @@ def retime_curve(
     """The re-timed curve of the module docstring, fitted on the steady cycles of ``segments``."""
     frames, phi, periods = steady_cycles(curve, Z, segments, rate_hz, margin_s, period_tol)
     sc = np.stack([np.sin(phi), np.cos(phi)], 1)
-    dec = _fit(sc, Z[frames], hidden, seed, iters)
-    enc = _fit(Z[frames], sc, hidden, seed + 1, iters)
+    dec = _fit(sc, Z[frames], hidden, child_seed(seed, 0), iters)
+    enc = _fit(Z[frames], sc, hidden, child_seed(seed, 1), iters)
     return Retimed(MLPPhaseModel(enc, dec), frames, phi, float(2 * np.pi / periods.mean()), len(periods))
 
 

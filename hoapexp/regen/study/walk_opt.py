@@ -47,10 +47,14 @@ from hoapexp.regen.study.metrics import (
 )
 from hoapexp.regen.study.plan import around, at_speed, gait, with_direction
 from hoapexp.regen.study.settings import Regen
+from hoapexp.seeds import child_seed
 
 log = logging.getLogger("hoapexp")
 
 #: the code a plain or exploration run executes (with the robot's files, in the replay's key)
+#: the learning seed's parts (hoapexp.seeds.child_seed): the 1x exploration runs (by number), the latent F's
+#: runs off the curve (by number), the exploration run of each faster gait
+EXPLORE, EXPLORE_OFF_CURVE, EXPLORE_FASTER = 0, 1, 2
 RUN_CODE = ("hoapexp.regen.control", "hoapexp.regen.replay", "hoapexp.sim", "hoapexp.robot",
             "hoapexp.models_io", "hoapexp.data.recording")
 
@@ -166,13 +170,13 @@ class WalkStudy:
             if h not in holds:
                 continue
             prefix = "explore" if h == s.explore.hold_steps else "explore_l"
-            by_hold[h] = [self.explore(self.one, eps, h, self.seed + i, f"{prefix}{i}")
+            by_hold[h] = [self.explore(self.one, eps, h, child_seed(self.seed, EXPLORE, i), f"{prefix}{i}")
                           for i in range(s.explore.runs)]
         off_curve: list[Run] = []
         if "latent3d" in self.kinds and s.explore.latent_runs > 0:
             radius = float(self.specs["latent3d"].node.tube_radius)
             for i in range(s.explore.latent_runs):
-                name, seed = f"explore_latent{i}", self.seed + 500 + i
+                name, seed = f"explore_latent{i}", child_seed(self.seed, EXPLORE_OFF_CURVE, i)
                 policy = {"random": eps + self.one.floor, "low": self.one.floor, "hold": s.explore.hold_steps,
                           "seed": seed, "radius": radius}
                 off_curve.append(self._run(name, policy, s.explore.duration_s or self.one.duration_s,
@@ -222,10 +226,11 @@ class WalkStudy:
             data.append(cycle_run)
         spec = with_direction(at_speed(self.specs[f"{kind}@speedup"], self.specs[kind].eps_theta, self.one,
                                        g_k, self.s, scaled=around_cycle), self.travel)
+        seed = child_seed(self.seed, EXPLORE_FASTER)
         if kind == "latent3d":
-            data.append(self.reach_explore(g_k, spec, self.seed + 1000, name, replay))
+            data.append(self.reach_explore(g_k, spec, seed, name, replay))
         else:
-            data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), self.seed + 1000, name))
+            data.append(self.explore(g, spec.eps_theta, self.s.explore.hold_of(kind), seed, name))
         res = self.learn(spec, g_k, data, self.s.speedup.iterations, f"{kind}_x{k:g}", replay)
         ms = [self._speed(self._metrics(r["run"])) for r in res]
         keys = ("distance_m", "speed_ratio", "fell", "gyro_rms")
