@@ -32,6 +32,7 @@ from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.pauses import absorb_pauses
 from hoapexp.segment.period import estimate_period
 from hoapexp.segment.redundancy import distance_matrix, inv_sq, minimise_redundancy
+from hoapexp.seeds import child_seed
 
 _COUNT = Number(1, integer=True)
 
@@ -174,9 +175,11 @@ class CNLPCASegmenter(Segmenter):
         n_init = 8 if self.n_init is None else int(self.n_init)
         return max(n_init + self.n, 3 * n_init // 2)
 
-    def _net(self, k: int) -> CNLPCA:
+    def _net(self, k: int, kind: int = 0) -> CNLPCA:
+        """The k-th net fitted (``kind`` 0: a segment's, 1: a window of the fit level's), seeded with its own
+        child of the segmenter's seed (:func:`hoapexp.seeds.child_seed`)."""
         return CNLPCA(hidden=self.hidden, weight_decay=self.weight_decay, max_iter=self.max_iter,
-                      warm_iter=self.warm_iter, restarts=self.restarts, seed=self.seed + 7919 * k,
+                      warm_iter=self.warm_iter, restarts=self.restarts, seed=child_seed(self.seed, kind, k),
                       backend=self.backend)
 
     # ------------------------------------------------------------------ Table 1
@@ -185,7 +188,7 @@ class CNLPCASegmenter(Segmenter):
         of the MSEs of fresh nets on evenly spread windows. On real recordings the misfit of a closed curve,
         not the sensor noise, is the level an increment's MSE wanders by."""
         starts = np.linspace(0, len(Z) - self.n_init_, windows).round().astype(int)
-        mses = [self._net(5000 + i).fit(Z[a : a + self.n_init_]).mse(Z[a : a + self.n_init_])
+        mses = [self._net(i, 1).fit(Z[a : a + self.n_init_]).mse(Z[a : a + self.n_init_])
                 for i, a in enumerate(starts)]
         self.n_fits_ += windows
         return float(np.quantile(mses, 0.25))
