@@ -27,12 +27,12 @@ import numpy as np
 from hoapexp.errors import ConfigError
 from hoapexp.params import Flag, Number, OneOf
 from hoapexp.progress import progress_bar
+from hoapexp.seeds import child_seed
 from hoapexp.segment.base import Segment, Segmenter, merge_adjacent
 from hoapexp.segment.cnlpca import CNLPCA
 from hoapexp.segment.pauses import absorb_pauses
 from hoapexp.segment.period import estimate_period
 from hoapexp.segment.redundancy import distance_matrix, inv_sq, minimise_redundancy
-from hoapexp.seeds import child_seed
 
 _COUNT = Number(1, integer=True)
 
