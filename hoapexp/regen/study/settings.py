@@ -23,9 +23,9 @@ from hoapexp.errors import ConfigError, is_number
 
 @dataclass
 class ByOptimiser:
-    """Something per optimiser of the walk study, one key per optimiser (``phase``, ``latent3d``): its cost
-    terms by name (``regen.cost``, ``regen.speedup.cost``) or its settings at the faster gaits
-    (``regen.speedup.phase``). A key that names no optimiser stops when the config is composed."""
+    """The cost terms of each optimiser of the walk study by name, one key per optimiser (``phase``,
+    ``latent3d``): ``regen.cost`` and ``regen.speedup.cost``. A key that names no optimiser stops when the
+    config is composed."""
 
     phase: dict[str, Any] = field(default_factory=dict)
     latent3d: dict[str, Any] = field(default_factory=dict)

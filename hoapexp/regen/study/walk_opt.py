@@ -51,10 +51,10 @@ from hoapexp.seeds import child_seed
 
 log = logging.getLogger("hoapexp")
 
-#: the code a plain or exploration run executes (with the robot's files, in the replay's key)
 #: the learning seed's parts (hoapexp.seeds.child_seed): the 1x exploration runs (by number), the latent F's
 #: runs off the curve (by number), the exploration run of each faster gait
 EXPLORE, EXPLORE_OFF_CURVE, EXPLORE_FASTER = 0, 1, 2
+#: the code a plain or exploration run executes (with the robot's files, in the replay's key)
 RUN_CODE = ("hoapexp.regen.control", "hoapexp.regen.replay", "hoapexp.sim", "hoapexp.robot",
             "hoapexp.models_io", "hoapexp.data.recording")
 
