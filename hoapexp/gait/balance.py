@@ -37,7 +37,7 @@ linearised), relative to the pelvis (item 4). Every gain comes from the model
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -183,7 +183,6 @@ class BalanceFeedback:
         self._base = self.robot.base_body_id
         self._half = np.array([m.geom_size[m.geom(n).id][:2] for n in ("lfoot", "rfoot")])
         self._off = np.zeros((2, 2))  # each foot's landing offset (world)
-        self.max_offset_ = 0.0
 
     def update(self, k: int) -> np.ndarray:
         """(25,) joint target offsets for physics steps k .. k + every - 1 (plan sample k)."""
@@ -233,7 +232,6 @@ class BalanceFeedback:
         if lo <= s <= hi:
             left = max((hi - s) * t_left / max(1 - s, 1e-9), self.gains_.dt)
             self._off[sw] += min(1.0, self.gains_.dt / left) * (target - self._off[sw])
-            self.max_offset_ = max(self.max_offset_, float(np.linalg.norm(self._off[sw] - self._off[1 - sw])))
 
     def _reach(self, u: np.ndarray, yaw: float, stance: int) -> np.ndarray:
         """A landing offset (2,) bounded by the swing leg's reach and, sideways, by the stance foot."""
@@ -291,8 +289,3 @@ class BalanceFeedback:
                 c, sn = math.cos(rel[s]), math.sin(rel[s])
                 out[self._leg_cols[s, 5]] += G.damping * w[s] * (c * gyro[0] + sn * gyro[1])
                 out[self._leg_cols[s, 4]] += G.damping * w[s] * (-sn * gyro[0] + c * gyro[1])
-
-    def describe(self) -> dict:
-        """JSON-able settings (the session's cache key, metrics)."""
-        return {"method": "capture_point", "every": self.every, **asdict(self.gains_)}
-
