@@ -44,6 +44,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -103,15 +104,18 @@ def _yaw(quat: np.ndarray) -> np.ndarray:
     return np.unwrap(yaw_from_quat(quat)[:, 0])
 
 
-def _mid_stance(force: np.ndarray, t: np.ndarray, around: float) -> float:
-    """The middle of the single support (one foot unloaded) nearest ``around`` s."""
+def _single_supports(force: np.ndarray, t: np.ndarray) -> list[float]:
+    """The middle (s) of each single support (one foot unloaded) of a recording, in time order."""
     single = (force.min(1) < 0.05 * force.sum(1).max()) & (force.max(1) > 0)
     edges = np.flatnonzero(np.diff(single.astype(int)))
     runs = [(a + 1, b + 1) for a, b in zip(edges[:-1], edges[1:], strict=False) if single[a + 1]]
-    if not runs:
-        return around
-    mids = [0.5 * (t[a] + t[b - 1]) for a, b in runs]
-    return float(min(mids, key=lambda m: abs(m - around)))
+    return [float(0.5 * (t[a] + t[b - 1])) for a, b in runs]
+
+
+def _mid_stance(force: np.ndarray, t: np.ndarray, around: float) -> float:
+    """The middle of the single support (one foot unloaded) nearest ``around`` s."""
+    mids = _single_supports(force, t)
+    return float(min(mids, key=lambda m: abs(m - around))) if mids else around
 
 
 def behaviours(rec) -> list[dict]:
@@ -219,11 +223,6 @@ def stand_case(case, push_at: float | None, out: Path | None = None) -> dict:
             "max_tilt_deg": float(np.degrees(tilt).max())}
 
 
-def balanced_case(case, push_at: float | None, out: Path | None = None) -> dict:
-    """The session with its balance feedback (pushed where the open-loop session is)."""
-    return session_case(case, push_at, out, balance=True)
-
-
 #: the push-timing sweep: a walk of 10 steps pushed at the middle of each single support but its first and
 #: last, open loop and balanced (one push time of the session is one sample of the gait's phase)
 SWEEP_WALK = {"behaviours": ["walk"], "steps_per_behaviour": 10}
@@ -240,20 +239,14 @@ def sweep_case(case, push_at: float | None, out: Path | None = None, balance: bo
     r = {"fell": bool(ss.fell_), "walk_fwd_m": travel, "heading_deg": float(np.degrees(yaw[-1] - yaw[0])),
          "push_at": push_at}
     if case is None:
-        f = rec.foot_force
-        single = (f.min(1) < 0.05 * f.sum(1).max()) & (f.max(1) > 0)
-        t = rec.t[single]
-        runs = np.split(t, np.flatnonzero(np.diff(t) > 1.5 * rec.dt) + 1)
-        r["push_times"] = [float(0.5 * (a[0] + a[-1])) for a in runs[1:-1]]
+        r["push_times"] = _single_supports(rec.foot_force, rec.t)[1:-1]
     return r
 
 
-def sweep_balanced_case(case, push_at: float | None, out: Path | None = None) -> dict:
-    return sweep_case(case, push_at, out, balance=True)
-
-
-RUNS = {"session": session_case, "balanced": balanced_case, "replay": replay_case, "stand": stand_case,
-        "sweep": sweep_case, "sweep balanced": sweep_balanced_case}
+#: each run of a case: the open-loop session, the balanced one (pushed where the open-loop session is), the
+#: replay, the standing reference and the push-timing sweep's walk open loop and balanced
+RUNS = {"session": session_case, "balanced": partial(session_case, balance=True), "replay": replay_case,
+        "stand": stand_case, "sweep": sweep_case, "sweep balanced": partial(sweep_case, balance=True)}
 WALKS = ("session", "balanced", "replay")  # the runs that walk (the stand is the reference beside them)
 SWEEPS = ("sweep", "sweep balanced")
 
