@@ -195,32 +195,26 @@ class BalanceFeedback:
         if sw >= 0:
             u = np.zeros(2)
             if sup["stepping"][i]:
-                p = self._zmp_at(i, w, P, yaw_f) + 2.0 * self._dcm_error(i, w, P, yaw_f)
-                lost = 0.5 * (p - self._clip_support(p, P, yaw_f, np.arange(2) != sw))
-                u = lost * math.exp(G.omega * sup["t_left"][i])
+                u = self._uncaptured(i, w, P, yaw_f, sw) * math.exp(G.omega * sup["t_left"][i])
             self._place(i, sw, u, yaw_f[1 - sw])
         out = self._joints(i, w)
         self._damp(out, w, yaw_f)
         return out
 
-    def _anchor(self, i: int, w: np.ndarray, P: np.ndarray, yaw_f: np.ndarray):
-        """The plan's frame on the feet carrying the weight: (origin shift, rotation) mapping a plan point."""
+    def _uncaptured(self, i: int, w: np.ndarray, P: np.ndarray, yaw_f: np.ndarray, sw: int) -> np.ndarray:
+        """Items 1-3 of the module doc: the part (2,) of the DCM error that the soles on the ground cannot
+        absorb, world frame, with the plan anchored on the feet carrying the weight (``w``)."""
         fp = self._feet[i]
         psi = float(w @ _wrap(yaw_f - fp[:, 2]))
         cs, sn = math.cos(psi), math.sin(psi)
-        return w @ fp[:, :2], w @ P[:, :2], np.array([[cs, -sn], [sn, cs]])
-
-    def _zmp_at(self, i: int, w, P, yaw_f) -> np.ndarray:
-        f_plan, f_meas, Rz = self._anchor(i, w, P, yaw_f)
-        return f_meas + Rz @ (self._zmp[i] - f_plan)
-
-    def _dcm_error(self, i: int, w, P, yaw_f) -> np.ndarray:
-        """The measured DCM less the plan's (2,), world frame."""
-        f_plan, f_meas, Rz = self._anchor(i, w, P, yaw_f)
+        f_plan, f_meas, Rz = w @ fp[:, :2], w @ P[:, :2], np.array([[cs, -sn], [sn, cs]])
         om = self.gains_.omega
+        zmp_ref = f_meas + Rz @ (self._zmp[i] - f_plan)
         xi_ref = f_meas + Rz @ (self._com[i] - f_plan) + Rz @ self._comv[i] / om
         mujoco.mj_subtreeVel(self._m, self._d)
-        return self._d.subtree_com[self._base, :2] + self._d.subtree_linvel[self._base, :2] / om - xi_ref
+        e = self._d.subtree_com[self._base, :2] + self._d.subtree_linvel[self._base, :2] / om - xi_ref
+        p = zmp_ref + 2.0 * e
+        return 0.5 * (p - self._clip_support(p, P, yaw_f, np.arange(2) != sw))
 
     def _place(self, i: int, sw: int, u: np.ndarray, yaw: float) -> None:
         """Move the swing foot's landing offset towards the stance foot's forward offset plus ``u`` (within
