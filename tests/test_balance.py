@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -14,42 +13,10 @@ from hoapexp.errors import ConfigError, DataError
 from hoapexp.gait.balance import BalanceFeedback, BalanceGains
 from hoapexp.gait.ik import LegGeometry
 from hoapexp.gait.preview import GRAVITY
-from hoapexp.regen.model.sensors import yaw_from_quat
 from hoapexp.robot.loader import load_robot
 from hoapexp.sim.simulator import Simulator
 
 WALK = dict(behaviours=["walk"], steps_per_behaviour=10, progress=False, cache_dir="", allow_fall=True)
-
-
-def pushed(at: float, percent: float, left: bool):
-    """A simulator class pushing the torso at ``at`` s for 0.1 s with ``percent`` % of the weight x 1 s, to
-    the robot's left or forward."""
-
-    class Pushed(Simulator):
-        def __init__(self, robot="hoap2", sim_dt: float = 1e-3, **kw):
-            super().__init__(robot, sim_dt, **kw)
-            m = self.model
-            self._torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
-            self._f = percent / 100.0 * float(m.body_mass.sum()) * GRAVITY / 0.1
-
-        def _advance(self, q_cmd):
-            d = self.data
-            on = at <= d.time < at + 0.1
-            r = self._root
-            yaw = float(yaw_from_quat(d.qpos[r + 3 : r + 7])[0]) + (math.pi / 2 if left else 0)
-            f = [self._f * math.cos(yaw), self._f * math.sin(yaw), 0, 0, 0, 0]
-            d.xfrc_applied[self._torso] = f if on else 0.0
-            super()._advance(q_cmd)
-
-    return Pushed
-
-
-def _mid_single_support(rec, around: float) -> float:
-    f = rec.foot_force
-    single = (f.min(1) < 0.05 * f.sum(1).max()) & (f.max(1) > 0)
-    t = rec.t[single]
-    runs = np.split(t, np.flatnonzero(np.diff(t) > 1.5 * rec.dt) + 1)
-    return float(min((0.5 * (r[0] + r[-1]) for r in runs), key=lambda m: abs(m - around)))
 
 
 @pytest.fixture(scope="module")
@@ -58,12 +25,13 @@ def open_walk():
     return ss.generate()
 
 
-def test_a_forward_push_that_fells_the_open_loop_walk_is_survived_closed_loop(open_walk):
-    at = _mid_single_support(open_walk, 0.5 * open_walk.t[-1])
+def test_a_forward_push_that_fells_the_open_loop_walk_is_survived_closed_loop(open_walk, script):
+    bench = script("benchmarks/bench_robustness.py")  # its pushed simulator and mid-stance times
+    at = bench._mid_stance(open_walk.foot_force, open_walk.t, 0.5 * open_walk.t[-1])
     falls = {}
     for balance in (False, True):
         ss = SoccerSession(**WALK, balance=balance)
-        ss.generate(simulator=pushed(at, 4.0, left=False))
+        ss.generate(simulator=bench.perturbed(("push", "forward", 4), at))
         falls[balance] = ss.fell_
     assert falls == {False: True, True: False}
 
