@@ -43,12 +43,11 @@ import mujoco
 import numpy as np
 
 from hoapexp.errors import DataError, require
+from hoapexp.gait.body import Body, sole_half_size
 from hoapexp.gait.footsteps import phase_boundaries
-from hoapexp.gait.ik import LEG_JOINT_ORDER, LegGeometry, leg_fk
 from hoapexp.gait.preview import GRAVITY
 from hoapexp.robot.loader import LoadedRobot
 
-_SIDES = ("lleg_", "rleg_")
 #: the part of a single support phase in which the swing foot travels over the floor (lift-off to
 #: touchdown), where its landing point may move
 _SWING_SPAN = (0.1, 0.85)
@@ -61,7 +60,8 @@ class BalanceGains:
     omega: the LIPM's natural frequency sqrt(g / zc), 1/s; damping: the ankles' gyro gain, rad per rad/s;
     dt: the update interval, s; zmp_margin: how far inside a sole's edge the ankles can hold the ZMP, m;
     max_step: bound of a landing offset (half the thigh), m; min_gap: how close the swing foot may pass the
-    stance foot's side, m."""
+    stance foot's side, m (zmp_margin and min_gap are given for the reference leg and scaled to the robot's,
+    :mod:`hoapexp.gait.body`)."""
 
     omega: float
     damping: float
@@ -71,13 +71,13 @@ class BalanceGains:
     min_gap: float
 
     @classmethod
-    def from_model(cls, robot: LoadedRobot, zc: float, dt: float) -> BalanceGains:
+    def from_model(cls, robot: LoadedRobot, zc: float, dt: float, body: Body | None = None) -> BalanceGains:
         require(zc > 0, "zc", zc, "a positive COM height in metres")
         omega = math.sqrt(GRAVITY / zc)
-        geom = LegGeometry.from_mujoco(robot.mj_model)
-        kp = float(robot.mj_model.actuator_gainprm[robot.mj_actuator_id["lleg_joint_5"], 0])
+        body = body or Body(robot)
+        kp = float(robot.mj_model.actuator_gainprm[robot.mj_actuator_id[body.role(0, "ankle_pitch")], 0])
         return cls(omega=omega, damping=2.0 * robot.total_mass() * zc**2 * omega / kp, dt=dt,
-                   zmp_margin=0.005, max_step=0.5 * geom.thigh, min_gap=0.004)
+                   zmp_margin=0.005 * body.scale, max_step=0.5 * body.thigh, min_gap=0.004 * body.scale)
 
 
 def _rotvec(R: np.ndarray) -> np.ndarray:
@@ -85,19 +85,12 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
     return 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
 
 
-def leg_jacobians(q_leg: np.ndarray, side: str, geom: LegGeometry, h: float = 1e-6) -> tuple:
-    """Sole positions (N, 3) relative to the pelvis and inverse Jacobians (N, 6, 6) of a leg at postures
-    (N, 6) (``LEG_JOINT_ORDER``): the joint change for a change (position, rotation vector) of the sole's
-    pose (finite differences of :func:`leg_fk`)."""
-    p0, R0 = leg_fk(q_leg, side, geom)
-    J = np.empty((len(q_leg), 6, 6))
-    for j in range(6):
-        dq = q_leg.copy()
-        dq[:, j] += h
-        p, R = leg_fk(dq, side, geom)
-        J[:, :3, j] = (p - p0) / h
-        J[:, 3:, j] = _rotvec(R @ np.transpose(R0, (0, 2, 1))) / h
-    return p0, np.linalg.inv(J)
+def leg_jacobians(body: Body, side: int, q_leg: np.ndarray) -> tuple:
+    """Sole positions (N, 3) relative to the pelvis and inverse Jacobians (N, 6, 6) of leg ``side`` at
+    postures (N, 6) (pelvis to foot): the joint change for a change (position, rotation vector) of the
+    sole's pose."""
+    p, _, J = body.legs[side].jacobian(q_leg)
+    return p, np.linalg.inv(J)
 
 
 def _wrap(a):
@@ -155,19 +148,21 @@ class BalanceFeedback:
         if not plan.phases:
             raise DataError("balance feedback", "the plan has no support phases")
         self.plan, self.robot, self.every = plan, robot, every
-        self.gains_ = BalanceGains.from_model(robot, zc, every * plan.dt)
+        self.body = Body(robot)
+        self.gains_ = BalanceGains.from_model(robot, zc, every * plan.dt, self.body)
         p = plan
         idx = np.arange(0, p.n_samples, every)
         self._idx = idx
         names = list(p.joint_names)
-        self._leg_cols = np.array([[names.index(s + c) for c in LEG_JOINT_ORDER] for s in _SIDES])
+        self._leg_cols = np.array([[names.index(n) for n in self.body.joint_names(s)] for s in (0, 1)])
+        self._ankle = np.array([[self.body.legs[s].roles[r] for r in ("ankle_pitch", "ankle_roll")]
+                                for s in (0, 1)])
         self._zmp, self._com = p.zmp_ref[idx], p.com[idx]
         self._comv = np.gradient(p.com, p.dt, axis=0)[idx]
         self._feet = p.feet[idx][:, :, [0, 1, 3]]
         self._yaw = p.pelvis[idx, 3]
-        geom = LegGeometry.from_mujoco(robot.mj_model)
-        self._jinv = np.stack([leg_jacobians(p.q_cmd[idx][:, cols], side, geom)[1]
-                               for side, cols in zip(("left", "right"), self._leg_cols, strict=True)], axis=1)
+        self._jinv = np.stack([leg_jacobians(self.body, side, p.q_cmd[idx][:, cols])[1]
+                               for side, cols in enumerate(self._leg_cols)], axis=1)
         self._sup = _support(p, idx, self._zmp, self._feet)
 
     def start(self, sim) -> None:
@@ -181,7 +176,7 @@ class BalanceFeedback:
         self._sole = np.array([m.site(n).id for n in spec.foot_sites])
         self._imu = m.site(spec.imu_site).id
         self._base = self.robot.base_body_id
-        self._half = np.array([m.geom_size[m.geom(n).id][:2] for n in ("lfoot", "rfoot")])
+        self._half = np.array([sole_half_size(m, int(m.site_bodyid[i])) for i in self._sole])
         self._off = np.zeros((2, 2))  # each foot's landing offset (world)
 
     def update(self, k: int) -> np.ndarray:
@@ -281,5 +276,6 @@ class BalanceFeedback:
         for s in (0, 1):
             if w[s] > 0:
                 c, sn = math.cos(rel[s]), math.sin(rel[s])
-                out[self._leg_cols[s, 5]] += G.damping * w[s] * (c * gyro[0] + sn * gyro[1])
-                out[self._leg_cols[s, 4]] += G.damping * w[s] * (-sn * gyro[0] + c * gyro[1])
+                pitch, roll = self._leg_cols[s, self._ankle[s]]
+                out[roll] += G.damping * w[s] * (c * gyro[0] + sn * gyro[1])
+                out[pitch] += G.damping * w[s] * (-sn * gyro[0] + c * gyro[1])

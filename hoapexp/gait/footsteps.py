@@ -30,11 +30,14 @@ class StepParams:
     yaw_per_step: heading change per turning cycle (lead step + closing step), rad.
     step_period: duration of one step (single + double support), s.
     double_support_ratio: fraction of the step period spent on both feet.
-    half_width: lateral distance of each foot from the centre line, m (the hip half-width).
+    half_width: lateral distance of each foot from the centre line, m (the hip half-width; None: half the
+        distance between the feet a behaviour starts from).
     zmp_inset: the single-support ZMP sits this far inside the foot centre (towards the other foot), m.
     shift_time: double support at the start and the end of a behaviour, when the weight moves from the
         middle onto the first support foot and back, s.
     pause: standing still after a behaviour (the transition to the next one), s.
+    scale: the robot's leg over :data:`hoapexp.gait.body.REFERENCE_LEG`; step_length, lateral_step and
+        zmp_inset are given for the reference leg and multiplied by it (the ``*_m`` properties).
     """
 
     step_length: float = 0.03
@@ -42,10 +45,23 @@ class StepParams:
     yaw_per_step: float = 0.2
     step_period: float = 0.6
     double_support_ratio: float = 0.3
-    half_width: float = 0.039
+    half_width: float | None = None
     zmp_inset: float = 0.0
     shift_time: float = 0.6
     pause: float = 0.5
+    scale: float = 1.0
+
+    @property
+    def step_m(self) -> float:
+        return self.step_length * self.scale
+
+    @property
+    def lateral_m(self) -> float:
+        return self.lateral_step * self.scale
+
+    @property
+    def inset_m(self) -> float:
+        return self.zmp_inset * self.scale
 
     def validate(self) -> StepParams:
         require(0 <= abs(self.step_length) <= 0.08, "step_length", self.step_length, "|value| <= 0.08 m")
@@ -58,10 +74,13 @@ class StepParams:
             self.double_support_ratio,
             "in [0.05, 0.8]",
         )
-        require(0.02 <= self.half_width <= 0.1, "half_width", self.half_width, "in [0.02, 0.1] m")
-        require(0 <= self.zmp_inset < self.half_width, "zmp_inset", self.zmp_inset, "in [0, half_width)")
+        require(self.half_width is None or self.half_width > 0, "half_width", self.half_width,
+                "None or > 0 m")
+        require(self.zmp_inset >= 0 and (self.half_width is None or self.zmp_inset < self.half_width),
+                "zmp_inset", self.zmp_inset, "in [0, half_width)")
         require(self.shift_time > 0, "shift_time", self.shift_time, "> 0 s")
         require(self.pause >= 0, "pause", self.pause, ">= 0 s")
+        require(self.scale > 0, "scale", self.scale, "> 0 (leg length over the reference leg)")
         return self
 
 
@@ -122,15 +141,15 @@ def footstep_targets(
         raise ConfigError("behaviour", kind, "one of " + ", ".join(STEP_BEHAVIOURS))
     require(n_steps >= 1, "steps_per_behaviour", n_steps, "an integer >= 1")
     c, yaw = feet_centre(feet)
-    hw = p.half_width
+    hw = p.half_width if p.half_width is not None else 0.5 * float(np.linalg.norm(feet[0, :2] - feet[1, :2]))
     out: list[tuple[int, np.ndarray]] = []
     if kind == "walk":
         fwd = np.array([math.cos(yaw), math.sin(yaw)])
         for i in range(1, n_steps + 1):
             side = LEFT if i % 2 else RIGHT
-            out.append((side, _pose(c + i * p.step_length * fwd, yaw, side, hw)))
+            out.append((side, _pose(c + i * p.step_m * fwd, yaw, side, hw)))
         last = RIGHT if n_steps % 2 else LEFT
-        out.append((last, _pose(c + n_steps * p.step_length * fwd, yaw, last, hw)))
+        out.append((last, _pose(c + n_steps * p.step_m * fwd, yaw, last, hw)))
         return out
     lead = LEFT if kind.endswith("left") else RIGHT
     sgn = 1.0 if lead == LEFT else -1.0
@@ -138,7 +157,7 @@ def footstep_targets(
         if kind.startswith("turn"):
             yaw += sgn * p.yaw_per_step
         else:
-            c = c + sgn * p.lateral_step * np.array([-math.sin(yaw), math.cos(yaw)])
+            c = c + sgn * p.lateral_m * np.array([-math.sin(yaw), math.cos(yaw)])
         out.append((lead, _pose(c, yaw, lead, hw)))
         out.append((1 - lead, _pose(c, yaw, 1 - lead, hw)))
     return out
@@ -161,7 +180,7 @@ def step_phases(
     feet = np.array(feet, float)
     mid = feet[:, :2].mean(axis=0)
     first_support = 1 - targets[0][0]
-    zmp = foot_zmp(feet[first_support], first_support, p.zmp_inset)
+    zmp = foot_zmp(feet[first_support], first_support, p.inset_m)
     phases = [Phase("double", p.shift_time, label, feet, feet, mid, zmp)]
     arm = 0.0
     is_walk = kind == "walk"
@@ -171,14 +190,14 @@ def step_phases(
         new[side] = pose
         closing = (j == len(targets) - 1) if is_walk else (side != targets[0][0])
         arm_end = 0.0 if closing else (1.0 if side == LEFT else -1.0)
-        zmp_s = foot_zmp(feet[support], support, p.zmp_inset)
+        zmp_s = foot_zmp(feet[support], support, p.inset_m)
         phases.append(Phase("single", t_ss, label, feet, new, zmp_s, zmp_s, swing=side, arm0=arm,
                             arm1=arm_end, motion="step", params={"lift": lift}))
         feet, arm = new, arm_end
         if j + 1 < len(targets):  # the double support that moves the ZMP onto the next support foot
             nxt = 1 - targets[j + 1][0]
             phases.append(Phase("double", t_ds, label, feet, feet, zmp_s,
-                                foot_zmp(feet[nxt], nxt, p.zmp_inset), arm0=arm, arm1=arm))
+                                foot_zmp(feet[nxt], nxt, p.inset_m), arm0=arm, arm1=arm))
     last_zmp = phases[-1].zmp1
     mid = feet[:, :2].mean(axis=0)
     phases.append(Phase("double", p.shift_time, label, feet, feet, last_zmp, mid))

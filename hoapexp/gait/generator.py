@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from hoapexp.errors import ConfigError, require
-from hoapexp.gait.footsteps import LEFT, STEP_BEHAVIOURS, Phase, StepParams, phase_boundaries, step_phases
-from hoapexp.gait.ik import LegGeometry, leg_ik, rot_z
+from hoapexp.gait.body import Body
+from hoapexp.gait.footsteps import STEP_BEHAVIOURS, Phase, StepParams, phase_boundaries, step_phases
+from hoapexp.gait.ik import rot_z
 from hoapexp.gait.kick import KickParams, kick_arm_signal, kick_phases, kick_swing
 from hoapexp.gait.preview import preview_com
 from hoapexp.gait.swing import min_jerk, step_swing
@@ -31,7 +32,6 @@ from hoapexp.robot.loader import LoadedRobot, load_robot
 log = logging.getLogger(__name__)
 
 BEHAVIOURS = (*STEP_BEHAVIOURS, "kick")
-_LEG_COLS = ("joint_1", "joint_3", "joint_2", "joint_4", "joint_5", "joint_6")  # leg_ik output order
 
 
 @dataclass
@@ -102,9 +102,16 @@ class GaitGenerator:
         self.control_dt, self.preview_dt, self.preview_time = control_dt, preview_dt, preview_time
         self.com_iterations = com_iterations
         m = self.robot.mj_model
-        self.geom = LegGeometry.from_mujoco(m)
+        self.body = Body(self.robot)
+        b = self.body
+        # the session's lengths are for the reference leg: scaled to this robot's legs; the stance width is
+        # the robot's hips
+        self.step = replace(self.step, scale=b.scale, half_width=float(b.hip(0)[1]))
+        self.kick = replace(self.kick, scale=b.scale)
+        self.lift_m = lift * b.scale
         self.joint_names = list(self.robot.spec.joints)
         self._col = {n: i for i, n in enumerate(self.joint_names)}
+        self._leg_cols = [np.array([self._col[n] for n in b.joint_names(s)]) for s in (0, 1)]
         self._data = mujoco.MjData(m)
         self.q_home = self.robot.joint_vector(self.robot.home_qpos())
         lo, hi = [], []
@@ -113,9 +120,7 @@ class GaitGenerator:
             lo.append(m.jnt_range[jid, 0])
             hi.append(m.jnt_range[jid, 1])
         self._lo, self._hi = np.array(lo), np.array(hi)
-        g = self.geom
-        leg = math.sqrt(g.thigh**2 + g.shank**2 + 2 * g.thigh * g.shank * math.cos(knee_bend))
-        self.pelvis_height = g.ankle_to_sole + leg - g.hip_offset[2]
+        self.pelvis_height = b.stance_height(knee_bend)
         # home sole poses on the floor: where the plan starts
         d = self._data
         d.qpos[:] = self.robot.home_qpos()
@@ -143,7 +148,7 @@ class GaitGenerator:
             if b == "kick":
                 new = kick_phases(feet, self.kick, label=b)
             else:
-                new = step_phases(b, steps_per_behaviour, feet, self.step, label=b, lift=self.lift)
+                new = step_phases(b, steps_per_behaviour, feet, self.step, label=b, lift=self.lift_m)
             phases += new
             feet = new[-1].feet1
         return phases
@@ -169,7 +174,7 @@ class GaitGenerator:
                     arm[a:e] = kick_arm_signal(s, kp)
                 else:
                     feet[a:e, ph.swing] = step_swing(
-                        ph.feet0[ph.swing], ph.feet1[ph.swing], s, lift=ph.params.get("lift", self.lift)
+                        ph.feet0[ph.swing], ph.feet1[ph.swing], s, lift=ph.params.get("lift", self.lift_m)
                     )
                     arm[a:e] = ph.arm0 + min_jerk(s) * (ph.arm1 - ph.arm0)
             else:
@@ -193,33 +198,32 @@ class GaitGenerator:
         return spline(np.clip(t, 0, tc[-1]))
 
     def _arm_joints(self, q: np.ndarray, a: np.ndarray) -> None:
-        """Write the 8 arm joints of q (N, 25) from the arm signal a (N,): each arm swings against its leg."""
+        """Write the arm joints of q (N, J) from the arm signal a (N,): each arm swings against its leg
+        (``RobotSpec.arms``: shoulder pitch, roll, arm yaw and elbow per side, with the signs that swing the
+        arm forward, out, about its axis and bend the elbow)."""
         c, h, A = self._col, self.q_home, self.arms
-        # +a: left foot ahead -> left arm back, right arm forward (shoulder pitch positive = forward)
-        q[:, c["larm_joint_1"]] = h[c["larm_joint_1"]] - A.pitch * a
-        q[:, c["rarm_joint_1"]] = h[c["rarm_joint_1"]] + A.pitch * a
-        q[:, c["larm_joint_2"]] = h[c["larm_joint_2"]] + A.roll * a * a  # both arms out as they swing
-        q[:, c["rarm_joint_2"]] = h[c["rarm_joint_2"]] - A.roll * a * a
-        q[:, c["larm_joint_3"]] = h[c["larm_joint_3"]] + A.yaw * a
-        q[:, c["rarm_joint_3"]] = h[c["rarm_joint_3"]] + A.yaw * a
-        # the forward-swinging arm bends its elbow more (elbow negative = bend)
-        q[:, c["larm_joint_4"]] = h[c["larm_joint_4"]] - A.elbow * (1 - a) / 2
-        q[:, c["rarm_joint_4"]] = h[c["rarm_joint_4"]] - A.elbow * (1 + a) / 2
+        spec = self.robot.spec
+        for side, (joints, signs) in enumerate(zip(spec.arms, spec.arm_signs, strict=True)):
+            fwd = -a if side == 0 else a  # +a: left foot ahead -> left arm back, right arm forward
+            pitch, roll, yaw, elbow = (c[j] for j in joints)
+            s_fwd, s_out, s_yaw, s_bend = signs
+            q[:, pitch] = h[pitch] + s_fwd * (A.pitch * fwd)
+            q[:, roll] = h[roll] + s_out * (A.roll * a * a)  # both arms out as they swing
+            q[:, yaw] = h[yaw] + s_yaw * (A.yaw * a)
+            q[:, elbow] = h[elbow] + s_bend * (A.elbow * (1 + fwd) / 2)  # the forward arm bends more
 
     def _legs(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray) -> None:
-        """Write the 12 leg joints of q (N, 25) by IK of each sole relative to the pelvis (N, 4)."""
+        """Write the leg joints of q (N, J) by IK of each sole relative to the pelvis (N, 4)."""
         Rp_T = rot_z(-pelvis[:, 3])
         for side, name in ((0, "left"), (1, "right")):
             rel = np.einsum("nij,nj->ni", Rp_T, feet[:, side, :3] - pelvis[:, :3])
             R_rel = rot_z(feet[:, side, 3] - pelvis[:, 3])
-            qleg, ok = leg_ik(rel, R_rel, name, self.geom)
+            qleg, ok = self.body.ik(side, rel, R_rel)
             if not ok.all():  # the knee was clamped: the foot misses its target there
                 log.warning(
                     "%s leg: %d of %d targets out of reach (knee clamped)", name, int((~ok).sum()), len(ok)
                 )
-            prefix = "lleg_" if side == LEFT else "rleg_"
-            for j, col in enumerate(_LEG_COLS):
-                q[:, self._col[prefix + col]] = qleg[:, j]
+            q[:, self._leg_cols[side]] = qleg
 
     def _com_of(self, q: np.ndarray, pelvis: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """(len(idx), 3) whole-body COM (MuJoCo kinematics) of postures q[idx] with pelvis poses."""
@@ -244,7 +248,7 @@ class GaitGenerator:
         pelvis = np.array([[0.0, 0.0, self.pelvis_height, 0.0]])
         feet = np.zeros((1, 2, 4))
         for side in (0, 1):
-            feet[0, side, :2] = self.geom.hip("left" if side == 0 else "right")[:2]
+            feet[0, side, :2] = self.body.hip(side)[:2]
         self._legs(q, pelvis, feet)
         self._arm_joints(q, np.zeros(1))
         return float(self._com_of(q, pelvis, np.array([0]))[0, 2])

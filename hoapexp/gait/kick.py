@@ -28,6 +28,7 @@ class KickParams:
     shift_time: float = 1.0
     pause: float = 0.5
     zmp_inset: float = 0.0
+    scale: float = 1.0  # the lengths are for the reference leg (hoapexp.gait.body.REFERENCE_LEG), times this
 
     def validate(self) -> KickParams:
         require(self.foot in ("left", "right"), "kick.foot", self.foot, "'left' or 'right'")
@@ -57,10 +58,10 @@ def kick_waypoints(kp: KickParams) -> np.ndarray:
     return np.array(
         [
             [0, 0, 0],
-            [0, 0, kp.lift],
-            [-kp.draw, 0, kp.lift],
-            [kp.reach, 0, kp.lift],
-            [0, 0, kp.lift],
+            [0, 0, kp.lift * kp.scale],
+            [-kp.draw * kp.scale, 0, kp.lift * kp.scale],
+            [kp.reach * kp.scale, 0, kp.lift * kp.scale],
+            [0, 0, kp.lift * kp.scale],
             [0, 0, 0],
         ],
         float,
@@ -84,7 +85,7 @@ def kick_swing(p0: np.ndarray, s: np.ndarray, kp: KickParams) -> np.ndarray:
 
 def kick_arm_signal(s: np.ndarray, kp: KickParams) -> np.ndarray:
     """(M,) arm-swing signal during the kick: follows the kicking foot, +1 = left foot fully ahead."""
-    rel = waypoint_path(kick_waypoints(kp), KICK_TIMES, s)[:, 0] / kp.reach
+    rel = waypoint_path(kick_waypoints(kp), KICK_TIMES, s)[:, 0] / (kp.reach * kp.scale)
     return rel if kp.side == LEFT else -rel
 
 
@@ -94,7 +95,7 @@ def kick_phases(feet: np.ndarray, kp: KickParams, label: str = "kick") -> list[P
     feet = np.array(feet, float)
     support = 1 - kp.side
     mid = feet[:, :2].mean(axis=0)
-    z = foot_zmp(feet[support], support, kp.zmp_inset)
+    z = foot_zmp(feet[support], support, kp.zmp_inset * kp.scale)
     phases = [
         Phase("double", kp.shift_time, label, feet, feet, mid, z),
         Phase(

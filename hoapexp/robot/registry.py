@@ -39,6 +39,13 @@ class RobotSpec:
     home_key: str = "home"
     max_torque: float = 9.0  # N m, every joint
     max_joint_speed: float = 5.0  # rad/s, every joint (MuJoCo position actuators do not enforce it)
+    #: per side (left, right): the shoulder pitch, shoulder roll, upper-arm yaw and elbow that swing the arm
+    #: as the robot walks, and the sign of each that swings the arm forward, out, about its axis, and bends
+    #: the elbow (the legs are found from the feet: hoapexp.gait.body)
+    arms: tuple[tuple[str, str, str, str], tuple[str, str, str, str]] = (
+        ("larm_joint_1", "larm_joint_2", "larm_joint_3", "larm_joint_4"),
+        ("rarm_joint_1", "rarm_joint_2", "rarm_joint_3", "rarm_joint_4"))
+    arm_signs: tuple[tuple[float, ...], tuple[float, ...]] = ((1.0, 1.0, 1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
 
     @property
     def n_joints(self) -> int:
@@ -68,7 +75,12 @@ def _g1() -> RobotSpec:
     return RobotSpec(
         name="g1", model_file=urdf, scene_file=scene_file("g1"), joints=joints, motion_joints=(*legs, *arms),
         base_body="pelvis", max_torque=max(e for e, _ in limits.values()),
-        max_joint_speed=min(v for _, v in limits.values()))
+        max_joint_speed=min(v for _, v in limits.values()),
+        arms=tuple(tuple(f"{side}_{j}_joint" for j in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw",
+                                                         "elbow")) for side in ("left", "right")),
+        # the arm hangs along -z and the forearm points forward at zero: +pitch (about +y) swings it back,
+        # +roll out on the left and in on the right, -elbow raises the forearm (bends the elbow)
+        arm_signs=((-1.0, 1.0, 1.0, -1.0), (-1.0, -1.0, 1.0, -1.0)))
 
 
 #: robots whose spec is built on first use (their files come from a package)
