@@ -1,7 +1,7 @@
 # The simulated soccer session: the papers' seven behaviours, gait generator -> MuJoCo, cached by config and
 # code (in the run's cache_dir).
 _target_: hoapexp.data.soccer.SoccerSession
-# the robot of the robot group (the session's gait is HOAP-2's: robot=hoap2)
+# the robot of the robot group (the session walks hoap2; the G1's walk falls: benchmarks/bench_robots.py)
 robot: ${robot.name}
 behaviours: [walk, turn_right, turn_left, walk, side_step_right, side_step_left, kick]
 steps_per_behaviour: 16
@@ -23,3 +23,5 @@ kick_reach: 0.08
 allow_fall: false
 # close the loop with the balance feedback (capture-point foot placement, ankle damping; hoapexp.gait.balance)
 balance: false
+# correct the plan until its multibody ZMP (Pinocchio, the whole planned motion) follows the reference
+dynamics_filter: false

@@ -110,15 +110,16 @@ class LegChain:
         J = np.concatenate([np.cross(axes, p[:, None] - origins), axes], axis=2).transpose(0, 2, 1)
         return p, R, J
 
-    def ik(self, pos: np.ndarray, rot: np.ndarray, tol: float = 1e-9, iterations: int = 60
-           ) -> tuple[np.ndarray, np.ndarray]:
+    def ik(self, pos: np.ndarray, rot: np.ndarray, q_init: np.ndarray | None = None, tol: float = 1e-9,
+           iterations: int = 60) -> tuple[np.ndarray, np.ndarray]:
         """Joint angles (N, n) placing the sole at positions (N, 3) and rotations (N, 3, 3) in the pelvis
-        frame: damped Newton steps from ``q0`` within the joints' ranges, every sample at once. Returns them
-        and reachable (N,) bool: the sole within 1e-6 m and 1e-6 rad of its target."""
+        frame: damped Newton steps from ``q_init`` (N, n) (default ``q0``) within the joints' ranges, every
+        sample at once. Returns them and reachable (N,) bool: the sole within 1e-6 m and 1e-6 rad of its
+        target."""
         pos = np.atleast_2d(np.asarray(pos, float))
         rot = np.asarray(rot, float).reshape(-1, 3, 3)
         N = len(pos)
-        q = np.tile(self.q0, (N, 1))
+        q = np.tile(self.q0, (N, 1)) if q_init is None else np.clip(np.array(q_init, float), self.lo, self.hi)
         active = np.ones(N, bool)
         err = np.full(N, np.inf)
         lam = 1e-8 * np.eye(len(self.names))
@@ -229,12 +230,14 @@ class Body:
         leg = self.legs[side]
         return leg.names[leg.roles[role]]
 
-    def ik(self, side: int, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def ik(self, side: int, pos: np.ndarray, rot: np.ndarray, q_init: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray]:
         """(N, 6) joint angles of leg ``side`` (:meth:`joint_names` order) for sole poses in the pelvis
-        frame, and reachable (N,): the closed form where the legs have its shape, else Newton's method."""
+        frame, and reachable (N,): the closed form where the legs have its shape, else Newton's method
+        (from ``q_init`` (N, 6) where given)."""
         if self.geometry is not None:
             return leg_ik(pos, rot, self.legs[side].side, self.geometry)
-        return self.legs[side].ik(pos, rot)
+        return self.legs[side].ik(pos, rot, q_init)
 
     def fk(self, side: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Sole positions (N, 3) and rotations (N, 3, 3) in the pelvis frame for leg postures (N, 6)."""

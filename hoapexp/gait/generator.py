@@ -18,20 +18,24 @@ from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 from scipy.interpolate import CubicHermiteSpline
 
 from hoapexp.errors import ConfigError, require
-from hoapexp.gait.body import Body
+from hoapexp.gait.body import Body, sole_half_size
 from hoapexp.gait.footsteps import STEP_BEHAVIOURS, Phase, StepParams, phase_boundaries, step_phases
 from hoapexp.gait.ik import rot_z
 from hoapexp.gait.kick import KickParams, kick_arm_signal, kick_phases, kick_swing
-from hoapexp.gait.preview import preview_com
+from hoapexp.gait.preview import GRAVITY, preview_com
 from hoapexp.gait.swing import min_jerk, step_swing
 from hoapexp.robot.loader import LoadedRobot, load_robot
 
 log = logging.getLogger(__name__)
 
 BEHAVIOURS = (*STEP_BEHAVIOURS, "kick")
+#: the dynamics filter stops once the plan's multibody ZMP is within this fraction of the sole's smaller
+#: half-size of the reference everywhere
+ZMP_TOLERANCE = 0.1
 
 
 @dataclass
@@ -87,6 +91,8 @@ class GaitGenerator:
         preview_dt: float = 0.005,
         preview_time: float = 1.6,
         com_iterations: int = 2,
+        dynamics_filter: bool = False,
+        zmp_passes: int = 4,
     ):
         self.robot = load_robot(robot) if isinstance(robot, str) else robot
         self.step = (step or StepParams()).validate()
@@ -101,7 +107,14 @@ class GaitGenerator:
         self.lift, self.knee_bend, self.settle = lift, knee_bend, settle
         self.control_dt, self.preview_dt, self.preview_time = control_dt, preview_dt, preview_time
         self.com_iterations = com_iterations
+        require(isinstance(zmp_passes, int) and zmp_passes >= 0, "zmp_passes", zmp_passes, "an integer >= 0")
+        require(isinstance(dynamics_filter, bool), "dynamics_filter", dynamics_filter, "true or false")
+        self.dynamics_filter, self.zmp_passes = dynamics_filter, zmp_passes
         m = self.robot.mj_model
+        self._pin_data = self.robot.pin_model.createData()
+        self._mass = self.robot.total_mass()
+        self.sole_half = np.array([sole_half_size(m, int(m.site_bodyid[m.site(s).id]))
+                                    for s in self.robot.spec.foot_sites])
         self.body = Body(self.robot)
         b = self.body
         # the session's lengths are for the reference leg: scaled to this robot's legs; the stance width is
@@ -218,7 +231,7 @@ class GaitGenerator:
         for side, name in ((0, "left"), (1, "right")):
             rel = np.einsum("nij,nj->ni", Rp_T, feet[:, side, :3] - pelvis[:, :3])
             R_rel = rot_z(feet[:, side, 3] - pelvis[:, 3])
-            qleg, ok = self.body.ik(side, rel, R_rel)
+            qleg, ok = self.body.ik(side, rel, R_rel, q[:, self._leg_cols[side]])
             if not ok.all():  # the knee was clamped: the foot misses its target there
                 log.warning(
                     "%s leg: %d of %d targets out of reach (knee clamped)", name, int((~ok).sum()), len(ok)
@@ -241,6 +254,52 @@ class GaitGenerator:
             mujoco.mj_comPos(m, d)
             out[i] = d.subtree_com[bid]
         return out
+
+    def _fit_pelvis(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray, com: np.ndarray) -> None:
+        """Move the pelvis (N, 4) so that the whole-body COM of the planned posture follows ``com`` (N, 2)
+        (``com_iterations`` corrections), writing the legs' joints of q (N, J) in place."""
+        N = len(q)
+        idx = np.unique(np.r_[np.arange(0, N, 10), N - 1])
+        for it in range(self.com_iterations + 1):
+            self._legs(q, pelvis, feet)
+            if it == self.com_iterations:
+                break
+            err = com[idx] - self._com_of(q, pelvis, idx)[:, :2]
+            pelvis[:, 0] += np.interp(np.arange(N), idx, err[:, 0])
+            pelvis[:, 1] += np.interp(np.arange(N), idx, err[:, 1])
+
+    def _multibody_zmp(self, q: np.ndarray, pelvis: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Sample indices (M,) every ``k`` and the ZMP (M, 2) of the planned motion there: Pinocchio's
+        centroidal momentum of the whole body (COM c, angular momentum L about it, finite differences in
+        time), ``p = c - (c_z c'' -+ L'/m) / (c_z'' + g)``."""
+        r = self.robot
+        pm, pd = r.pin_model, self._pin_data
+        idx = np.arange(0, len(q), k)
+        dt = k * self.control_dt
+        qpos = r.home_qpos()
+        zero = np.zeros(r.mj_model.nv)
+        qs = []
+        for i in idx:
+            qpos[0:3] = pelvis[i, :3]
+            yaw = pelvis[i, 3]
+            qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+            r.set_joints(qpos, q[i])
+            qs.append(r.mj_to_pin(qpos, zero)[0])
+        pad = 4  # the plan stands still before and after: repeated end postures make the differences there
+        qs = [qs[0]] * pad + qs + [qs[-1]] * pad
+        v = [pin.difference(pm, a, b) / dt for a, b in zip(qs[:-1], qs[1:], strict=True)]
+        v.append(v[-1])
+        c, L = np.empty((len(qs), 3)), np.empty((len(qs), 3))
+        for j, (qq, vv) in enumerate(zip(qs, v, strict=True)):
+            h = pin.computeCentroidalMomentum(pm, pd, qq, vv)
+            c[j], L[j] = pd.com[0], h.angular
+        cdd = np.gradient(np.gradient(c, dt, axis=0), dt, axis=0)[pad:-pad]
+        Ld = np.gradient(L, dt, axis=0)[pad:-pad] / self._mass
+        c = c[pad:-pad]
+        den = cdd[:, 2] + GRAVITY
+        px = c[:, 0] - (c[:, 2] * cdd[:, 0] + Ld[:, 1]) / den
+        py = c[:, 1] - (c[:, 2] * cdd[:, 1] - Ld[:, 0]) / den
+        return idx, np.column_stack([px, py])
 
     def com_height(self) -> float:
         """Height of the whole-body COM in the nominal stance (feet under the hips, arms at rest), m."""
@@ -268,14 +327,30 @@ class GaitGenerator:
         self._arm_joints(q, arm)
         # first guess: the COM a fixed offset ahead of the pelvis; then correct by measured whole-body COM
         pelvis[:, :2] = com
-        idx = np.unique(np.r_[np.arange(0, N, 10), N - 1])
-        for _ in range(self.com_iterations + 1):
-            self._legs(q, pelvis, feet)
-            if _ == self.com_iterations:
+        self._fit_pelvis(q, pelvis, feet, com)
+        # the dynamics filter: the ZMP of the planned motion itself (swing leg, arms, the COM's height)
+        # against the reference, corrected by a second preview controller on the difference
+        tol = ZMP_TOLERANCE * float(self.sole_half.min())
+        k = max(1, int(round(self.preview_dt / self.control_dt)))
+        # the first and the last phase stand still (the blend from home, the last pause): the corrections
+        # settle there
+        b = phase_boundaries(phases, self.control_dt)
+        for _ in range(self.zmp_passes if self.dynamics_filter else 0):
+            idx, p_mb = self._multibody_zmp(q, pelvis, k)
+            err = np.where(((idx >= b[1]) & (idx < b[-2]))[:, None], p_mb - zmp[idx], 0.0)
+            self.zmp_error_ = float(np.abs(err).max())
+            if self.zmp_error_ <= tol:
                 break
-            err = com[idx] - self._com_of(q, pelvis, idx)[:, :2]
-            pelvis[:, 0] += np.interp(np.arange(N), idx, err[:, 0])
-            pelvis[:, 1] += np.interp(np.arange(N), idx, err[:, 1])
+            dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
+            t = np.arange(N)
+            com = com + np.column_stack([np.interp(t, idx, dcom[:, a, 0]) for a in range(2)])
+            self._fit_pelvis(q, pelvis, feet, com)
+        else:
+            idx, p_mb = self._multibody_zmp(q, pelvis, k)
+            self.zmp_error_ = float(np.abs(p_mb - zmp[idx])[(idx >= b[1]) & (idx < b[-2])].max(initial=0.0))
+            if self.dynamics_filter and self.zmp_error_ > tol:
+                log.warning("the plan's multibody ZMP is %.1f mm from its reference after %d corrections",
+                            1e3 * self.zmp_error_, self.zmp_passes)
         # blend from the home pose during the first `settle` seconds (the plan stands still there)
         n_blend = int(round(self.settle / self.control_dt))
         w = min_jerk(np.arange(n_blend) / n_blend)[:, None]
