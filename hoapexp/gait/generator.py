@@ -8,6 +8,16 @@ straight-knee singularity), its heading is the mean of the feet's, and its horiz
 so that the whole-body COM of the planned posture (MuJoCo kinematics, arms and swing leg included) follows
 the preview-control COM. The targets are clipped to the joint ranges and rate-limited to the robot's speed
 (MuJoCo's position actuators do not enforce it).
+
+The robot comes in through :class:`hoapexp.gait.body.Body`: the legs and their IK found from the feet in the
+model, the arms from the robot spec, and the session's lengths (steps, swing height, kick) given for a
+0.2 m leg and scaled to the robot's.
+
+With ``dynamics_filter`` the plan is corrected for what the cart-table model leaves out (Kajita et al.,
+ICRA 2003, the second preview stage): the ZMP of the planned motion itself, from Pinocchio's centroidal
+momentum of the whole body (swing leg, arms, the COM's height), is compared with the reference, and a
+second preview controller on the difference moves the COM reference, until the difference is within a tenth
+of the sole's half-size (at most ``zmp_passes`` times).
 """
 
 from __future__ import annotations
