@@ -9,11 +9,11 @@ Per robot (``hoap2``, ``g1``):
   100 random moving states (target: masses equal, within 1e-6);
 - legs (:mod:`hoapexp.gait.body`): the joints found from each foot, which IK (closed form or Newton's
   method on the chain), the leg length and the scale of the session's lengths;
-- the plan of a walk of ``--steps`` steps: its multibody ZMP (Pinocchio's centroidal momentum of the planned
-  motion) against the reference, without and with the dynamics filter, as a fraction of the sole's
-  half-width;
-- that walk simulated open loop, without and with the filter, and with the balance feedback
-  (:mod:`hoapexp.gait.balance`) on the filtered plan: fell or not (when), the distance walked per 10 s of
+- the plan of a walk of ``--steps`` steps (:mod:`hoapexp.gait.dynamics`): its multibody ZMP against the
+  reference as planned and corrected, as a fraction of the sole's half-width, and the servos' largest
+  deflection under the plan's joint torques (rad, and times the leg length);
+- that walk simulated open loop: the kinematic plan, the plan corrected by its whole-body dynamics, and that
+  with the balance feedback (:mod:`hoapexp.gait.balance`): fell or not (when), the distance walked per 10 s of
   the walk over the leg length (the session checker's walk bound: 0.3 m per 10 s on HOAP-2's 0.2 m leg,
   1.5 leg lengths), and the simulation's speed as a multiple of real time on one core.
 
@@ -51,12 +51,12 @@ def model_checks(robot) -> dict:
     return {"mass_mj": robot.total_mass(), "mass_pin": pin_mass, "angmom_max_diff": worst}
 
 
-def walk(robot, steps: int, dynamics_filter: bool, balance: bool) -> dict:
+def walk(robot, steps: int, whole_body: bool, balance: bool) -> dict:
     from hoapexp.gait.balance import BalanceFeedback
     from hoapexp.gait.generator import GaitGenerator
     from hoapexp.sim.simulator import Simulator
 
-    gen = GaitGenerator(robot, dynamics_filter=dynamics_filter)
+    gen = GaitGenerator(robot, whole_body=whole_body)
     plan = gen.generate(["walk"], steps)
     sim = Simulator(robot)
     feedback = BalanceFeedback(plan, gen.com_height(), robot) if balance else None
@@ -68,26 +68,33 @@ def walk(robot, steps: int, dynamics_filter: bool, balance: bool) -> dict:
     moving = np.flatnonzero(np.abs(np.diff(plan.feet[:, :, 0], axis=0)).sum(axis=1) > 0)
     walk_s = (moving[-1] - moving[0]) * plan.dt if len(moving) else float("nan")
     dist = float(np.linalg.norm(rec.base_pos[-1, :2] - rec.base_pos[0, :2]))
-    half = float(gen.sole_half[:, 1].min())
-    return {"filter": dynamics_filter, "balance": balance, "fell": bool(sim.fallen),
-            "fall_time": sim.fall_time,
-            "duration": rec.n_samples * rec.dt, "plan_zmp_error": gen.zmp_error_,
-            "plan_zmp_error_of_half_width": gen.zmp_error_ / half,
+    return {"whole_body": whole_body, "balance": balance, "fell": bool(sim.fallen),
+            "fall_time": sim.fall_time, "duration": rec.n_samples * rec.dt,
             "legs_per_10s": None if sim.fallen else dist / b.leg_length * 10.0 / walk_s,
             "realtime": rec.n_samples * rec.dt / cpu}
 
 
 def robot_row(name: str, steps: int) -> dict:
     from hoapexp.gait.body import Body
+    from hoapexp.gait.generator import GaitGenerator
     from hoapexp.robot import load_robot
 
     robot = load_robot(name)
     body = Body(robot)
     out = {"robot": name, **model_checks(robot), "legs": [list(body.joint_names(s)) for s in (0, 1)],
            "ik": "closed form" if body.geometry is not None else "Newton on the chain",
-           "leg_length": body.leg_length, "scale": body.scale, "walks": []}
-    for filt, bal in ((False, False), (True, False), (True, True)):
-        out["walks"].append(walk(robot, steps, filt, bal))
+           "leg_length": body.leg_length, "scale": body.scale, "whole_body_default": robot.spec.whole_body,
+           "walks": []}
+    # the plan's dynamics: its multibody ZMP as planned and corrected, the servos' deflection under it
+    for passes, key in ((0, "zmp_error_planned"), (None, "zmp_error_corrected")):
+        gen = GaitGenerator(robot, whole_body=True, **({} if passes is None else {"zmp_passes": passes}))
+        gen.generate(["walk"], steps)
+        half = float(gen.sole_half[:, 1].min())
+        out[key] = gen.zmp_error_ / half
+        out["servo_offset"] = gen.servo_offset_
+    out["servo_offset_at_sole_mm"] = 1e3 * out["servo_offset"] * body.leg_length
+    for whole, bal in ((False, False), (True, False), (True, True)):
+        out["walks"].append(walk(robot, steps, whole, bal))
     return out
 
 
@@ -114,10 +121,15 @@ def main(argv=None) -> int:
         ("leg IK", [r["ik"] for r in rows]),
         ("leg length (m), scale of the lengths", [f"{r['leg_length']:.3f}, x{r['scale']:.2f}" for r in rows]),
     ]
-    labels = ("open loop", "dynamics filter", "filter + balance feedback")
-    for i, lab in enumerate(labels):
-        table.append((f"plan ZMP error / sole half-width, {lab}",
-                      [f"{r['walks'][i]['plan_zmp_error_of_half_width']:.2f}" for r in rows]))
+    table += [
+        ("plan's multibody ZMP error / sole half-width", [f"{r['zmp_error_planned']:.2f}" for r in rows]),
+        ("  corrected (whole_body)", [f"{r['zmp_error_corrected']:.2f}" for r in rows]),
+        ("servos' deflection under the plan, max leg joint (rad)",
+         [f"{r['servo_offset']:.4f}" for r in rows]),
+        ("  times the leg length (mm)", [f"{r['servo_offset_at_sole_mm']:.1f}" for r in rows]),
+        ("whole_body by default", [str(r["whole_body_default"]).lower() for r in rows]),
+    ]
+    labels = ("kinematic plan", "whole_body", "whole_body + balance feedback")
     for i, lab in enumerate(labels):
         table.append((f"walk of {a.steps} steps, {lab} (target >= {WALK_BOUND} legs / 10 s, no fall)",
                       [_fmt_walk(r["walks"][i]) for r in rows]))

@@ -11,7 +11,7 @@ import pytest
 from hoapexp.data.soccer import SoccerSession
 from hoapexp.errors import ConfigError, DataError
 from hoapexp.gait.balance import BalanceFeedback, BalanceGains
-from hoapexp.gait.ik import LegGeometry
+from hoapexp.gait.body import Body
 from hoapexp.gait.preview import GRAVITY
 from hoapexp.robot.loader import load_robot
 from hoapexp.sim.simulator import Simulator
@@ -54,7 +54,7 @@ def test_gains_come_from_the_model():
     assert g.omega == pytest.approx(math.sqrt(GRAVITY / 0.2))
     kp = robot.mj_model.actuator_gainprm[robot.mj_actuator_id["lleg_joint_5"], 0]
     assert g.damping == pytest.approx(2 * robot.total_mass() * 0.2**2 * g.omega / kp)
-    assert g.max_step == pytest.approx(0.5 * LegGeometry.from_mujoco(robot.mj_model).thigh)
+    assert g.max_step == pytest.approx(0.5 * Body(robot).geometry.thigh)
     with pytest.raises(ConfigError, match="zc"):
         BalanceGains.from_model(robot, zc=0.0, dt=0.005)
 

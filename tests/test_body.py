@@ -35,8 +35,9 @@ def test_legs_are_found_from_the_feet_with_roles_from_their_axes(robot):
     if robot.spec.name == "hoap2":
         assert body.joint_names(0) == tuple(f"lleg_joint_{i}" for i in (1, 3, 2, 4, 5, 6))
         assert body.role(0, "ankle_pitch") == "lleg_joint_5" and body.role(1, "hip_yaw") == "rleg_joint_1"
-        # the closed form applies, with the numbers MuJoCo's bodies give; the reference leg is HOAP-2's
-        assert body.geometry == LegGeometry.from_mujoco(robot.mj_model) and body.scale == 1.0
+        # the closed form applies, with the MJCF's numbers (robots/hoap2/README.md); the reference leg is
+        # HOAP-2's
+        assert body.geometry == LegGeometry((-0.034, 0.039, -0.055), 0.1, 0.1, 0.035) and body.scale == 1.0
         assert body.leg_length == REFERENCE_LEG
     else:
         assert body.geometry is None  # the G1's hip axes do not meet: Newton's method
@@ -94,17 +95,69 @@ def test_stance_height_bends_the_knee_as_asked(robot):
         assert ok.all() and q[0, body.legs[0].roles["knee"]] == pytest.approx(bend, abs=1e-6)
 
 
-def test_dynamics_filter_brings_the_plans_multibody_zmp_to_its_reference(robot, caplog):
+def test_the_plans_multibody_zmp_is_brought_to_its_reference(robot, caplog):
     """The plan's own ZMP (Pinocchio, the whole planned motion) strays from the reference on the G1 by
-    more than half its sole's width; the filter brings it within a quarter of it, on both robots."""
+    more than half its sole's width; the correction brings it within a quarter of it, on both robots."""
     half = 0.035 if robot.spec.name == "g1" else 0.0325  # the soles' half-widths
     errs = {}
-    for on in (False, True):
-        g = GaitGenerator(robot, dynamics_filter=on)
+    for passes in (0, 4):
+        g = GaitGenerator(robot, whole_body=True, zmp_passes=passes)
         with caplog.at_level(logging.ERROR):
             g.generate(["walk"], 4)
-        errs[on] = g.zmp_error_
-    print(robot.spec.name, errs)
-    assert errs[True] < 0.25 * half and errs[True] < 0.5 * errs[False]
+        errs[passes] = g.zmp_error_
+    assert errs[4] < 0.25 * half and errs[4] < 0.5 * errs[0]
     if robot.spec.name == "g1":
-        assert errs[False] > 0.5 * half
+        assert errs[0] > 0.5 * half
+    plain = GaitGenerator(robot)
+    plain.generate(["walk"], 1)
+    assert plain.zmp_error_ is None and plain.servo_offset_ is None  # the kinematic plan as it is
+
+
+def test_servo_offsets_hold_the_plan_standing(robot):
+    """Standing on the plan's first posture, the targets offset by the servos' deflection under gravity
+    bring the legs closer to the plan than the kinematic plan's targets: within half their error (the feet's
+    share of the weight is the plan's, their internal squeeze is not modelled)."""
+    from hoapexp.gait.footsteps import support
+    from hoapexp.sim.simulator import Simulator
+
+    g = GaitGenerator(robot, whole_body=True)
+    tr = g.generate(["walk"], 1)
+    k = 1500  # standing, the blend from home done
+    q = np.tile(tr.q_plan[k], (2, 1))
+    pelvis = np.tile(tr.pelvis[k], (2, 1))
+    idx = np.arange(2)
+    w = support(tr.phases, tr.dt, np.array([k, k]), tr.zmp_ref[[k, k]], tr.feet[[k, k]][:, :, [0, 1, 3]])["w"]
+    off = g.dynamics.servo_offsets(q, pelvis, idx, 0.005, w)[0]
+    legs = [robot.spec.joints.index(n) for s in (0, 1) for n in g.body.joint_names(s)]
+    err = {}
+    for name, target in (("plain", tr.q_plan[k] - off), ("offset", tr.q_plan[k])):
+        sim = Simulator(robot)
+        sim.reset()
+        base = tr.q_plan[k] - off  # the kinematic posture
+        ramp = np.linspace(0, 1, 500)[:, None]
+        for cmd in sim.robot.joint_vector(sim.robot.home_qpos()) * (1 - ramp) + target * ramp:
+            sim.step(cmd)
+        for _ in range(1000):
+            obs = sim.step(target)
+        err[name] = float(np.abs(obs.q[legs] - base[legs]).max())
+    print(robot.spec.name, err)
+    assert err["offset"] < 0.5 * err["plain"]
+
+
+def test_the_g1_walks_its_plan_only_with_its_whole_body_dynamics(tmp_path, monkeypatch):
+    """Six steps open loop in MuJoCo: the kinematic plan falls, the plan corrected by its whole-body
+    dynamics walks them (benchmarks/bench_robots.py has the figures)."""
+    from hoapexp.sim.simulator import Simulator
+
+    monkeypatch.setenv("HOAPEXP_CACHE", str(tmp_path))
+    g1 = load_robot("g1")
+    fell = {}
+    for whole in (False, True):
+        g = GaitGenerator(g1, whole_body=whole)
+        tr = g.generate(["walk"], 6)
+        sim = Simulator(g1)
+        rec = sim.run(tr.q_cmd, record_every=50, progress=False)
+        fell[whole] = sim.fallen
+        if not sim.fallen:
+            assert rec.base_pos[-1, 0] - rec.base_pos[0, 0] > 0.5 * 6 * g.step.step_m
+    assert fell == {False: True, True: False}

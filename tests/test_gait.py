@@ -8,6 +8,7 @@ import pinocchio as pin
 import pytest
 
 from hoapexp.errors import ConfigError, DataError
+from hoapexp.gait.body import Body
 from hoapexp.gait.footsteps import LEFT, RIGHT, StepParams, footstep_targets, step_phases, zmp_reference
 from hoapexp.gait.ik import LegGeometry, leg_fk, leg_ik
 from hoapexp.gait.kick import KickParams, kick_swing
@@ -113,7 +114,7 @@ def _random_legs(rng, n):
 def test_ik_round_trips_mujoco_and_pinocchio_fk(robot, side):
     m = robot.mj_model
     d = mujoco.MjData(m)
-    geom = LegGeometry.from_mujoco(m)
+    geom = Body(robot).geometry
     rng = np.random.default_rng(1)
     q6 = _random_legs(rng, 40)
     if side == "right":  # mirrored roll/yaw ranges

@@ -23,5 +23,6 @@ kick_reach: 0.08
 allow_fall: false
 # close the loop with the balance feedback (capture-point foot placement, ankle damping; hoapexp.gait.balance)
 balance: false
-# correct the plan until its multibody ZMP (Pinocchio, the whole planned motion) follows the reference
-dynamics_filter: false
+# correct the plan by its whole-body dynamics (Pinocchio: its multibody ZMP, the servos' deflection under its
+# torques; hoapexp.gait.dynamics); null: the robot's default (hoapexp.robot.registry, RobotSpec.whole_body)
+whole_body: null

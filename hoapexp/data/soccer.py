@@ -32,8 +32,8 @@ log = logging.getLogger(__name__)
 
 #: the papers' session, in their order (the two walks share one label)
 DEFAULT_BEHAVIOURS = ("walk", "turn_right", "turn_left", "walk", "side_step_right", "side_step_left", "kick")
-#: the robots whose session walks to its end: the pattern generator plans for every registered robot
-#: (hoapexp.gait.body), but the G1's open-loop walk falls within its first steps
+#: the robots whose session walks to its end; the pattern generator plans for every registered robot
+#: (hoapexp.gait.body), and the G1's plan walks a few steps but falls within its session's first walk
 #: (benchmarks/bench_robots.py)
 GAIT_ROBOTS = ("hoap2",)
 #: the modules whose source makes a session: their hash is part of the cache key
@@ -61,9 +61,9 @@ class SoccerSession:
         step_length, lateral_step, yaw_per_step, step_period, double_support_ratio, lift, knee_bend,
         arm_swing, kick_foot, kick_reach: gait parameters (see :class:`StepParams`, :class:`KickParams`).
         allow_fall: return the recording even if the robot fell (otherwise a fall raises DataError).
-        dynamics_filter: correct the plan until its multibody ZMP (Pinocchio's centroidal momentum of the
-            planned motion: swing leg, arms, the COM's height) follows the reference (a second preview
-            controller on the difference, :class:`~hoapexp.gait.generator.GaitGenerator`).
+        whole_body: correct the plan by its whole-body dynamics (:mod:`hoapexp.gait.dynamics`): its
+            multibody ZMP brought to the reference, the servos' deflection under its joint torques added
+            to the targets; null: the robot's default (``RobotSpec.whole_body``).
         balance: close the loop with the balance feedback (:mod:`hoapexp.gait.balance`: capture-point foot
             placement and ankle damping, gains from the robot's model); false: the plan's targets as they
             are (open loop).
@@ -93,7 +93,7 @@ class SoccerSession:
         kick_reach: float = 0.08,
         allow_fall: bool = False,
         balance: bool = False,
-        dynamics_filter: bool = False,
+        whole_body: bool | None = None,
     ):
         self.robot = robot
         self.behaviours = behaviours
@@ -115,7 +115,7 @@ class SoccerSession:
         self.kick_reach = kick_reach
         self.allow_fall = allow_fall
         self.balance = balance
-        self.dynamics_filter = dynamics_filter
+        self.whole_body = whole_body
 
     # ------------------------------------------------------------------ configuration
     def _noise(self) -> dict[str, float]:
@@ -159,8 +159,8 @@ class SoccerSession:
         """Raise :class:`ConfigError` for a bad configuration (nothing is simulated)."""
         require(isinstance(self.robot, str) and self.robot in GAIT_ROBOTS, "robot", self.robot,
                 "a robot the session's gait walks: " + ", ".join(GAIT_ROBOTS)
-                + " (the G1's walk falls within its first steps: benchmarks/bench_robots.py; task=info "
-                "loads any robot's model)")
+                + " (the G1 falls within its first walk: benchmarks/bench_robots.py; task=info loads any "
+                "robot's model)")
         for key in self.NUMBERS:
             require_number(key, getattr(self, key), "a number")
         require(isinstance(self.progress, bool), "progress", self.progress, "true or false")
@@ -198,14 +198,17 @@ class SoccerSession:
         require(0.3 <= self.knee_bend <= 1.6, "knee_bend", self.knee_bend, "in [0.3, 1.6] rad")
         require(isinstance(self.allow_fall, bool), "allow_fall", self.allow_fall, "true or false")
         require(isinstance(self.balance, bool), "balance", self.balance, "true (balance feedback) or false")
-        require(isinstance(self.dynamics_filter, bool), "dynamics_filter", self.dynamics_filter,
-                "true or false")
+        require(self.whole_body is None or isinstance(self.whole_body, bool), "whole_body", self.whole_body,
+                "null (the robot's default), true or false")
         self._step_params().validate()
         try:
             self._kick_params().validate()
         except ConfigError as exc:  # the kick's keys as this config names them: kick.foot -> kick_foot
             raise ConfigError(exc.key.replace("kick.", "kick_"), exc.value, exc.allowed) from None
         return self
+
+    def _whole_body(self) -> bool:
+        return bool(get_robot(self.robot).whole_body if self.whole_body is None else self.whole_body)
 
     def _step_params(self) -> StepParams:
         return StepParams(
@@ -240,7 +243,7 @@ class SoccerSession:
             "kick_reach": float(self.kick_reach),
             "allow_fall": bool(self.allow_fall),
             "balance": bool(self.balance),
-            "dynamics_filter": bool(self.dynamics_filter),
+            "whole_body": self._whole_body(),
             "code": code_hash(*SESSION_CODE),
         }
 
@@ -327,7 +330,7 @@ class SoccerSession:
             lift=self.lift,
             knee_bend=self.knee_bend,
             control_dt=CONTROL_DT,
-            dynamics_filter=self.dynamics_filter,
+            whole_body=self._whole_body(),
         )
         traj = gen.generate(list(self.behaviours), int(self.steps_per_behaviour))
         sim = (simulator or Simulator)(gen.robot, sim_dt=CONTROL_DT)

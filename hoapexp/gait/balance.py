@@ -44,7 +44,7 @@ import numpy as np
 
 from hoapexp.errors import DataError, require
 from hoapexp.gait.body import Body, sole_half_size
-from hoapexp.gait.footsteps import phase_boundaries
+from hoapexp.gait.footsteps import support
 from hoapexp.gait.preview import GRAVITY
 from hoapexp.robot.loader import LoadedRobot
 
@@ -103,34 +103,6 @@ def _along(v: np.ndarray, yaw: float) -> np.ndarray:
     return f * float(f @ v)
 
 
-def _support(plan, idx: np.ndarray, zmp: np.ndarray, feet: np.ndarray) -> dict:
-    """Per update sample: the feet's support weights (the plan's ZMP between them), the swing foot (-1 in
-    double support), the time to touchdown, the fraction of the single support gone, whether it is a step."""
-    b = phase_boundaries(plan.phases, plan.dt)
-    M = len(idx)
-    out = {"w": np.zeros((M, 2)), "swing": np.full(M, -1), "t_left": np.zeros(M), "s": np.zeros(M),
-           "stepping": np.zeros(M, bool)}
-    ph_of = np.searchsorted(b, idx, side="right") - 1
-    for j, ph in enumerate(plan.phases):
-        sel = ph_of == j
-        if not sel.any():
-            continue
-        if ph.kind == "single":
-            out["swing"][sel] = ph.swing
-            out["w"][sel, 1 - ph.swing] = 1.0
-            out["t_left"][sel] = (b[j + 1] - idx[sel]) * plan.dt
-            out["s"][sel] = (idx[sel] - b[j]) / max(b[j + 1] - b[j], 1)
-            out["stepping"][sel] = ph.motion == "step"
-        else:
-            f = feet[sel, :, :2]
-            seg = f[:, 1] - f[:, 0]
-            lam = np.einsum("ni,ni->n", zmp[sel] - f[:, 0], seg) / np.maximum(np.einsum("ni,ni->n", seg, seg),
-                                                                               1e-12)
-            lam = np.clip(lam, 0.0, 1.0)
-            out["w"][sel, 0], out["w"][sel, 1] = 1 - lam, lam
-    return out
-
-
 class BalanceFeedback:
     """Closed-loop balance of a planned walk (:class:`hoapexp.gait.generator.GaitTrajectory`) in MuJoCo.
 
@@ -163,7 +135,7 @@ class BalanceFeedback:
         self._yaw = p.pelvis[idx, 3]
         self._jinv = np.stack([leg_jacobians(self.body, side, p.q_cmd[idx][:, cols])[1]
                                for side, cols in enumerate(self._leg_cols)], axis=1)
-        self._sup = _support(p, idx, self._zmp, self._feet)
+        self._sup = support(p.phases, p.dt, idx, self._zmp, self._feet)
 
     def start(self, sim) -> None:
         """Bind to a simulator just reset and clear the feedback's state."""

@@ -225,3 +225,32 @@ def zmp_reference(phases: list[Phase], dt: float) -> np.ndarray:
         s = (np.arange(e - a) / max(e - a, 1))[:, None]
         out[a:e] = ph.zmp0 + s * (ph.zmp1 - ph.zmp0)
     return out
+
+
+def support(phases: list[Phase], dt: float, idx: np.ndarray, zmp: np.ndarray, feet: np.ndarray) -> dict:
+    """At plan samples ``idx`` (M,) of phases sampled every ``dt``, with the plan's ZMP (M, 2) and feet
+    (M, 2, 3): the feet's support weights (the ZMP between them), the swing foot (-1 in double support), the
+    time to touchdown, the fraction of the single support gone, whether it is a step."""
+    b = phase_boundaries(phases, dt)
+    M = len(idx)
+    out = {"w": np.zeros((M, 2)), "swing": np.full(M, -1), "t_left": np.zeros(M), "s": np.zeros(M),
+           "stepping": np.zeros(M, bool)}
+    ph_of = np.searchsorted(b, idx, side="right") - 1
+    for j, ph in enumerate(phases):
+        sel = ph_of == j
+        if not sel.any():
+            continue
+        if ph.kind == "single":
+            out["swing"][sel] = ph.swing
+            out["w"][sel, 1 - ph.swing] = 1.0
+            out["t_left"][sel] = (b[j + 1] - idx[sel]) * dt
+            out["s"][sel] = (idx[sel] - b[j]) / max(b[j + 1] - b[j], 1)
+            out["stepping"][sel] = ph.motion == "step"
+        else:
+            f = feet[sel, :, :2]
+            seg = f[:, 1] - f[:, 0]
+            lam = np.einsum("ni,ni->n", zmp[sel] - f[:, 0], seg) / np.maximum(np.einsum("ni,ni->n", seg, seg),
+                                                                               1e-12)
+            lam = np.clip(lam, 0.0, 1.0)
+            out["w"][sel, 0], out["w"][sel, 1] = 1 - lam, lam
+    return out

@@ -13,11 +13,11 @@ The robot comes in through :class:`hoapexp.gait.body.Body`: the legs and their I
 model, the arms from the robot spec, and the session's lengths (steps, swing height, kick) given for a
 0.2 m leg and scaled to the robot's.
 
-With ``dynamics_filter`` the plan is corrected for what the cart-table model leaves out (Kajita et al.,
-ICRA 2003, the second preview stage): the ZMP of the planned motion itself, from Pinocchio's centroidal
-momentum of the whole body (swing leg, arms, the COM's height), is compared with the reference, and a
-second preview controller on the difference moves the COM reference, until the difference is within a tenth
-of the sole's half-size (at most ``zmp_passes`` times).
+With ``whole_body`` the plan is corrected by its whole-body dynamics (:mod:`hoapexp.gait.dynamics`,
+Pinocchio): the ZMP of the planned motion itself (swing leg, arms, the COM's height) is compared with the
+reference and a second preview controller on the difference moves the COM reference (Kajita et al., ICRA
+2003, the second preview stage), until the difference is within a tenth of the sole's half-size (at most
+``zmp_passes`` times); then each target is offset by its servo's deflection under the plan's joint torques.
 """
 
 from __future__ import annotations
@@ -28,15 +28,15 @@ from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
-import pinocchio as pin
 from scipy.interpolate import CubicHermiteSpline
 
 from hoapexp.errors import ConfigError, require
 from hoapexp.gait.body import Body, sole_half_size
-from hoapexp.gait.footsteps import STEP_BEHAVIOURS, Phase, StepParams, phase_boundaries, step_phases
+from hoapexp.gait.dynamics import PlanDynamics
+from hoapexp.gait.footsteps import STEP_BEHAVIOURS, Phase, StepParams, phase_boundaries, step_phases, support
 from hoapexp.gait.ik import rot_z
 from hoapexp.gait.kick import KickParams, kick_arm_signal, kick_phases, kick_swing
-from hoapexp.gait.preview import GRAVITY, preview_com
+from hoapexp.gait.preview import preview_com
 from hoapexp.gait.swing import min_jerk, step_swing
 from hoapexp.robot.loader import LoadedRobot, load_robot
 
@@ -101,7 +101,7 @@ class GaitGenerator:
         preview_dt: float = 0.005,
         preview_time: float = 1.6,
         com_iterations: int = 2,
-        dynamics_filter: bool = False,
+        whole_body: bool = False,
         zmp_passes: int = 4,
     ):
         self.robot = load_robot(robot) if isinstance(robot, str) else robot
@@ -118,15 +118,14 @@ class GaitGenerator:
         self.control_dt, self.preview_dt, self.preview_time = control_dt, preview_dt, preview_time
         self.com_iterations = com_iterations
         require(isinstance(zmp_passes, int) and zmp_passes >= 0, "zmp_passes", zmp_passes, "an integer >= 0")
-        require(isinstance(dynamics_filter, bool), "dynamics_filter", dynamics_filter, "true or false")
-        self.dynamics_filter, self.zmp_passes = dynamics_filter, zmp_passes
+        require(isinstance(whole_body, bool), "whole_body", whole_body, "true or false")
+        self.whole_body, self.zmp_passes = whole_body, zmp_passes
         m = self.robot.mj_model
-        self._pin_data = self.robot.pin_model.createData()
-        self._mass = self.robot.total_mass()
         self.sole_half = np.array([sole_half_size(m, int(m.site_bodyid[m.site(s).id]))
                                     for s in self.robot.spec.foot_sites])
         self.body = Body(self.robot)
         b = self.body
+        self.dynamics = PlanDynamics(self.robot, b)
         # the session's lengths are for the reference leg: scaled to this robot's legs; the stance width is
         # the robot's hips
         self.step = replace(self.step, scale=b.scale, half_width=float(b.hip(0)[1]))
@@ -278,39 +277,6 @@ class GaitGenerator:
             pelvis[:, 0] += np.interp(np.arange(N), idx, err[:, 0])
             pelvis[:, 1] += np.interp(np.arange(N), idx, err[:, 1])
 
-    def _multibody_zmp(self, q: np.ndarray, pelvis: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Sample indices (M,) every ``k`` and the ZMP (M, 2) of the planned motion there: Pinocchio's
-        centroidal momentum of the whole body (COM c, angular momentum L about it, finite differences in
-        time), ``p = c - (c_z c'' -+ L'/m) / (c_z'' + g)``."""
-        r = self.robot
-        pm, pd = r.pin_model, self._pin_data
-        idx = np.arange(0, len(q), k)
-        dt = k * self.control_dt
-        qpos = r.home_qpos()
-        zero = np.zeros(r.mj_model.nv)
-        qs = []
-        for i in idx:
-            qpos[0:3] = pelvis[i, :3]
-            yaw = pelvis[i, 3]
-            qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-            r.set_joints(qpos, q[i])
-            qs.append(r.mj_to_pin(qpos, zero)[0])
-        pad = 4  # the plan stands still before and after: repeated end postures make the differences there
-        qs = [qs[0]] * pad + qs + [qs[-1]] * pad
-        v = [pin.difference(pm, a, b) / dt for a, b in zip(qs[:-1], qs[1:], strict=True)]
-        v.append(v[-1])
-        c, L = np.empty((len(qs), 3)), np.empty((len(qs), 3))
-        for j, (qq, vv) in enumerate(zip(qs, v, strict=True)):
-            h = pin.computeCentroidalMomentum(pm, pd, qq, vv)
-            c[j], L[j] = pd.com[0], h.angular
-        cdd = np.gradient(np.gradient(c, dt, axis=0), dt, axis=0)[pad:-pad]
-        Ld = np.gradient(L, dt, axis=0)[pad:-pad] / self._mass
-        c = c[pad:-pad]
-        den = cdd[:, 2] + GRAVITY
-        px = c[:, 0] - (c[:, 2] * cdd[:, 0] + Ld[:, 1]) / den
-        py = c[:, 1] - (c[:, 2] * cdd[:, 1] - Ld[:, 0]) / den
-        return idx, np.column_stack([px, py])
-
     def com_height(self) -> float:
         """Height of the whole-body COM in the nominal stance (feet under the hips, arms at rest), m."""
         q = self.q_home.copy()[None]
@@ -345,22 +311,29 @@ class GaitGenerator:
         # the first and the last phase stand still (the blend from home, the last pause): the corrections
         # settle there
         b = phase_boundaries(phases, self.control_dt)
-        for _ in range(self.zmp_passes if self.dynamics_filter else 0):
-            idx, p_mb = self._multibody_zmp(q, pelvis, k)
+        self.zmp_error_ = self.servo_offset_ = None
+        for it in range(self.zmp_passes + 1 if self.whole_body else 0):
+            idx = np.arange(0, N, k)
+            p_mb = self.dynamics.zmp(q, pelvis, idx, k * self.control_dt)
             err = np.where(((idx >= b[1]) & (idx < b[-2]))[:, None], p_mb - zmp[idx], 0.0)
             self.zmp_error_ = float(np.abs(err).max())
             if self.zmp_error_ <= tol:
+                break
+            if it == self.zmp_passes:
+                log.warning("the plan's multibody ZMP is %.1f mm from its reference after %d corrections",
+                            1e3 * self.zmp_error_, self.zmp_passes)
                 break
             dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
             t = np.arange(N)
             com = com + np.column_stack([np.interp(t, idx, dcom[:, a, 0]) for a in range(2)])
             self._fit_pelvis(q, pelvis, feet, com)
-        else:
-            idx, p_mb = self._multibody_zmp(q, pelvis, k)
-            self.zmp_error_ = float(np.abs(p_mb - zmp[idx])[(idx >= b[1]) & (idx < b[-2])].max(initial=0.0))
-            if self.dynamics_filter and self.zmp_error_ > tol:
-                log.warning("the plan's multibody ZMP is %.1f mm from its reference after %d corrections",
-                            1e3 * self.zmp_error_, self.zmp_passes)
+        if self.whole_body:  # the servos' deflection under the plan's own dynamics
+            idx = np.arange(0, N, k)
+            w = support(phases, self.control_dt, idx, zmp[idx], feet[idx][:, :, [0, 1, 3]])["w"]
+            off = self.dynamics.servo_offsets(q, pelvis, idx, k * self.control_dt, w)
+            legs = np.concatenate(self._leg_cols)
+            self.servo_offset_ = float(np.abs(off[:, legs]).max())  # rad, the largest on a leg
+            q = q + np.column_stack([np.interp(np.arange(N), idx, off[:, j]) for j in range(q.shape[1])])
         # blend from the home pose during the first `settle` seconds (the plan stands still there)
         n_blend = int(round(self.settle / self.control_dt))
         w = min_jerk(np.arange(n_blend) / n_blend)[:, None]

@@ -1,4 +1,4 @@
-"""Analytic inverse kinematics of a HOAP-2 leg: hip yaw, hip pitch, hip roll, knee, ankle pitch, ankle roll.
+"""Closed-form IK of a leg shaped as HOAP-2's: hip yaw, pitch and roll, knee, ankle pitch and roll.
 
 Chain (robots/hoap2/README.md):
 ``R_foot = Rz(yaw) Ry(hip_pitch) Rx(hip_roll) Ry(knee + ankle_pitch) Rx(ankle_roll)``; the knee is ``thigh``
@@ -27,20 +27,6 @@ class LegGeometry:
     thigh: float = 0.100
     shank: float = 0.100
     ankle_to_sole: float = 0.035
-
-    @classmethod
-    def from_mujoco(cls, model) -> LegGeometry:
-        """Read the numbers from a loaded MuJoCo model of the contract (body and site names)."""
-        hip = model.body("lleg_link1").pos
-        thigh = -float(model.body("lleg_link4").pos[2])
-        shank = -float(model.body("lleg_link5").pos[2])
-        sole = -float(model.site("lfoot_sole").pos[2])
-        return cls(
-            hip_offset=(float(hip[0]), float(hip[1]), float(hip[2])),
-            thigh=thigh,
-            shank=shank,
-            ankle_to_sole=sole,
-        )
 
     def hip(self, side: str) -> np.ndarray:
         x, y, z = self.hip_offset

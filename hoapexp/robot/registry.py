@@ -46,6 +46,11 @@ class RobotSpec:
         ("larm_joint_1", "larm_joint_2", "larm_joint_3", "larm_joint_4"),
         ("rarm_joint_1", "rarm_joint_2", "rarm_joint_3", "rarm_joint_4"))
     arm_signs: tuple[tuple[float, ...], tuple[float, ...]] = ((1.0, 1.0, 1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
+    #: the pattern generator corrects the plan by its whole-body dynamics (hoapexp.gait.dynamics) by default:
+    #: off for HOAP-2, which walks its kinematic plan and whose session, segmentation and walk study are
+    #: measured on it; on for the G1, which falls within its first steps without it
+    #: (benchmarks/bench_robots.py)
+    whole_body: bool = False
 
     @property
     def n_joints(self) -> int:
@@ -80,7 +85,7 @@ def _g1() -> RobotSpec:
                                                          "elbow")) for side in ("left", "right")),
         # the arm hangs along -z and the forearm points forward at zero: +pitch (about +y) swings it back,
         # +roll out on the left and in on the right, -elbow raises the forearm (bends the elbow)
-        arm_signs=((-1.0, 1.0, 1.0, -1.0), (-1.0, -1.0, 1.0, -1.0)))
+        arm_signs=((-1.0, 1.0, 1.0, -1.0), (-1.0, -1.0, 1.0, -1.0)), whole_body=True)
 
 
 #: robots whose spec is built on first use (their files come from a package)
