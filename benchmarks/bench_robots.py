@@ -17,6 +17,14 @@ Per robot (``hoap2``, ``g1``):
   the walk over the leg length (the session checker's walk bound: 0.3 m per 10 s on HOAP-2's 0.2 m leg,
   1.5 leg lengths), and the simulation's speed as a multiple of real time on one core.
 
+- the default soccer session (``data=soccer`` as it is): no fall, each behaviour within the session
+  checker's bounds with its lengths scaled to the robot's leg (walks >= 1.5 leg lengths per 10 s and within
+  15 degrees, turns >= 60 degrees, side-steps >= 0.75 leg lengths the right way and < 0.5 forward), the
+  time to plan and simulate it on one core as a multiple of its length;
+- ``python -m hoapexp robot=NAME +experiment=soccer_seg`` as it is, and with ``data.noise_std=0.003``:
+  cut precision and recall, types with an action of their own, frame accuracy, wall time (each in a
+  process of its own, ``--skip-segmentation`` leaves them out).
+
 Written to ``--out`` (default ``outputs/bench_robots``): ``robots.json``.
 """
 
@@ -25,6 +33,9 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -74,7 +85,7 @@ def walk(robot, steps: int, whole_body: bool, balance: bool) -> dict:
             "realtime": rec.n_samples * rec.dt / cpu}
 
 
-def robot_row(name: str, steps: int) -> dict:
+def robot_row(name: str, steps: int, out_dir: Path, segment: bool) -> dict:
     from hoapexp.gait.body import Body
     from hoapexp.gait.generator import GaitGenerator
     from hoapexp.robot import load_robot
@@ -95,7 +106,49 @@ def robot_row(name: str, steps: int) -> dict:
     out["servo_offset_at_sole_mm"] = 1e3 * out["servo_offset"] * body.leg_length
     for whole, bal in ((False, False), (True, False), (True, True)):
         out["walks"].append(walk(robot, steps, whole, bal))
+    out["session"] = session(name, body.scale, out_dir)
+    if segment:
+        out["segmentation"] = {str(n): segmentation(name, out_dir, n) for n in (0.0, 0.003)}
     return out
+
+
+def session(name: str, scale: float, cache: Path) -> dict:
+    """The default session of robot ``name``: planned and simulated on this core (CPU time), checked."""
+    from bench_robustness import behaviours
+
+    from hoapexp.data.soccer import SoccerSession
+
+    src = SoccerSession(robot=name, cache_dir="", progress=False, allow_fall=True)
+    t0 = time.process_time()
+    rec = src.generate()
+    cpu = time.process_time() - t0
+    beh = behaviours(rec, scale)
+    return {"fell": bool(src.fell_), "behaviours_ok": sum(b["ok"] for b in beh), "behaviours": beh,
+            "seconds": rec.n_samples * rec.dt, "cpu_s": cpu, "realtime": rec.n_samples * rec.dt / cpu}
+
+
+def segmentation(name: str, out: Path, noise: float) -> dict:
+    """``hoapexp robot=NAME +experiment=soccer_seg`` in a process of its own (a fresh cache folder)."""
+    run = out / f"seg_{name}_{noise:g}"
+    cmd = [sys.executable, "-m", "hoapexp", f"robot={name}", "+experiment=soccer_seg", f"hydra.run.dir={run}",
+           f"cache_dir={out / 'cache' / f'{name}_{noise:g}'}", "progress=false"]
+    if noise:
+        cmd.append(f"data.noise_std={noise}")
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        return {"error": (done.stderr.strip().splitlines() or ["failed"])[-1], "wall_s": wall}
+    m = json.loads((run / "metrics.json").read_text())["after_merge"]
+    return {"precision": m["precision"], "recall": m["recall"], "types": m["types_captured"],
+            "n_types": m["n_types"], "frame_accuracy": m["frame_accuracy"], "wall_s": wall}
+
+
+def _fmt_seg(m: dict) -> str:
+    if "error" in m:
+        return "error"
+    return (f"{m['precision']:.2f} / {m['recall']:.2f}, {m['types']} of {m['n_types']}, "
+            f"{m['frame_accuracy']:.2f}")
 
 
 def _fmt_walk(w: dict) -> str:
@@ -108,11 +161,12 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=8)
     p.add_argument("--out", default="outputs/bench_robots")
+    p.add_argument("--skip-segmentation", action="store_true")
     a = p.parse_args(argv)
     logging.disable(logging.WARNING)
-    rows = [robot_row(n, a.steps) for n in ROBOTS]
-    out = Path(a.out)
+    out = Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
+    rows = [robot_row(n, a.steps, out, not a.skip_segmentation) for n in ROBOTS]
     (out / "robots.json").write_text(json.dumps(rows, indent=1))
     names = [r["robot"] for r in rows]
     table = [
@@ -135,6 +189,17 @@ def main(argv=None) -> int:
                       [_fmt_walk(r["walks"][i]) for r in rows]))
     table.append(("simulation speed, x real time (one core)",
                   [f"{r['walks'][0]['realtime']:.1f}" for r in rows]))
+    table.append(("default session: fell, behaviours in bounds (of 7)",
+                  [f"{'fell' if r['session']['fell'] else 'no fall'}, {r['session']['behaviours_ok']}"
+                   for r in rows]))
+    table.append(("default session planned + simulated, x real time (target G1 >= 5)",
+                  [f"{r['session']['realtime']:.1f}" for r in rows]))
+    for n, lab in (("0.0", "soccer_seg"), ("0.003", "soccer_seg, noise 0.003 rad")):
+        if all("segmentation" in r for r in rows):
+            table.append((f"{lab}: P / R, types, frame acc (target P = R >= 0.95 / 0.90)",
+                          [_fmt_seg(r["segmentation"][n]) for r in rows]))
+            table.append((f"{lab}: wall time, s (target G1 <= 90 without noise)",
+                          [f"{r['segmentation'][n]['wall_s']:.0f}" for r in rows]))
     width = max(len(k) for k, _ in table)
     print(f"{'':{width}}  " + "  ".join(f"{n:>24}" for n in names))
     for k, vals in table:

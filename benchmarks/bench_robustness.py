@@ -118,9 +118,10 @@ def _mid_stance(force: np.ndarray, t: np.ndarray, around: float) -> float:
     return float(min(mids, key=lambda m: abs(m - around))) if mids else around
 
 
-def behaviours(rec) -> list[dict]:
+def behaviours(rec, scale: float = 1.0) -> list[dict]:
     """Each behaviour's forward and lateral displacement (its start heading's frame), heading change and
-    whether it is within the session's bounds."""
+    whether it is within the session's bounds (their lengths times ``scale``: a robot's leg over the 0.2 m
+    reference leg, :mod:`hoapexp.gait.body`)."""
     pos, yaw, lab = rec.base_pos, _yaw(rec.base_quat), np.asarray(rec.labels)
     out = []
     cut = np.flatnonzero(np.diff(lab)) + 1
@@ -135,9 +136,9 @@ def behaviours(rec) -> list[dict]:
         if "turn" in name:
             ok = sign * dyaw >= 60
         elif "side" in name:
-            ok = sign * lat >= 0.15 and abs(fwd) < 0.1
+            ok = sign * lat >= 0.15 * scale and abs(fwd) < 0.1 * scale
         elif "walk" in name:
-            ok = fwd >= 0.3 * secs / 10 and abs(dyaw) <= 15
+            ok = fwd >= 0.3 * scale * secs / 10 and abs(dyaw) <= 15
         else:
             ok = True
         out.append({"name": name, "fwd": float(fwd), "lat": float(lat), "yaw_deg": dyaw, "ok": bool(ok)})

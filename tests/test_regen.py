@@ -1090,6 +1090,10 @@ def test_gyro_feedback_offsets_the_chosen_joints():
     with pytest.raises(ConfigError, match="gains"):
         GyroFeedback({})
     # the heading error turns the hip yaws back: added to the same joints' gyro feedback
+    # a leg role stands for its joint on both legs
+    both = GyroFeedback({"hip_yaw": {"axis": "yaw", "gain": 1.0}}).bind(names, {"hip_yaw": ["b", "d"]})
+    np.testing.assert_allclose(both.offset(np.array([0.0, 0.0, 0.5])), [0.0, 0.5, 0.0, 0.5])
+    assert both.describe() == {"b": [2, 1.0], "d": [2, 1.0]}
     held = GyroFeedback({"d": {"axis": "yaw", "gain": -2.0}}, heading={"c": 0.5, "d": 0.5}).bind(names)
     np.testing.assert_allclose(held.offset([0.2, 9.0, 0.1], 0.4), [0.0, 0.0, 0.2, -0.2 + 0.2])
     np.testing.assert_allclose(held.offset([0.2, 9.0, 0.1]), [0.0, 0.0, 0.0, -0.2])

@@ -76,16 +76,24 @@ def test_the_scene_is_built_once_per_key(tmp_path):
     assert (first.parent / "scene.xml").is_file()
 
 
-def test_the_pipeline_refuses_the_g1_in_one_line():
-    """The soccer session's gait and the walk study are HOAP-2's: robot=g1 stops before any work."""
-    from hoapexp.config_check import compose, precheck_command_line
-    from hoapexp.errors import ConfigError
-    from hoapexp.tasks.regen import check_regen
+def test_the_session_walks_every_behaviour_on_the_g1(g1):
+    """A short session of the six behaviours on the G1 (its plan corrected by its whole-body dynamics, the
+    robot's default): no fall, the walk forward by at least half its plan, each turn the right way."""
+    from hoapexp.config_check import precheck_command_line
+    from hoapexp.data.soccer import SoccerSession
 
-    for preset in ("soccer_seg", "soccer_data", "walk_opt"):
-        with pytest.raises(ConfigError) as e:
-            precheck_command_line(["robot=g1", f"+experiment={preset}"])
-        assert e.value.key == "data.robot" and "hoap2" in str(e.value)
-    with pytest.raises(ConfigError) as e:
-        check_regen(compose(["robot=g1", "+experiment=walk_opt"]))
-    assert e.value.key == "robot"
+    precheck_command_line(["robot=g1", "+experiment=soccer_seg"])  # the pipeline takes it
+    beh = ["walk", "turn_left", "turn_right", "side_step_left", "side_step_right", "kick"]
+    src = SoccerSession(robot="g1", behaviours=beh, steps_per_behaviour=4, cache_dir="", progress=False)
+    rec = src.load()
+    assert not src.fell_ and src.config()["whole_body"] is True
+    lab = np.asarray(rec.labels)
+    names = rec.label_names
+    walk = np.flatnonzero(lab == names.index("walk"))
+    scale = 0.6405 / 0.2  # the G1's leg over the reference leg
+    assert rec.base_pos[walk[-1], 0] - rec.base_pos[walk[0], 0] > 0.5 * 4 * 0.03 * scale
+    w, x, y, z = rec.base_quat.T
+    yaw = np.unwrap(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    for name, sign in (("turn_left", 1), ("turn_right", -1)):
+        k = np.flatnonzero(lab == names.index(name))
+        assert sign * (yaw[k[-1]] - yaw[k[0]]) > 0.2  # two cycles of 0.2 rad, most of it

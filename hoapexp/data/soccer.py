@@ -32,10 +32,8 @@ log = logging.getLogger(__name__)
 
 #: the papers' session, in their order (the two walks share one label)
 DEFAULT_BEHAVIOURS = ("walk", "turn_right", "turn_left", "walk", "side_step_right", "side_step_left", "kick")
-#: the robots whose session walks to its end; the pattern generator plans for every registered robot
-#: (hoapexp.gait.body), and the G1's plan walks a few steps but falls within its session's first walk
-#: (benchmarks/bench_robots.py)
-GAIT_ROBOTS = ("hoap2",)
+#: the robots the session walks (the pattern generator reads their legs from the model: hoapexp.gait.body)
+GAIT_ROBOTS = ("hoap2", "g1")
 #: the modules whose source makes a session: their hash is part of the cache key
 SESSION_CODE = ("hoapexp.gait", "hoapexp.sim.simulator", "hoapexp.robot", "hoapexp.data.soccer",
                 "hoapexp.data.recording")
@@ -159,8 +157,7 @@ class SoccerSession:
         """Raise :class:`ConfigError` for a bad configuration (nothing is simulated)."""
         require(isinstance(self.robot, str) and self.robot in GAIT_ROBOTS, "robot", self.robot,
                 "a robot the session's gait walks: " + ", ".join(GAIT_ROBOTS)
-                + " (the G1 falls within its first walk: benchmarks/bench_robots.py; task=info loads any "
-                "robot's model)")
+                + " (other robots: task=info loads their model)")
         for key in self.NUMBERS:
             require_number(key, getattr(self, key), "a number")
         require(isinstance(self.progress, bool), "progress", self.progress, "true or false")

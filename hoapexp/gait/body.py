@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from hoapexp.errors import DataError
 from hoapexp.gait.ik import LegGeometry, leg_ik
@@ -49,9 +48,32 @@ def _axis(jm) -> np.ndarray:
     raise DataError(short, "is not a hinge", "a leg of the pattern generator is a chain of hinges")
 
 
+def _axis_rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations by ``angle`` (N,) about the unit ``axis`` (3,) (Rodrigues)."""
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def _turn(R: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """``R @ rotation(axis, angle)`` for (N, 3, 3) R: about a coordinate axis only two columns change."""
+    k = np.flatnonzero(axis)
+    if len(k) != 1:
+        return R @ _axis_rotation(axis, angle)
+    a = int(k[0])
+    b, c = (a + 1) % 3, (a + 2) % 3
+    s = np.sign(axis[a]) * np.sin(angle)[:, None]
+    co = np.cos(angle)[:, None]
+    out = np.array(R)
+    out[:, :, b] = co * R[:, :, b] + s * R[:, :, c]
+    out[:, :, c] = co * R[:, :, c] - s * R[:, :, b]
+    return out
+
+
 def _skew_rotvec(R: np.ndarray) -> np.ndarray:
-    """(N, 3) rotation vectors of rotations (N, 3, 3)."""
-    return Rotation.from_matrix(R).as_rotvec()
+    """(N, 3) sin(angle) * axis of rotations (N, 3, 3): the rotation vector to first order, a descent
+    direction for Newton's method on the orientation and zero exactly at the target."""
+    return 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
 
 
 @dataclass(frozen=True)
@@ -74,6 +96,11 @@ class LegChain:
     q0: np.ndarray
 
     @property
+    def _straight(self) -> np.ndarray:
+        """(n,) bool: the joint's placement does not rotate its frame."""
+        return np.array([np.array_equal(r, np.eye(3)) for r in self.rot])
+
+    @property
     def thigh(self) -> float:
         """Hip pitch to knee, m (the joints' origins)."""
         return float(np.linalg.norm(self.pos[self.roles["hip_pitch"] + 1: self.roles["knee"] + 1].sum(0)))
@@ -93,9 +120,10 @@ class LegChain:
         axes, origins = np.empty((N, n, 3)), np.empty((N, n, 3))
         for j in range(n):
             p = p + R @ self.pos[j]
-            R = R @ self.rot[j]
+            if not self._straight[j]:
+                R = R @ self.rot[j]
             axes[:, j], origins[:, j] = R @ self.axis[j], p
-            R = R @ Rotation.from_rotvec(q[:, j, None] * self.axis[j]).as_matrix()
+            R = _turn(R, self.axis[j], q[:, j])
         return axes, origins, p + R @ self.sole, R @ self.sole_rot
 
     def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -111,7 +139,7 @@ class LegChain:
         return p, R, J
 
     def ik(self, pos: np.ndarray, rot: np.ndarray, q_init: np.ndarray | None = None, tol: float = 1e-9,
-           iterations: int = 60) -> tuple[np.ndarray, np.ndarray]:
+           iterations: int = 20) -> tuple[np.ndarray, np.ndarray]:
         """Joint angles (N, n) placing the sole at positions (N, 3) and rotations (N, 3, 3) in the pelvis
         frame: damped Newton steps from ``q_init`` (N, n) (default ``q0``) within the joints' ranges, every
         sample at once. Returns them and reachable (N,) bool: the sole within 1e-6 m and 1e-6 rad of its

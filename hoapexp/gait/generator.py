@@ -264,11 +264,13 @@ class GaitGenerator:
             out[i] = d.subtree_com[bid]
         return out
 
-    def _fit_pelvis(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray, com: np.ndarray) -> None:
+    def _fit_pelvis(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray, com: np.ndarray,
+                    every: int = 10) -> None:
         """Move the pelvis (N, 4) so that the whole-body COM of the planned posture follows ``com`` (N, 2)
-        (``com_iterations`` corrections), writing the legs' joints of q (N, J) in place."""
+        (``com_iterations`` corrections, the COM measured every ``every`` samples), writing the legs' joints
+        of q (N, J) in place."""
         N = len(q)
-        idx = np.unique(np.r_[np.arange(0, N, 10), N - 1])
+        idx = np.unique(np.r_[np.arange(0, N, every), N - 1])
         for it in range(self.com_iterations + 1):
             self._legs(q, pelvis, feet)
             if it == self.com_iterations:
@@ -303,7 +305,6 @@ class GaitGenerator:
         self._arm_joints(q, arm)
         # first guess: the COM a fixed offset ahead of the pelvis; then correct by measured whole-body COM
         pelvis[:, :2] = com
-        self._fit_pelvis(q, pelvis, feet, com)
         # the dynamics filter: the ZMP of the planned motion itself (swing leg, arms, the COM's height)
         # against the reference, corrected by a second preview controller on the difference
         tol = ZMP_TOLERANCE * float(self.sole_half.min())
@@ -312,21 +313,31 @@ class GaitGenerator:
         # settle there
         b = phase_boundaries(phases, self.control_dt)
         self.zmp_error_ = self.servo_offset_ = None
-        for it in range(self.zmp_passes + 1 if self.whole_body else 0):
-            idx = np.arange(0, N, k)
-            p_mb = self.dynamics.zmp(q, pelvis, idx, k * self.control_dt)
-            err = np.where(((idx >= b[1]) & (idx < b[-2]))[:, None], p_mb - zmp[idx], 0.0)
-            self.zmp_error_ = float(np.abs(err).max())
-            if self.zmp_error_ <= tol:
-                break
-            if it == self.zmp_passes:
-                log.warning("the plan's multibody ZMP is %.1f mm from its reference after %d corrections",
-                            1e3 * self.zmp_error_, self.zmp_passes)
-                break
-            dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
-            t = np.arange(N)
-            com = com + np.column_stack([np.interp(t, idx, dcom[:, a, 0]) for a in range(2)])
+        if not self.whole_body:
             self._fit_pelvis(q, pelvis, feet, com)
+        else:
+            # on the plan sampled every k steps (the preview controller's rate), then the pelvis interpolated
+            # to the full rate
+            idx = np.arange(0, N, k)
+            inner = ((idx >= b[1]) & (idx < b[-2]))[:, None]
+            qc, pc = q[idx].copy(), pelvis[idx].copy()
+            self._fit_pelvis(qc, pc, feet[idx], com[idx], every=1)
+            for it in range(self.zmp_passes + 1):
+                err = np.where(inner, self.dynamics.zmp(qc, pc, np.arange(len(idx)), k * self.control_dt)
+                               - zmp[idx], 0.0)
+                self.zmp_error_ = float(np.abs(err).max())
+                if self.zmp_error_ <= tol:
+                    break
+                if it == self.zmp_passes:
+                    log.warning("the plan's multibody ZMP is %.1f mm from its reference after %d corrections",
+                                1e3 * self.zmp_error_, self.zmp_passes)
+                    break
+                dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
+                com = com + np.column_stack([np.interp(np.arange(N), idx, dcom[:, a, 0]) for a in range(2)])
+                self._fit_pelvis(qc, pc, feet[idx], com[idx], every=1)
+            for a in range(2):
+                pelvis[:, a] = np.interp(np.arange(N), idx, pc[:, a])
+            self._legs(q, pelvis, feet)
         if self.whole_body:  # the servos' deflection under the plan's own dynamics
             idx = np.arange(0, N, k)
             w = support(phases, self.control_dt, idx, zmp[idx], feet[idx][:, :, [0, 1, 3]])["w"]

@@ -11,7 +11,11 @@ What the project adds to the URDF (``robots/<name>/README.md`` states it per rob
 - an IMU site on the base (gyro ``imu_gyro``, accelerometer ``imu_acc``), a sole site and a touch zone over
   each foot's contact points (``lfoot_touch``, ``rfoot_touch``);
 - a floor, a light, and a ``home`` keyframe standing on both feet: hips and ankles pitched by half the knee
-  bend, so that the soles stay parallel to the pelvis, the base lowered until the soles touch the floor.
+  bend, so that the soles stay parallel to the pelvis, the base lowered until the soles touch the floor;
+- the floor's and the soles' contacts with the time constant ``CONTACT_TIME`` (MuJoCo's soft contacts
+  behave as a spring of that period, so a sole sinks about ``g * CONTACT_TIME**2`` under its load): at
+  MuJoCo's default 0.02 s a G1 sole in single support sinks 2 mm at its inner edge and rolls 0.03 rad on
+  its four contact points.
 
 The scene is written once per package version, MuJoCo version and this module's code into the cache
 folder (``$HOAPEXP_CACHE`` or ``~/.cache/hoapexp``, under ``robots/``) and loaded from there.
@@ -35,6 +39,10 @@ from hoapexp.errors import DataError
 #: HOAP-2's servos (9 N m at 300 N m / rad, damping 2 N m s / rad)
 SATURATION_RAD = 0.03
 DAMPING_S = 2.0 / 300.0
+#: the physics step (s), the session's control step; the contacts' time constant (s): five physics steps
+#: (MuJoCo resolves two or more), a sole sinking about a quarter of a millimetre under the robot's weight
+PHYSICS_STEP = 0.001
+CONTACT_TIME = 5 * PHYSICS_STEP
 
 
 @dataclass(frozen=True)
@@ -173,11 +181,15 @@ def build_scene(name: str) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_string(text)
     spec.modelname = name
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.timestep = PHYSICS_STEP
     spec.body(robot.base).add_freejoint(name="root")
     _add_sensors(spec, robot)
     _add_actuators(spec, {n: e for n, (e, _) in joint_limits(path).items()})
+    for link in robot.feet:
+        for geom in spec.body(link).geoms:
+            geom.solref = [CONTACT_TIME, 1.0]
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                            rgba=[0.8, 0.8, 0.8, 1])
+                            solref=[CONTACT_TIME, 1.0], rgba=[0.8, 0.8, 0.8, 1])
     spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     qpos, ctrl = _home(spec.compile(), robot)
     spec.add_key(name="home", qpos=list(qpos), ctrl=list(ctrl))

@@ -2,8 +2,9 @@
 
 :class:`GyroFeedback` adds ``gain * gyro[axis]`` to chosen joints' targets every control step, the gyro the
 reading at the step's start: ankle roll from the roll rate, hip pitch from the pitch rate, hip yaw from the
-yaw rate, on both legs (HOAP-2's legs: ``_1`` hip yaw, ``_2`` hip roll, ``_3`` hip pitch, ``_4`` knee, ``_5``
-ankle pitch, ``_6`` ankle roll). Any run can carry it (:func:`hoapexp.regen.control.execute.run_policy`,
+yaw rate, on both legs. A key names a joint, or a leg role (``hip_yaw``, ``hip_roll``, ``hip_pitch``,
+``knee``, ``ankle_pitch``, ``ankle_roll``: :mod:`hoapexp.gait.body`), which stands for that joint of both
+legs of the robot the run is bound to. Any run can carry it (:func:`hoapexp.regen.control.execute.run_policy`,
 ``stabiliser=``); the walk study runs the stabilised plain replay as a peer of the optimisers, and with
 ``regen.stabilise_optimisers`` the optimisers' runs carry it too, so that F learns the stabilised loop.
 The config group ``stabiliser`` chooses it (``none``, ``gyro_feedback``).
@@ -45,9 +46,13 @@ class GyroFeedback:
                 raise ConfigError(f"heading.{joint}", gain, "a finite gain (rad per rad of heading error)")
             self.heading[str(joint)] = float(gain)
 
-    def bind(self, joint_names) -> GyroFeedback:
-        """Resolve the joints against a robot's joint order (ConfigError naming an unknown joint)."""
+    def bind(self, joint_names, roles: Mapping | None = None) -> GyroFeedback:
+        """Resolve the joints against a robot's joint order (ConfigError naming an unknown joint); ``roles``:
+        leg role -> the robot's joints of that role (left, right), for keys that name a role."""
         names = list(joint_names)
+        roles = roles or {}
+        self.gains = {j: v for key, v in self.gains.items() for j in roles.get(key, [key])}
+        self.heading = {j: v for key, v in self.heading.items() for j in roles.get(key, [key])}
         for key, group in (("gains", self.gains), ("heading", self.heading)):
             unknown = [j for j in group if j not in names]
             if unknown:
@@ -82,5 +87,5 @@ class NoFeedback:
 
     active = False
 
-    def bind(self, joint_names) -> NoFeedback:
+    def bind(self, joint_names, roles=None) -> NoFeedback:
         return self
