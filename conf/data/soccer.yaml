@@ -1,7 +1,7 @@
 # The simulated soccer session: the papers' seven behaviours, gait generator -> MuJoCo, cached by config and
 # code (in the run's cache_dir).
 _target_: hoapexp.data.soccer.SoccerSession
-# the robot of the robot group (the session walks hoap2; the G1's walk falls: benchmarks/bench_robots.py)
+# the robot of the robot group (hoap2 or g1: the pattern generator reads its legs from the model)
 robot: ${robot.name}
 behaviours: [walk, turn_right, turn_left, walk, side_step_right, side_step_left, kick]
 steps_per_behaviour: 16

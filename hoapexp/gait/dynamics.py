@@ -16,8 +16,6 @@ standing still before its start and after its end.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -48,20 +46,19 @@ class PlanDynamics:
         self.kv = -m.actuator_biasprm[act, 2].copy()
         self.effort = m.actuator_forcerange[act, 1].copy()
         self._v = np.array([robot.pin_v_idx[n] for n in names])
+        self._q = np.array([robot.pin_q_idx[n] for n in names])
 
     def states(self, q: np.ndarray, pelvis: np.ndarray, idx: np.ndarray, dt: float
                ) -> tuple[list, np.ndarray, np.ndarray]:
         """Pinocchio configurations, velocities and accelerations of the plan (joints q (N, J), pelvis
         (N, 4) x, y, z, yaw) at samples ``idx`` ``dt`` apart, padded by ``_PAD`` standing samples each end."""
         r = self.robot
-        qpos, zero = r.home_qpos(), np.zeros(r.mj_model.nv)
-        qs = []
-        for i in idx:
-            qpos[0:3] = pelvis[i, :3]
-            yaw = pelvis[i, 3]
-            qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-            r.set_joints(qpos, q[i])
-            qs.append(r.mj_to_pin(qpos, zero)[0])
+        Q = np.tile(r.mj_to_pin(r.home_qpos(), np.zeros(r.mj_model.nv))[0], (len(idx), 1))
+        Q[:, 0:3] = pelvis[idx, :3]
+        half = 0.5 * pelvis[idx, 3]
+        Q[:, 3:7] = np.column_stack([np.zeros((len(idx), 2)), np.sin(half), np.cos(half)])  # x y z w
+        Q[:, self._q] = q[idx]
+        qs = list(Q)
         qs = [qs[0]] * _PAD + qs + [qs[-1]] * _PAD
         v = np.array([pin.difference(self.model, a, b) / dt for a, b in zip(qs[:-1], qs[1:], strict=True)]
                      + [np.zeros(self.model.nv)])

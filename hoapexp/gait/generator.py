@@ -16,8 +16,9 @@ model, the arms from the robot spec, and the session's lengths (steps, swing hei
 With ``whole_body`` the plan is corrected by its whole-body dynamics (:mod:`hoapexp.gait.dynamics`,
 Pinocchio): the ZMP of the planned motion itself (swing leg, arms, the COM's height) is compared with the
 reference and a second preview controller on the difference moves the COM reference (Kajita et al., ICRA
-2003, the second preview stage), until the difference is within a tenth of the sole's half-size (at most
-``zmp_passes`` times); then each target is offset by its servo's deflection under the plan's joint torques.
+2003, the second preview stage), until the difference is within a tenth of the sole's half-size or a
+correction no longer halves it (at most ``zmp_passes`` times); then each target is offset by its servo's
+deflection under the plan's joint torques.
 """
 
 from __future__ import annotations
@@ -43,8 +44,9 @@ from hoapexp.robot.loader import LoadedRobot, load_robot
 log = logging.getLogger(__name__)
 
 BEHAVIOURS = (*STEP_BEHAVIOURS, "kick")
-#: the dynamics filter stops once the plan's multibody ZMP is within this fraction of the sole's smaller
-#: half-size of the reference everywhere
+#: the whole-body correction stops once the plan's multibody ZMP is within this fraction of the sole's
+#: smaller half-size of the reference everywhere (or once a correction no longer halves the error; beyond
+#: two and a half times it, a warning)
 ZMP_TOLERANCE = 0.1
 
 
@@ -234,14 +236,15 @@ class GaitGenerator:
             q[:, yaw] = h[yaw] + s_yaw * (A.yaw * a)
             q[:, elbow] = h[elbow] + s_bend * (A.elbow * (1 + fwd) / 2)  # the forward arm bends more
 
-    def _legs(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray) -> None:
-        """Write the leg joints of q (N, J) by IK of each sole relative to the pelvis (N, 4)."""
+    def _legs(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray, warn: bool = True) -> None:
+        """Write the leg joints of q (N, J) by IK of each sole relative to the pelvis (N, 4) (``warn``: log
+        the targets out of reach)."""
         Rp_T = rot_z(-pelvis[:, 3])
         for side, name in ((0, "left"), (1, "right")):
             rel = np.einsum("nij,nj->ni", Rp_T, feet[:, side, :3] - pelvis[:, :3])
             R_rel = rot_z(feet[:, side, 3] - pelvis[:, 3])
             qleg, ok = self.body.ik(side, rel, R_rel, q[:, self._leg_cols[side]])
-            if not ok.all():  # the knee was clamped: the foot misses its target there
+            if warn and not ok.all():  # the knee was clamped: the foot misses its target there
                 log.warning(
                     "%s leg: %d of %d targets out of reach (knee clamped)", name, int((~ok).sum()), len(ok)
                 )
@@ -265,14 +268,14 @@ class GaitGenerator:
         return out
 
     def _fit_pelvis(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray, com: np.ndarray,
-                    every: int = 10) -> None:
+                    every: int = 10, warn: bool = True) -> None:
         """Move the pelvis (N, 4) so that the whole-body COM of the planned posture follows ``com`` (N, 2)
         (``com_iterations`` corrections, the COM measured every ``every`` samples), writing the legs' joints
-        of q (N, J) in place."""
+        of q (N, J) in place (``warn``: log the targets out of reach after the last)."""
         N = len(q)
         idx = np.unique(np.r_[np.arange(0, N, every), N - 1])
         for it in range(self.com_iterations + 1):
-            self._legs(q, pelvis, feet)
+            self._legs(q, pelvis, feet, warn and it == self.com_iterations)
             if it == self.com_iterations:
                 break
             err = com[idx] - self._com_of(q, pelvis, idx)[:, :2]
@@ -321,27 +324,32 @@ class GaitGenerator:
             idx = np.arange(0, N, k)
             inner = ((idx >= b[1]) & (idx < b[-2]))[:, None]
             qc, pc = q[idx].copy(), pelvis[idx].copy()
-            self._fit_pelvis(qc, pc, feet[idx], com[idx], every=1)
+            self._fit_pelvis(qc, pc, feet[idx], com[idx], every=2, warn=False)
+            prev = np.inf
             for it in range(self.zmp_passes + 1):
                 err = np.where(inner, self.dynamics.zmp(qc, pc, np.arange(len(idx)), k * self.control_dt)
                                - zmp[idx], 0.0)
                 self.zmp_error_ = float(np.abs(err).max())
-                if self.zmp_error_ <= tol:
+                # done once within tolerance, or once a correction no longer halves the error
+                if self.zmp_error_ <= tol or self.zmp_error_ > 0.5 * prev or it == self.zmp_passes:
                     break
-                if it == self.zmp_passes:
-                    log.warning("the plan's multibody ZMP is %.1f mm from its reference after %d corrections",
-                                1e3 * self.zmp_error_, self.zmp_passes)
-                    break
+                prev = self.zmp_error_
                 dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
                 com = com + np.column_stack([np.interp(np.arange(N), idx, dcom[:, a, 0]) for a in range(2)])
-                self._fit_pelvis(qc, pc, feet[idx], com[idx], every=1)
+                self._fit_pelvis(qc, pc, feet[idx], com[idx], every=2, warn=False)
+            log.log(logging.WARNING if self.zmp_error_ > 2.5 * tol else logging.INFO,
+                    "the plan's multibody ZMP is within %.1f mm of its reference after %d corrections",
+                    1e3 * self.zmp_error_, it)
+            t = np.arange(N)
             for a in range(2):
-                pelvis[:, a] = np.interp(np.arange(N), idx, pc[:, a])
+                pelvis[:, a] = np.interp(t, idx, pc[:, a])
+            for j in np.concatenate(self._leg_cols):  # Newton's start: the coarse plan's legs
+                q[:, j] = np.interp(t, idx, qc[:, j])
             self._legs(q, pelvis, feet)
-        if self.whole_body:  # the servos' deflection under the plan's own dynamics
-            idx = np.arange(0, N, k)
+        if self.whole_body:  # the servos' deflection under the plan's own dynamics, every 10 ms
+            idx = np.arange(0, N, 2 * k)
             w = support(phases, self.control_dt, idx, zmp[idx], feet[idx][:, :, [0, 1, 3]])["w"]
-            off = self.dynamics.servo_offsets(q, pelvis, idx, k * self.control_dt, w)
+            off = self.dynamics.servo_offsets(q, pelvis, idx, 2 * k * self.control_dt, w)
             legs = np.concatenate(self._leg_cols)
             self.servo_offset_ = float(np.abs(off[:, legs]).max())  # rad, the largest on a leg
             q = q + np.column_stack([np.interp(np.arange(N), idx, off[:, j]) for j in range(q.shape[1])])
