@@ -152,7 +152,7 @@ class BalanceFeedback:
         self._off = np.zeros((2, 2))  # each foot's landing offset (world)
 
     def update(self, k: int) -> np.ndarray:
-        """(25,) joint target offsets for physics steps k .. k + every - 1 (plan sample k)."""
+        """(J,) joint target offsets for physics steps k .. k + every - 1 (plan sample k)."""
         i = min(k // self.every, len(self._idx) - 1)
         G, d, sup = self.gains_, self._d, self._sup
         w, sw = sup["w"][i], int(sup["swing"][i])
@@ -224,7 +224,7 @@ class BalanceFeedback:
         return mid + rot.T @ rel
 
     def _joints(self, i: int, w: np.ndarray) -> np.ndarray:
-        """The landing offsets as (25,) joint offsets through each leg's Jacobian of the plan's posture, the
+        """The landing offsets as (J,) joint offsets through each leg's Jacobian of the plan's posture, the
         pelvis following the forward offset of the feet that carry the weight (module doc, item 4)."""
         yaw = self._yaw[i]
         cs, sn = math.cos(yaw), math.sin(yaw)

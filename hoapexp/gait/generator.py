@@ -1,5 +1,5 @@
 """The walking pattern generator: behaviours -> footstep plan -> ZMP preview COM -> swing feet -> leg IK ->
-joint targets (N, 25) at the control rate, with a behaviour label per sample.
+joint targets (N, J) at the control rate (J: the robot's joints), with a behaviour label per sample.
 
 Every behaviour starts and ends standing on both feet with the ZMP in the middle (the transition between
 behaviours); the first one starts with a blend from the model's ``home`` keyframe. The pelvis is kept
@@ -54,9 +54,9 @@ ZMP_TOLERANCE = 0.1
 class GaitTrajectory:
     """Output of :meth:`GaitGenerator.generate` (N samples every ``dt`` seconds).
 
-    q_cmd (N, 25) joint targets in canonical order; labels (N,) index into ``label_names``;
+    q_cmd (N, J) joint targets in canonical order; labels (N,) index into ``label_names``;
     zmp_ref (N, 2), com (N, 2) planned COM; feet (N, 2, 4) sole (x, y, z, yaw) of the left and right
-    foot; pelvis (N, 4) (x, y, z, yaw) of the base; joint_names the canonical names; q_plan (N, 25) the
+    foot; pelvis (N, 4) (x, y, z, yaw) of the base; joint_names the canonical names; q_plan (N, J) the
     planned targets before the rate limit (q_cmd is them rate-limited to the joint speed).
     """
 
@@ -88,7 +88,7 @@ class ArmSwing:
 
 
 class GaitGenerator:
-    """Joint targets for a sequence of behaviours on a registered robot (HOAP-2 contract names)."""
+    """Joint targets for a sequence of behaviours on a registered robot (its legs read from its model)."""
 
     def __init__(
         self,
