@@ -80,11 +80,6 @@ class BalanceGains:
                    zmp_margin=0.005 * body.scale, max_step=0.5 * body.thigh, min_gap=0.004 * body.scale)
 
 
-def _rotvec(R: np.ndarray) -> np.ndarray:
-    """(N, 3) small rotation vectors of rotations (N, 3, 3) near the identity."""
-    return 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
-
-
 def leg_jacobians(body: Body, side: int, q_leg: np.ndarray) -> tuple:
     """Sole positions (N, 3) relative to the pelvis and inverse Jacobians (N, 6, 6) of leg ``side`` at
     postures (N, 6) (pelvis to foot): the joint change for a change (position, rotation vector) of the

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -70,7 +71,7 @@ def _turn(R: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return out
 
 
-def _skew_rotvec(R: np.ndarray) -> np.ndarray:
+def _rotvec(R: np.ndarray) -> np.ndarray:
     """(N, 3) sin(angle) * axis of rotations (N, 3, 3): the rotation vector to first order, a descent
     direction for Newton's method on the orientation and zero exactly at the target."""
     return 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
@@ -95,7 +96,7 @@ class LegChain:
     roles: dict
     q0: np.ndarray
 
-    @property
+    @cached_property
     def _straight(self) -> np.ndarray:
         """(n,) bool: the joint's placement does not rotate its frame."""
         return np.array([np.array_equal(r, np.eye(3)) for r in self.rot])
@@ -156,7 +157,7 @@ class LegChain:
             if not len(idx):
                 break
             p, R, J = self.jacobian(q[idx])
-            e = np.concatenate([pos[idx] - p, _skew_rotvec(rot[idx] @ np.transpose(R, (0, 2, 1)))], axis=1)
+            e = np.concatenate([pos[idx] - p, _rotvec(rot[idx] @ np.transpose(R, (0, 2, 1)))], axis=1)
             err[idx] = np.abs(e).max(axis=1)
             Jt = np.transpose(J, (0, 2, 1))
             dq = np.linalg.solve(Jt @ J + lam, (Jt @ e[:, :, None]))[:, :, 0]
@@ -165,7 +166,7 @@ class LegChain:
         if active.any():  # the last step's error
             idx = np.flatnonzero(active)
             p, R = self.fk(q[idx])
-            e = np.concatenate([pos[idx] - p, _skew_rotvec(rot[idx] @ np.transpose(R, (0, 2, 1)))], axis=1)
+            e = np.concatenate([pos[idx] - p, _rotvec(rot[idx] @ np.transpose(R, (0, 2, 1)))], axis=1)
             err[idx] = np.abs(e).max(axis=1)
         return q, err < 1e-6
 

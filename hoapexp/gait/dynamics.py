@@ -60,9 +60,8 @@ class PlanDynamics:
         Q[:, self._q] = q[idx]
         qs = list(Q)
         qs = [qs[0]] * _PAD + qs + [qs[-1]] * _PAD
-        v = np.array([pin.difference(self.model, a, b) / dt for a, b in zip(qs[:-1], qs[1:], strict=True)]
-                     + [np.zeros(self.model.nv)])
-        v[-1] = v[-2]
+        v = np.array([pin.difference(self.model, a, b) / dt for a, b in zip(qs[:-1], qs[1:], strict=True)])
+        v = np.vstack([v, v[-1:]])  # the last sample keeps the velocity before it
         return qs, v, np.gradient(v, dt, axis=0)
 
     def zmp(self, q: np.ndarray, pelvis: np.ndarray, idx: np.ndarray, dt: float) -> np.ndarray:

@@ -127,7 +127,8 @@ class GaitGenerator:
                                     for s in self.robot.spec.foot_sites])
         self.body = Body(self.robot)
         b = self.body
-        self.dynamics = PlanDynamics(self.robot, b)
+        #: the plan's whole-body dynamics (Pinocchio), with ``whole_body`` only
+        self.dynamics = PlanDynamics(self.robot, b) if whole_body else None
         # the session's lengths are for the reference leg: scaled to this robot's legs; the stance width is
         # the robot's hips
         self.step = replace(self.step, scale=b.scale, half_width=float(b.hip(0)[1]))
@@ -282,6 +283,51 @@ class GaitGenerator:
             pelvis[:, 0] += np.interp(np.arange(N), idx, err[:, 0])
             pelvis[:, 1] += np.interp(np.arange(N), idx, err[:, 1])
 
+    def _whole_body(self, q: np.ndarray, pelvis: np.ndarray, feet: np.ndarray, com: np.ndarray,
+                    zmp: np.ndarray, zc: float, phases: list[Phase]) -> tuple[np.ndarray, np.ndarray]:
+        """The plan corrected by its whole-body dynamics (module doc), on the plan sampled every k steps (the
+        preview controller's rate), the pelvis then interpolated to the full rate: the corrected COM
+        reference (N, 2) and the targets (N, J) with the servos' offsets; fits ``pelvis`` and the legs of
+        ``q`` in place."""
+        N = len(q)
+        tol = ZMP_TOLERANCE * float(self.sole_half.min())
+        k = max(1, int(round(self.preview_dt / self.control_dt)))
+        # the first and the last phase stand still (the blend from home, the last pause): the corrections
+        # settle there
+        b = phase_boundaries(phases, self.control_dt)
+        idx = np.arange(0, N, k)
+        inner = ((idx >= b[1]) & (idx < b[-2]))[:, None]
+        qc, pc = q[idx].copy(), pelvis[idx].copy()
+        self._fit_pelvis(qc, pc, feet[idx], com[idx], every=2, warn=False)
+        prev = np.inf
+        for it in range(self.zmp_passes + 1):
+            err = np.where(inner, self.dynamics.zmp(qc, pc, np.arange(len(idx)), k * self.control_dt)
+                           - zmp[idx], 0.0)
+            self.zmp_error_ = float(np.abs(err).max())
+            # done once within tolerance, or once a correction no longer halves the error
+            if self.zmp_error_ <= tol or self.zmp_error_ > 0.5 * prev or it == self.zmp_passes:
+                break
+            prev = self.zmp_error_
+            dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
+            com = com + np.column_stack([np.interp(np.arange(N), idx, dcom[:, a, 0]) for a in range(2)])
+            self._fit_pelvis(qc, pc, feet[idx], com[idx], every=2, warn=False)
+        log.log(logging.WARNING if self.zmp_error_ > 2.5 * tol else logging.INFO,
+                "the plan's multibody ZMP is within %.1f mm of its reference after %d corrections",
+                1e3 * self.zmp_error_, it)
+        t = np.arange(N)
+        legs = np.concatenate(self._leg_cols)
+        for a in range(2):
+            pelvis[:, a] = np.interp(t, idx, pc[:, a])
+        for j in legs:  # Newton's start: the coarse plan's legs
+            q[:, j] = np.interp(t, idx, qc[:, j])
+        self._legs(q, pelvis, feet)
+        # the servos' deflection under the plan's own dynamics, every 10 ms
+        idx = np.arange(0, N, 2 * k)
+        w = support(phases, self.control_dt, idx, zmp[idx], feet[idx][:, :, [0, 1, 3]])["w"]
+        off = self.dynamics.servo_offsets(q, pelvis, idx, 2 * k * self.control_dt, w)
+        self.servo_offset_ = float(np.abs(off[:, legs]).max())  # rad, the largest on a leg
+        return com, q + np.column_stack([np.interp(t, idx, off[:, j]) for j in range(q.shape[1])])
+
     def com_height(self) -> float:
         """Height of the whole-body COM in the nominal stance (feet under the hips, arms at rest), m."""
         q = self.q_home.copy()[None]
@@ -308,51 +354,11 @@ class GaitGenerator:
         self._arm_joints(q, arm)
         # first guess: the COM a fixed offset ahead of the pelvis; then correct by measured whole-body COM
         pelvis[:, :2] = com
-        # the dynamics filter: the ZMP of the planned motion itself (swing leg, arms, the COM's height)
-        # against the reference, corrected by a second preview controller on the difference
-        tol = ZMP_TOLERANCE * float(self.sole_half.min())
-        k = max(1, int(round(self.preview_dt / self.control_dt)))
-        # the first and the last phase stand still (the blend from home, the last pause): the corrections
-        # settle there
-        b = phase_boundaries(phases, self.control_dt)
         self.zmp_error_ = self.servo_offset_ = None
-        if not self.whole_body:
-            self._fit_pelvis(q, pelvis, feet, com)
+        if self.whole_body:
+            com, q = self._whole_body(q, pelvis, feet, com, zmp, zc, phases)
         else:
-            # on the plan sampled every k steps (the preview controller's rate), then the pelvis interpolated
-            # to the full rate
-            idx = np.arange(0, N, k)
-            inner = ((idx >= b[1]) & (idx < b[-2]))[:, None]
-            qc, pc = q[idx].copy(), pelvis[idx].copy()
-            self._fit_pelvis(qc, pc, feet[idx], com[idx], every=2, warn=False)
-            prev = np.inf
-            for it in range(self.zmp_passes + 1):
-                err = np.where(inner, self.dynamics.zmp(qc, pc, np.arange(len(idx)), k * self.control_dt)
-                               - zmp[idx], 0.0)
-                self.zmp_error_ = float(np.abs(err).max())
-                # done once within tolerance, or once a correction no longer halves the error
-                if self.zmp_error_ <= tol or self.zmp_error_ > 0.5 * prev or it == self.zmp_passes:
-                    break
-                prev = self.zmp_error_
-                dcom, _ = preview_com(-err, k * self.control_dt, zc, self.preview_time)
-                com = com + np.column_stack([np.interp(np.arange(N), idx, dcom[:, a, 0]) for a in range(2)])
-                self._fit_pelvis(qc, pc, feet[idx], com[idx], every=2, warn=False)
-            log.log(logging.WARNING if self.zmp_error_ > 2.5 * tol else logging.INFO,
-                    "the plan's multibody ZMP is within %.1f mm of its reference after %d corrections",
-                    1e3 * self.zmp_error_, it)
-            t = np.arange(N)
-            for a in range(2):
-                pelvis[:, a] = np.interp(t, idx, pc[:, a])
-            for j in np.concatenate(self._leg_cols):  # Newton's start: the coarse plan's legs
-                q[:, j] = np.interp(t, idx, qc[:, j])
-            self._legs(q, pelvis, feet)
-        if self.whole_body:  # the servos' deflection under the plan's own dynamics, every 10 ms
-            idx = np.arange(0, N, 2 * k)
-            w = support(phases, self.control_dt, idx, zmp[idx], feet[idx][:, :, [0, 1, 3]])["w"]
-            off = self.dynamics.servo_offsets(q, pelvis, idx, 2 * k * self.control_dt, w)
-            legs = np.concatenate(self._leg_cols)
-            self.servo_offset_ = float(np.abs(off[:, legs]).max())  # rad, the largest on a leg
-            q = q + np.column_stack([np.interp(np.arange(N), idx, off[:, j]) for j in range(q.shape[1])])
+            self._fit_pelvis(q, pelvis, feet, com)
         # blend from the home pose during the first `settle` seconds (the plan stands still there)
         n_blend = int(round(self.settle / self.control_dt))
         w = min_jerk(np.arange(n_blend) / n_blend)[:, None]
