@@ -77,6 +77,11 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
     return 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
 
 
+def _pose_error(pos: np.ndarray, rot: np.ndarray, p: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """(N, 6) position and rotation error of sole poses (p, R) against targets (pos, rot)."""
+    return np.concatenate([pos - p, _rotvec(rot @ np.transpose(R, (0, 2, 1)))], axis=1)
+
+
 @dataclass(frozen=True)
 class LegChain:
     """One leg from the pelvis to its sole: per joint (pelvis to foot) the name, placement in the parent
@@ -157,7 +162,7 @@ class LegChain:
             if not len(idx):
                 break
             p, R, J = self.jacobian(q[idx])
-            e = np.concatenate([pos[idx] - p, _rotvec(rot[idx] @ np.transpose(R, (0, 2, 1)))], axis=1)
+            e = _pose_error(pos[idx], rot[idx], p, R)
             err[idx] = np.abs(e).max(axis=1)
             Jt = np.transpose(J, (0, 2, 1))
             dq = np.linalg.solve(Jt @ J + lam, (Jt @ e[:, :, None]))[:, :, 0]
@@ -165,9 +170,7 @@ class LegChain:
             active[idx] = err[idx] > tol
         if active.any():  # the last step's error
             idx = np.flatnonzero(active)
-            p, R = self.fk(q[idx])
-            e = np.concatenate([pos[idx] - p, _rotvec(rot[idx] @ np.transpose(R, (0, 2, 1)))], axis=1)
-            err[idx] = np.abs(e).max(axis=1)
+            err[idx] = np.abs(_pose_error(pos[idx], rot[idx], *self.fk(q[idx]))).max(axis=1)
         return q, err < 1e-6
 
     def closed_form(self) -> LegGeometry | None:
@@ -258,6 +261,10 @@ class Body:
         """The name of the leg joint with ``role`` (one of :data:`ROLES`) on ``side`` (0 left, 1 right)."""
         leg = self.legs[side]
         return leg.names[leg.roles[role]]
+
+    def role_joints(self) -> dict[str, list[str]]:
+        """Each leg role (:data:`ROLES`) -> its joint on the left and the right leg."""
+        return {role: [self.role(side, role) for side in (0, 1)] for role in ROLES}
 
     def ik(self, side: int, pos: np.ndarray, rot: np.ndarray, q_init: np.ndarray | None = None
            ) -> tuple[np.ndarray, np.ndarray]:

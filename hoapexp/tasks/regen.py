@@ -21,14 +21,6 @@ from hoapexp.io import versions, write_json
 log = logging.getLogger("hoapexp")
 
 
-def leg_roles(robot) -> dict[str, list[str]]:
-    """Leg role -> the robot's joints of that role, left then right (:class:`hoapexp.gait.body.Body`)."""
-    from hoapexp.gait.body import ROLES, Body
-
-    body = Body(robot)
-    return {role: [body.role(side, role) for side in (0, 1)] for role in ROLES}
-
-
 def check_regen(cfg: DictConfig):
     """Every check of a regen run that needs no files (the precheck runs it before Hydra makes the run
     folder): the ``regen`` settings, each optimiser and its cost terms as they will be built, F for both
@@ -131,8 +123,10 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
     def make_model(inp: str):
         return instantiate_checked("sensorimotor", cfg.sensorimotor, input=inp, **own)
 
+    from hoapexp.gait.body import Body
+
     stabiliser = instantiate_checked("stabiliser", cfg.stabiliser).bind(replay.joint_names,
-                                                                        leg_roles(sim.robot))
+                                                                        Body(sim.robot).role_joints())
 
     def ceiling() -> dict:
         from hoapexp.gait.ceiling import cached_ceiling
