@@ -47,6 +47,34 @@ def test_read_passage_finds_a_pause_between_two_behaviours_and_cuts_at_its_middl
     assert not r2["pause"] and r2["cut"] == 50
 
 
+def test_a_pause_that_sways_once_is_read_as_a_pause():
+    # a weight shift between two behaviours: the posture leaves and comes back (a parabola over time), which
+    # no straight line through the pause follows
+    rng = np.random.default_rng(2)
+    n1, n2, n3 = 40, 30, 40
+    u = np.linspace(-1, 1, n2)[:, None]
+    sway = np.array([5.0, 5.0, 5.0]) + 2.0 * (1 - u**2) * np.array([1.0, -0.5, 0.0])
+    X = np.concatenate([rng.normal(0, 1, (n1, 3)), sway + rng.normal(0, 0.01, (n2, 3)),
+                        rng.normal(0, 1, (n3, 3))])
+    e_a = np.r_[np.full(n1, 0.01), np.full(n2 + n3, 50.0)]
+    e_b = np.r_[np.full(n1 + n2, 50.0), np.full(n3, 0.01)]
+    r = read_passage(X, e_a, e_b, sigma2=0.01)
+    assert r["pause"] and abs(r["c1"] - n1) <= 1 and abs(r["c2"] - (n1 + n2)) <= 1
+    # the sway is explained to its noise (a line through it leaves a residual of about 0.1 per coordinate)
+    assert r["mse"] < 0.005
+
+
+def test_segments_are_compared_without_the_transitions_shared_into_them():
+    from hoapexp.segment.curves import _Part
+
+    Zw = np.arange(100, dtype=float)[:, None] * np.ones((1, 3))
+    part = _Part(10, 60, None, 0.0)
+    core = CurveSegmenter._core(Zw, part, [(5, 15), (50, 70)])
+    assert core[:, 0].tolist() == list(range(15, 50))
+    # a part that is nearly all transition keeps its points
+    assert len(CurveSegmenter._core(Zw, _Part(10, 20, None, 0.0), [(10, 18)])) == 10
+
+
 def test_local_periods_follow_a_change_of_cycle_and_scales_unite_their_cuts():
     t = np.arange(1200, dtype=float)
     ph = np.where(t < 600, 2 * np.pi * t / 20, 2 * np.pi * 600 / 20 + 2 * np.pi * (t - 600) / 60)

@@ -28,11 +28,12 @@ Every scale comes from the recording (reported as ``estimates_``):
 6. **Cuts placed by the models**: each cut moves, within half a period, to where the point errors of the two
    neighbouring models cross (the split that the two models explain best).
 7. **Transitions.** A segment shorter than a behaviour (``min_cycles`` periods) that does not repeat itself
-   and that the end of the behaviour before it, a pause (a posture standing or drifting slowly) and the start
-   of the behaviour after it explain within ``transition_ratio`` of the error the neighbours make on their
-   own points, is the passage from one behaviour to the next (stopping, standing, setting off): it is
-   shared between its neighbours at its middle. The recording's first or last segment that short and
-   unrepeated joins its only neighbour.
+   and that the end of the behaviour before it, a pause (a posture standing, drifting or swaying once: a
+   quadratic over time) and the start of the behaviour after it explain within ``transition_ratio`` of the
+   error the neighbours make on their own points, is the passage from one behaviour to the next (stopping,
+   standing, setting off): it is shared between its neighbours at its middle. The recording's first or
+   last segment that short and unrepeated joins its only neighbour. A transition belongs to neither
+   behaviour: the grouping of step 5 (b) compares segments without the transitions shared into them.
 
 Three alternatives, each off by default (``docs/recognition.md`` measures them): ``time_scales="local"``
 finds candidates at each window's own period (:mod:`hoapexp.segment.scales`); ``same_behaviour="mixture"``
@@ -309,10 +310,22 @@ class CurveSegmenter(Segmenter):
             self._share(Zw, parts, i)
         return parts, spans
 
-    def _actions(self, Zw: np.ndarray, parts: list[_Part], thr: float) -> tuple[list[list[int]], list[_Part]]:
-        """Group the parts into actions: merge the closest pair of groups while D < thr (Table 2)."""
+    @staticmethod
+    def _core(Zw: np.ndarray, p: _Part, transitions: list[tuple[int, int]]) -> np.ndarray:
+        """The points of p outside the transitions shared into it (all of p where fewer than 8 are left):
+        what p's behaviour is compared on, its passages belonging to neither of their neighbours."""
+        keep = np.ones(p.b - p.a, bool)
+        for a, b in transitions:
+            keep[max(a, p.a) - p.a : max(min(b, p.b) - p.a, 0)] = False
+        X = Zw[p.a:p.b]
+        return X[keep] if keep.sum() >= 8 else X
+
+    def _actions(self, Zw: np.ndarray, parts: list[_Part], thr: float, transitions: list[tuple[int, int]]
+                 ) -> tuple[list[list[int]], list[_Part]]:
+        """Group the parts into actions: merge the closest pair of groups while D < thr (Table 2), each part
+        taken without its transitions."""
         groups = [[i] for i in range(len(parts))]
-        gX = [Zw[p.a:p.b] for p in parts]
+        gX = [self._core(Zw, p, transitions) for p in parts]
         gp = [self._fit(X) for X in gX]
         self.merge_log_: list[dict] = []
         while len(groups) > 1:
@@ -353,7 +366,7 @@ class CurveSegmenter(Segmenter):
             bar.update()
             parts, transitions = self._transitions(Zw, parts, float(np.log10(self.transition_ratio)))
             bar.update()
-            groups, gparts = self._actions(Zw, parts, thr)
+            groups, gparts = self._actions(Zw, parts, thr, transitions)
             bar.update()
         self._set_actions(parts, groups, gparts, transitions, len(Z))
         self._Zw = Zw

@@ -2,17 +2,18 @@
 next.
 
 Between behaviour A (its model m_A) and behaviour B (m_B) a stretch X (n, d) is read as three parts: the
-points [0, c1) on A's curve, [c1, c2) a pause (a posture standing or drifting slowly: the least-squares
-straight line over time through those points, 2 d parameters) and [c2, n) on B's curve. Every (c1, c2),
-c1 <= c2, is scored at once from cumulative sums (the line's residual has a closed form), so the best
-reading is exact, not searched.
+points [0, c1) on A's curve, [c1, c2) a pause and [c2, n) on B's curve. A pause is a posture that stands,
+drifts or sways once (the weight carried back across between a step to one side and a step to the other):
+the least-squares quadratic over time through those points (``PAUSE_ORDER``: 3 d parameters). Every
+(c1, c2), c1 <= c2, is scored at once from cumulative sums over each start (the quadratic's residual has a
+closed form), so the best reading is exact, not searched.
 
 :func:`read_passage` gives the best reading's error (``mse``: the question "is this stretch a passage at
 all?") and, given the residual variance ``sigma2`` of the two behaviours' models, the reading chosen by
 BIC among "no pause" (c1 = c2: one cut where the two models' errors cross) and "a pause"
-(2 d + 1 more parameters: the line and a second boundary),
+(3 d + 1 more parameters: the quadratic and a second boundary),
 
-    cost = SSE / sigma2 + [c2 > c1] (2 d + 1) log n.
+    cost = SSE / sigma2 + [c2 > c1] (3 d + 1) log n.
 
 The cut then sits at the middle of the pause (where neither behaviour is under way, half-way between the
 last of A and the first of B), or at the crossing when there is no pause. Annotators mark the switch
@@ -24,9 +25,29 @@ from __future__ import annotations
 
 import numpy as np
 
+#: the pause's polynomial order in time: 2 (a posture that stands, drifts or sways once)
+PAUSE_ORDER = 2
+
 
 def _cumsum0(v: np.ndarray) -> np.ndarray:
     return np.concatenate([np.zeros((1,) + v.shape[1:]), np.cumsum(v, 0)])
+
+
+def _pause_sse(X: np.ndarray) -> np.ndarray:
+    """(n + 1, n + 1) residual sum of squares of the least-squares quadratic over time through X[i:j]
+    (zero for j - i <= 3): per start i, cumulative sums of the normal equations in time local to i."""
+    n = len(X)
+    t = np.arange(n, dtype=float)
+    u = (t[None, :] - np.arange(n + 1, dtype=float)[:, None]) / max(n, 1)  # (start, point), local time
+    on = u >= 0
+    phi = np.stack([np.where(on, u**k, 0.0) for k in range(PAUSE_ORDER + 1)], -1)  # (n + 1, n, k)
+    G = np.cumsum(phi[..., :, None] * phi[..., None, :], 1)  # sums over [i, j): index j - 1
+    B = np.cumsum(phi[..., :, None] * X[None, :, None, :], 1)
+    xx = np.cumsum(np.where(on, (X * X).sum(1)[None, :], 0.0), 1)
+    fit = np.linalg.pinv(G, rcond=1e-10) @ B
+    out = np.zeros((n + 1, n + 1))
+    out[:, 1:] = np.maximum(xx - (B * fit).sum((-1, -2)), 0.0)
+    return out
 
 
 def _readings(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray
@@ -36,16 +57,8 @@ def _readings(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray
     n = len(X)
     ea = _cumsum0(e_before)
     eb = np.r_[np.cumsum(e_after[::-1])[::-1], 0.0]
-    t = np.arange(n, dtype=float)
-    sx, sxx, st, stt, stx = (_cumsum0(X), _cumsum0((X * X).sum(1)), _cumsum0(t), _cumsum0(t * t),
-                             _cumsum0(t[:, None] * X))
     i, j = np.triu_indices(n + 1)  # c1 = i <= c2 = j
-    m = np.maximum(j - i, 1)
-    mx, mt = (sx[j] - sx[i]) / m[:, None], (st[j] - st[i]) / m
-    vtt = (stt[j] - stt[i]) - m * mt * mt
-    ctx = (stx[j] - stx[i]) - m[:, None] * mt[:, None] * mx
-    line = (sxx[j] - sxx[i]) - m * (mx * mx).sum(1) - (ctx * ctx).sum(1) / np.maximum(vtt, 1e-12)
-    return i, j, ea[i] + np.maximum(line, 0.0) + eb[j]
+    return i, j, ea[i] + _pause_sse(X)[i, j] + eb[j]
 
 
 def read_passage(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray, sigma2: float | None = None
@@ -65,7 +78,8 @@ def read_passage(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray, sigma
     if sigma2 is None:
         c1, c2 = int(i[best]), int(j[best])
     else:
-        cost = sse / max(float(sigma2), 1e-300) + np.where(j > i, (2 * d + 1) * np.log(max(n, 2)), 0.0)
+        extra = ((PAUSE_ORDER + 1) * d + 1) * np.log(max(n, 2))
+        cost = sse / max(float(sigma2), 1e-300) + np.where(j > i, extra, 0.0)
         k = int(np.argmin(cost))
         c1, c2 = int(i[k]), int(j[k])
     out.update(c1=c1, c2=c2, pause=c2 > c1, cut=(c1 + c2) // 2)
