@@ -108,6 +108,42 @@ def test_plain_replay_walks_forward(replay):
     assert m["angmom_max_rel_diff"] < 1e-6 and m["angmom_rms"] > 1e-3
 
 
+def test_a_recorded_start_plays_the_setting_off_then_the_phase_takes_over(seg_run, replay):
+    import dataclasses
+
+    from hoapexp.regen.control.execute import run_policy
+    from hoapexp.regen.control.explore import ConstantRate
+    from hoapexp.regen.replay.action import recorded_start
+    from hoapexp.regen.study.metrics import walk_metrics
+    from hoapexp.segment.base import Segment
+
+    folder, rec, Z = seg_run
+    sim, rp = replay
+    segs = load_models(folder / "models.npz").segments
+    started = recorded_start(rp, rec, segs, 0, 0.01)
+    # the setting-off: from the robot standing still (the session starts at home) to the first steady frame
+    f = int(rp.frames[0])
+    n = len(started.lead_in)
+    cols = [rec.joint_names.index(c) for c in rp.pipeline.channels]
+    assert 0 < n <= f and started.lead_in.shape == (n, 25)
+    np.testing.assert_allclose(started.lead_in[:, rp.channel_cols], rec.q_cmd[f - n:f][:, cols])
+    assert np.abs(rec.q_cmd[f - n + 1] - rec.q_cmd[f - n]).max() < 1e-4  # still where it starts
+    assert np.abs(rec.q_cmd[f - n // 2] - rec.q_cmd[f - n // 2 - 1]).max() > 1e-3  # then under way
+    assert started.theta0 == pytest.approx(np.mod(rp.theta_data[0], 2 * np.pi))
+    assert len(recorded_start(rp, rec, segs, 0, 0.005).lead_in) == 2 * n  # one command per control step
+    run = run_policy(sim, started, ConstantRate(rp.phase_rate * 0.01), 3.0, "recorded", blend_s=0.5)
+    walking = run.extras["walking"]
+    assert len(walking) == 50 + n + 300 and not walking[: 50 + n].any() and walking[50 + n:].all()
+    np.testing.assert_allclose(run.recording.q_cmd[50:50 + n], started.lead_in)
+    m = walk_metrics(sim, run)
+    assert not m["fell"] and m["distance_m"] > 0.03, m
+    # without steady cycles, or from another recording: a one-line error
+    with pytest.raises(DataError, match="steady"):
+        recorded_start(dataclasses.replace(rp, frames=None), rec, segs, 0, 0.01)
+    with pytest.raises(DataError, match="segmented"):
+        recorded_start(rp, rec, [Segment(0, len(Z) + 5, 0)], 0, 0.01)
+
+
 def test_command_decoder_fits_commands_better(seg_run):
     from hoapexp.regen.replay.action import command_decoder
 
@@ -395,6 +431,7 @@ BAD_REGEN = [
     ("+regen.retime.bogus=1", "regen.retime.bogus"),
     ("regen.retime.period_tol=2", "regen.retime.period_tol"),
     ("regen.seed=-1", "regen.seed"),
+    ("regen.start=standing", "regen.start"),
     ("regen.seed=1.5", "regen.seed"),
     # cost terms: each named by its key path
     (f"+regen.cost.phase.rate={{_target_:{L}.Rate,weight:-1}}", "regen.cost.phase.rate.weight"),

@@ -46,10 +46,11 @@ class RobotSpec:
         ("larm_joint_1", "larm_joint_2", "larm_joint_3", "larm_joint_4"),
         ("rarm_joint_1", "rarm_joint_2", "rarm_joint_3", "rarm_joint_4"))
     arm_signs: tuple[tuple[float, ...], tuple[float, ...]] = ((1.0, 1.0, 1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
-    #: the pattern generator corrects the plan by its whole-body dynamics (hoapexp.gait.dynamics) by default:
-    #: off for HOAP-2, which walks its kinematic plan and whose session, segmentation and walk study are
-    #: measured on it; on for the G1, which falls within its first steps without it
-    #: (benchmarks/bench_robots.py)
+    #: the pattern generator corrects the plan by its whole-body dynamics (hoapexp.gait.dynamics) by default,
+    #: and the walk study's runs set off as the recording did (regen.start): off for HOAP-2, which walks its
+    #: kinematic plan and whose session, segmentation and walk study are measured on it; on for the G1,
+    #: which falls within its first steps without the correction, and whose replayed cycle entered from
+    #: standing falls (benchmarks/bench_robots.py)
     whole_body: bool = False
 
     @property

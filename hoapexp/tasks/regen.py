@@ -70,11 +70,12 @@ def action_replay(cfg: DictConfig, s, folder: Path):
     from hoapexp.tasks.data import load_recording
 
     sim = Simulator(cfg.robot.name if "name" in cfg.robot else "hoap2")
-    rec = load_recording(cfg) if s.command_decoder else None
+    rec = load_recording(cfg) if s.command_decoder or s.start == "recorded" else None
     key = replay_key(cfg, s, folder, sim, rec)
 
     def compute():
-        return load_action(folder, s.action, sim, s.retime, int(cfg.seed), s.command_decoder, lambda: rec)
+        return load_action(folder, s.action, sim, s.retime, int(cfg.seed), s.command_decoder, lambda: rec,
+                           s.start, s.control_dt)
 
     models, action, replay = stage("walk_replay", key, compute, cfg.get("cache_dir"))
     return models, action, sim, replay, key
@@ -94,7 +95,7 @@ def replay_key(cfg: DictConfig, s, folder: Path, sim, rec) -> str:
     spec = sim.robot.spec
     return key_of("walk_replay", files_key(folder / "models.npz", folder / "latent.npz"),
                   None if rec is None else recording_key(rec), s.action, dataclasses.asdict(s.retime),
-                  int(cfg.seed), s.command_decoder,
+                  int(cfg.seed), s.command_decoder, s.start, s.control_dt,
                   files_key(spec.model_file, spec.scene_file),
                   code_hash("hoapexp.regen.replay", "hoapexp.models_io", "hoapexp.robot", "hoapexp.sim"),
                   mujoco.__version__, torch.__version__, np.__version__)
@@ -114,8 +115,10 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         _segmentation(cfg, s.segmentation_run, out)  # checks the folder before anything heavy
     folder = _segmentation(cfg, s.segmentation_run, out)
     models, action, sim, replay, key = action_replay(cfg, s, folder)
-    log.info("regen: action %d (%s), phase rate %.3f rad/s, start phase %.3f", action,
-             models.action_labels.get(action, "unlabelled"), replay.phase_rate, replay.theta0)
+    lead = 0 if replay.lead_in is None else len(replay.lead_in)
+    log.info("regen: action %d (%s), phase rate %.3f rad/s, start phase %.3f%s", action,
+             models.action_labels.get(action, "unlabelled"), replay.phase_rate, replay.theta0,
+             f", after the recorded setting-off ({lead * s.control_dt:.2f} s)" if lead else "")
 
     seed = learning_seed(s, int(cfg.seed))
     own = {} if cfg.sensorimotor.get("seed") is not None else {"seed": seed}
@@ -147,6 +150,9 @@ def run_regen(cfg: DictConfig, out: Path) -> dict:
         "segmentation": str(folder),
         "phase_rate_rad_s": replay.phase_rate,
         "theta0": replay.theta0,
+        # how each run sets off (regen.start) and the recorded setting-off's length (control steps)
+        "start": s.start,
+        "lead_in_steps": lead,
         "retimed": replay.frames is not None,
         # the seed of the re-timed curve's fit (the run's): the baseline walk depends on it
         "retime_seed": None if replay.frames is None else int(cfg.seed),

@@ -4,7 +4,10 @@ Timing: one control step every ``control_dt`` (the recording rate, 100 Hz); the 
 simulator's 1 kHz. Within a control step the target moves linearly from the previous command to the new one
 (no 10 ms staircase), and every physics step is rate-limited to the robot's joint speed (5 rad/s), as the
 gait generator's targets are. The run starts at ``home`` and blends smoothly (raised cosine) into the first
-posture over ``blend_s`` before the phase starts to move, so the robot does not fall at t = 0.
+posture over ``blend_s`` before the phase starts to move, so the robot does not fall at t = 0. A replay
+with a recorded setting-off (``ActionReplay.lead_in``, :func:`hoapexp.regen.replay.action.recorded_start`)
+blends into its first command instead and plays it before the phase takes over; the blend and the
+setting-off are not part of the walk (``walking`` False).
 
 Control step k (after the blend): the gyro reading g_k (the state at the step's start) and the history
 go to the policy, which returns theta_k (and z_k for a latent policy); the targets follow for 10 ms; the
@@ -225,23 +228,27 @@ def run_policy(
     vmax = (sim.robot.spec.max_joint_speed if max_joint_speed is None else max_joint_speed) * sim.sim_dt
     policy.reset(replay.theta0)
     z0 = replay.z_of_theta([replay.theta0])[0]
-    q_first = replay.targets_from_z(z0[None])[0]
+    lead = np.empty((0, len(replay.home))) if replay.lead_in is None else np.asarray(replay.lead_in, float)
+    q_first = lead[0] if len(lead) else replay.targets_from_z(z0[None])[0]
+    n_start = n_blend + len(lead)
     home = replay.home
     sensors, angmom, state_hist = _first_history(sim, policy, obs)
     out = _Recorder()
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
-    for k in tqdm(range(T), disable=not progress, desc=name, unit="step", mininterval=2.0):
+    for k in tqdm(range(T + len(lead)), disable=not progress, desc=name, unit="step", mininterval=2.0):
         if k < n_blend:
             w = 0.5 - 0.5 * np.cos(np.pi * (k + 1) / n_blend)
             cmd, theta, z, info = (1 - w) * home + w * q_first, replay.theta0, z0, {}
+        elif k < n_start:
+            cmd, theta, z, info = lead[k - n_blend], replay.theta0, z0, {}
         else:
-            if k == n_blend:
+            if k == n_start:
                 heading0 = float(yaw_from_quat(obs.base_quat)[0])
-            cmd, theta, z, info = _command(replay, policy, state_hist, k - n_blend, obs, stabiliser, heading0)
+            cmd, theta, z, info = _command(replay, policy, state_hist, k - n_start, obs, stabiliser, heading0)
         _check_finite(cmd, name, k)
         # the state at the start of the step, with the command sent during it
-        out.add(obs, d, cmd, angmom, theta, z, k >= n_blend, info)
+        out.add(obs, d, cmd, angmom, theta, z, k >= n_start, info)
         targets = substep_targets(prev_cmd, cmd, applied, n_sub, vmax)
         for target in targets:
             obs = sim.step(target)
@@ -250,7 +257,7 @@ def run_policy(
         angmom = sim.robot.angular_momentum_mj(d)
         if stop_on_fall and sim.fallen:
             break
-        if stop_heading_deg is not None and k >= n_blend and _turned(obs, heading0, stop_heading_deg):
+        if stop_heading_deg is not None and k >= n_start and _turned(obs, heading0, stop_heading_deg):
             out.turned = True
             break
         vel = (obs.base_pos - out.rec["base_pos"][-1]) / control_dt

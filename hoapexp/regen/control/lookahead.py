@@ -103,8 +103,11 @@ class SimulatorLookahead(Policy):
     def reset(self, theta0: float) -> None:
         self.theta = float(theta0)
         self.ref = float(theta0)  # the plain replay's phase
-        # run_policy's last blend command is the curve's point at theta0
-        self.prev = self.replay.targets_from_theta([self.theta])[0]
+        # run_policy's last command before the walk: the recorded setting-off's last, else the curve's
+        # point at theta0 (the blend's end)
+        lead = self.replay.lead_in
+        self.prev = lead[-1].copy() if lead is not None and len(lead) else \
+            self.replay.targets_from_theta([self.theta])[0]
         self._scratch = mujoco.MjData(self.sim.model)
         self.offset = np.zeros(3)
         self.predicted_: list[np.ndarray] = []

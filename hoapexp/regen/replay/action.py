@@ -16,7 +16,7 @@ refits the curve with a phase uniform in time on the action's steady cycles, at 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -80,6 +80,9 @@ class ActionReplay:
             theta_data then holds their re-timed phases), else None.
         offset: a deformation of the curve (:class:`~hoapexp.regen.replay.cycle.CycleOffset`: a faster
             gait's new closed curve), added to every curve point; None: the curve as it is.
+        lead_in: (n, 25) the recorded setting-off (:func:`recorded_start`): the commands a run plays after
+            its blend from home and before the phase takes over at ``theta0``; None: the phase starts at
+            once.
     """
 
     pipeline: Pipeline
@@ -94,6 +97,7 @@ class ActionReplay:
     theta_data: np.ndarray
     frames: np.ndarray | None = None
     offset: object | None = None
+    lead_in: np.ndarray | None = None
 
     def __post_init__(self):
         missing = [c for c in self.pipeline.channels if c not in self.joint_names]
@@ -197,6 +201,52 @@ def make_replay(
         curve.theta(zd) if theta_data is None else theta_data,
         frames,
     )
+
+
+def recorded_start(replay: ActionReplay, rec, segments: list[Segment], action: int, control_dt: float
+                   ) -> ActionReplay:
+    """The replay setting off as the recording did. For each of the action's segments with a steady cycle
+    (the re-timed ``replay.frames``), its setting-off runs from the stillest frame (the smallest change of
+    the recorded commands, the latest of equals) between the start of the segment before it and its first
+    steady frame, up to that frame: the robot standing, then under way. Of those, the one that starts
+    nearest ``home`` gives ``lead_in`` (the recorded commands, ``q_cmd`` or else ``q``; the robot's other
+    joints at home) and ``theta0`` (the re-timed phase of its last frame). The walk then enters its cycle
+    with the momentum the recorded setting-off gave it, not from standing still. ``lead_in`` has one row
+    per control step of ``control_dt`` s (the recording resampled linearly where its rate differs).
+
+    Raises DataError when the replay is not re-timed (no steady frames) or the recording is not the one
+    segmented."""
+    if replay.frames is None:
+        raise DataError("regen.start", "a recorded start needs the re-timed curve's steady cycles",
+                        "set regen.retime.enabled=true or regen.start=home")
+    T = rec.n_samples
+    if segments and segments[-1].end != T:
+        raise DataError("recording", f"{T} samples, the segmentation {segments[-1].end}",
+                        "regenerate from the recording that was segmented (or regen.start=home)")
+    src = rec.q_cmd if rec.q_cmd is not None else rec.q
+    pairs = [(j, rec.joint_names.index(n)) for j, n in enumerate(replay.joint_names) if n in rec.joint_names]
+    Q = np.tile(replay.home, (T, 1))
+    Q[:, [j for j, _ in pairs]] = src[:, [c for _, c in pairs]]
+    speed = np.r_[np.sqrt(np.sum(np.diff(Q, axis=0) ** 2, axis=1)), np.inf]
+    best = None
+    for n, sg in enumerate(segments):
+        inside = np.flatnonzero((replay.frames >= sg.start) & (replay.frames < sg.end))
+        if sg.action != action or len(inside) == 0:
+            continue
+        lo, f = segments[n - 1].start if n else sg.start, int(replay.frames[inside[0]])
+        a = f - 1 - int(np.argmin(speed[lo:f][::-1])) if f > lo else f
+        dist = float(np.sqrt(np.mean((Q[a] - replay.home) ** 2)))
+        if best is None or dist < best[0]:
+            best = (dist, a, f, int(inside[0]))
+    if best is None:
+        raise DataError("regen.start", f"action {action} has no steady cycle to set off into",
+                        "regen.start=home")
+    _, a, f, i = best
+    n = int(round((f - a) * rec.dt / control_dt))
+    t = a + np.arange(n) * control_dt / rec.dt
+    lead = np.stack([np.interp(t, np.arange(T), Q[:, j]) for j in range(Q.shape[1])], axis=1)
+    lead = np.clip(lead, replay.q_lower, replay.q_upper)
+    return replace(replay, lead_in=lead, theta0=float(np.mod(replay.theta_data[i], 2 * np.pi)))
 
 
 def command_decoder(pipeline: Pipeline, q: np.ndarray, q_cmd: np.ndarray, ridge: float = 1e-6) -> Pipeline:

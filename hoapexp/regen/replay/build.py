@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from hoapexp.errors import DataError
-from hoapexp.regen.replay.action import ActionReplay, command_decoder, make_replay
+from hoapexp.regen.replay.action import ActionReplay, command_decoder, make_replay, recorded_start
 from hoapexp.regen.replay.retime import curve_decoder
 
 log = logging.getLogger("hoapexp")
@@ -88,10 +88,11 @@ def build_replay(models, Z: np.ndarray, action: int, sim, pipeline=None, retime=
 
 
 def load_action(folder: Path, requested: int | None, sim, retime, seed: int, decoder: bool,
-                recording: Callable[[], object]):
+                recording: Callable[[], object], start: str = "home", control_dt: float = 0.01):
     """The chosen action of a segmentation ``folder`` (models.npz, latent.npz) and its replay on ``sim``
-    (re-timed as ``retime`` says; with the command decoder fitted on ``recording()`` where ``decoder``)
-    -> (models, action, replay)."""
+    (re-timed as ``retime`` says; with the command decoder fitted on ``recording()`` where ``decoder``;
+    ``start="recorded"``: setting off as ``recording()`` did, at ``control_dt`` s a command,
+    :func:`~hoapexp.regen.replay.action.recorded_start`) -> (models, action, replay)."""
     from hoapexp.models_io import load_models
 
     models = load_models(folder / "models.npz")
@@ -101,4 +102,6 @@ def load_action(folder: Path, requested: int | None, sim, retime, seed: int, dec
     if decoder:
         pipe = command_pipeline(recording(), models, Z, action, replay, int(retime.decoder_iters))
         replay = dataclasses.replace(replay, pipeline=pipe)
+    if start == "recorded":
+        replay = recorded_start(replay, recording(), models.segments, action, control_dt)
     return models, action, replay

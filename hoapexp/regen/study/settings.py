@@ -37,6 +37,8 @@ class ByOptimiser:
 
 #: the walk study's optimisers (each composed at ``optimisers.<kind>``, conf/optimiser)
 OPTIMISERS = tuple(f.name for f in fields(ByOptimiser))
+#: how a run sets off (``regen.start``)
+STARTS = ("home", "recorded")
 
 
 def _int(v, low: int = 0) -> bool:
@@ -202,6 +204,12 @@ class Regen:
     # seconds of walking per run (after a blend_s blend from home)
     duration_s: float = 20.0
     blend_s: float = 1.0
+    # how a run sets off before the phase moves: home (blend from home into the curve's posture nearest
+    # it) or recorded (blend into the recording's own setting-off of the action and play its commands, the
+    # phase taking over at its first steady cycle: hoapexp.regen.replay.action.recorded_start, so the
+    # cycle starts with the momentum it was recorded with); null: the robot's default, recorded where the
+    # robot's gait is planned with its whole-body dynamics (its spec's whole_body: the G1), else home
+    start: str | None = None
     control_dt: float = 0.01
     # the joint speed limit on the servo targets, rad/s; null: the robot's (its spec's max_joint_speed)
     max_joint_speed: float | None = None
@@ -255,6 +263,8 @@ class Regen:
         bad = [o for o in self.optimisers if o not in OPTIMISERS]
         if bad:
             raise ConfigError("optimisers", bad[0], "a list of: " + ", ".join(OPTIMISERS))
+        if self.start not in (None, *STARTS):
+            raise ConfigError("start", self.start, "null (the robot's default), " + " or ".join(STARTS))
         a = self.action
         if a is not None and not (_int(a) or (isinstance(a, str) and a)):
             raise ConfigError("action", a, "null (the walk), an action id >= 0, or a behaviour's name")
@@ -306,7 +316,8 @@ def settings(cfg: DictConfig) -> Regen:
     ``regen.<key>``)."""
     node = cfg.get("regen")
     if node is None:
-        return Regen(max_joint_speed=_robot_joint_speed(cfg))
+        return Regen(max_joint_speed=_robot_joint_speed(cfg),
+                     start="recorded" if _robot(cfg).whole_body else "home")
     if not OmegaConf.is_config(node):
         node = OmegaConf.create(node)
     _unknown_keys(node, Regen, "regen")
@@ -322,12 +333,19 @@ def settings(cfg: DictConfig) -> Regen:
         raise _prefixed("regen", exc) from None
     if s.max_joint_speed is None:
         s.max_joint_speed = _robot_joint_speed(cfg)
+    if s.start is None:
+        s.start = "recorded" if _robot(cfg).whole_body else "home"
     return s
+
+
+def _robot(cfg: DictConfig):
+    """The :class:`~hoapexp.robot.registry.RobotSpec` named by ``cfg.robot``."""
+    from hoapexp.robot.registry import get_robot
+
+    robot = cfg.get("robot") or {}
+    return get_robot(str(robot.get("name", "hoap2")))
 
 
 def _robot_joint_speed(cfg: DictConfig) -> float:
     """The robot's joint speed limit (its spec's ``max_joint_speed``), the robot named by ``cfg.robot``."""
-    from hoapexp.robot.registry import get_robot
-
-    robot = cfg.get("robot") or {}
-    return float(get_robot(str(robot.get("name", "hoap2"))).max_joint_speed)
+    return float(_robot(cfg).max_joint_speed)
