@@ -69,6 +69,19 @@ def test_home_stands_on_both_feet(g1):
     np.testing.assert_allclose(d.sensor(g1.spec.acc_sensor).data, [0, 0, 9.81], atol=0.1)
 
 
+def test_the_tracking_camera_looks_at_the_standing_robot(g1):
+    # the frames of the walk study render from "track"; it follows the centre of mass with the offset set
+    # for home, so the base stands in front of it, not above or below its view
+    m = g1.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    cam = m.camera("track").id
+    to_base = d.xpos[g1.base_body_id] - d.cam_xpos[cam]
+    view = -d.cam_xmat[cam].reshape(3, 3)[:, 2]
+    assert np.dot(to_base, view) / np.linalg.norm(to_base) > 0.99
+
+
 def test_the_scene_is_built_once_per_key(tmp_path):
     first = scene_file("g1", tmp_path)
     stamp = first.stat().st_mtime_ns

@@ -10,8 +10,9 @@ What the project adds to the URDF (``robots/<name>/README.md`` states it per rob
   damping ``kv = kp * DAMPING_S``, HOAP-2's servo ratios (9 N m at 0.03 rad, 2 / 300 s);
 - an IMU site on the base (gyro ``imu_gyro``, accelerometer ``imu_acc``), a sole site and a touch zone over
   each foot's contact points (``lfoot_touch``, ``rfoot_touch``);
-- a floor, a light, and a ``home`` keyframe standing on both feet: hips and ankles pitched by half the knee
-  bend, so that the soles stay parallel to the pelvis, the base lowered until the soles touch the floor;
+- a floor, a light, a tracking camera ``track`` (as HOAP-2's scene) and a ``home`` keyframe standing on
+  both feet: hips and ankles pitched by half the knee bend, so that the soles stay parallel to the pelvis,
+  the base lowered until the soles touch the floor;
 - the floor's and the soles' contacts with the time constant ``CONTACT_TIME`` (MuJoCo's soft contacts
   behave as a spring of that period, so a sole sinks about ``g * CONTACT_TIME**2`` under its load): at
   MuJoCo's default 0.02 s a G1 sole in single support sinks 2 mm at its inner edge and rolls 0.03 rad on
@@ -191,9 +192,30 @@ def build_scene(name: str) -> mujoco.MjSpec:
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
                             solref=[CONTACT_TIME, 1.0], rgba=[0.8, 0.8, 0.8, 1])
     spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    qpos, ctrl = _home(spec.compile(), robot)
+    model = spec.compile()
+    qpos, ctrl = _home(model, robot)
     spec.add_key(name="home", qpos=list(qpos), ctrl=list(ctrl))
+    _add_camera(spec, model, qpos)
     return spec
+
+
+def _add_camera(spec: mujoco.MjSpec, model: mujoco.MjModel, home: np.ndarray) -> None:
+    """The ``track`` camera (as HOAP-2's scene): following the centre of mass from the front left, looking
+    down at the standing base from three times its height. MuJoCo keeps the camera's offset from the centre
+    of mass at the model's reference posture, so the offset is set for the centre of mass at ``home``."""
+    d = mujoco.MjData(model)
+    mujoco.mj_forward(model, d)
+    com0 = d.subtree_com[0].copy()
+    d.qpos[:] = home
+    mujoco.mj_forward(model, d)
+    x, y = np.array([-0.707, 0.707, 0.0]), np.array([-0.162, -0.162, 0.973])
+    back = np.cross(x, y)  # the camera looks along -back
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([x, y, back]).ravel())
+    height = float(home[2])
+    pos = np.array([0.0, 0.0, height]) + 3.0 * height * back / np.linalg.norm(back)
+    spec.worldbody.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+                              pos=list(pos - (d.subtree_com[0] - com0)), quat=list(quat))
 
 
 def scene_file(name: str, cache_root: Path | None = None) -> Path:
