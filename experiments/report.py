@@ -2,8 +2,8 @@
 paper's own value, each result credited to what produced it, written as ``report.md`` (Markdown with its
 images) into one folder.
 
-    python experiments/report.py [--out DIR] [--walk DIR] [--walk-paper DIR] [--walk-plain DIR] [--seg DIR]
-        [--recognition DIR] [--no-run]
+    python experiments/report.py [--robot NAME] [--out DIR] [--walk DIR] [--walk-paper DIR] [--walk-plain DIR]
+        [--seg DIR] [--recognition DIR] [--no-run]
 
 It reuses the runs it finds and runs what is missing, each into ``--out``:
 
@@ -19,7 +19,10 @@ It reuses the runs it finds and runs what is missing, each into ``--out``:
 - ``recognition/``: ``benchmarks/bench_recognition.py --sim none --no-speed`` on the labelled real
   recordings in ``../shared/data`` (left out when the folder is not there).
 
-``--walk``, ``--walk-paper``, ``--walk-plain``, ``--seg`` and ``--recognition`` name finished folders to use
+``--robot`` (``hoap2``, the papers' robot, or ``g1``) is the robot every run the report starts is given
+(``robot=NAME``; the default ``--out`` is ``outputs/report`` for HOAP-2, ``outputs/report_NAME`` for another);
+the papers' numbers stay HOAP-2's. ``--walk``, ``--walk-paper``, ``--walk-plain``, ``--seg`` and
+``--recognition`` name finished folders to use
 instead; ``--no-run`` writes the report from what exists. The wall time of each run the report starts is
 measured and kept in ``run_times.json``; the report states it. A figure a run lacks reads "not in this run".
 """
@@ -82,9 +85,10 @@ def _times(out: Path) -> dict[str, float]:
     return json.loads(f.read_text()) if f.is_file() else {}
 
 
-def ensure_runs(out: Path, given: dict[str, Path | None], run: bool, shared: Path) -> dict[str, Path | None]:
-    """The folders by name (walk, walk_paper, walk_plain, seg, recog), run into ``out`` where they are not
-    given and not there yet (unless not ``run``); the wall time of each run made is added to
+def ensure_runs(out: Path, given: dict[str, Path | None], run: bool, shared: Path, robot: str = "hoap2"
+                ) -> dict[str, Path | None]:
+    """The folders by name (walk, walk_paper, walk_plain, seg, recog), run into ``out`` on ``robot`` where
+    they are not given and not there yet (unless not ``run``); the wall time of each run made is added to
     ``run_times.json``."""
     py = sys.executable
     d = {"walk": out / "walk_opt", "walk_paper": out / "walk_opt_paper", "walk_plain": out / "walk_opt_plain",
@@ -94,8 +98,8 @@ def ensure_runs(out: Path, given: dict[str, Path | None], run: bool, shared: Pat
 
     def hoapexp(name: str, *args: str) -> None:
         if run and _metrics(d[name]) is None:
-            times[name] = _run([py, "-m", "hoapexp", *args, f"hydra.run.dir={d[name]}", "progress=false"],
-                               out / f"{d[name].name}.log")
+            times[name] = _run([py, "-m", "hoapexp", f"robot={robot}", *args, f"hydra.run.dir={d[name]}",
+                                "progress=false"], out / f"{d[name].name}.log")
 
     hoapexp("walk", "+experiment=walk_opt")
     seg_run = d["walk"] / "segmentation"
@@ -374,12 +378,14 @@ def _run_time(out: Path, used: dict[str, Path | None]) -> list[str]:
             f"{total / 60:.1f} min in all.", ""]
 
 
-def write_report(out: Path, used: dict[str, Path | None]) -> Path:
+def write_report(out: Path, used: dict[str, Path | None], robot: str = "hoap2") -> Path:
     walk = used.get("walk")
     runs = {k: _metrics(used.get(k)) for k in ("walk", "walk_paper", "walk_plain", "seg")}
     paper_seg = walk / "segmentation" if walk and (walk / "segmentation" / "metrics.json").is_file() else None
     names = ", ".join(str(os.path.relpath(p, out)) for p in used.values() if p) or "no runs"
-    lines = ["# hoapexp: the papers reproduced", "",
+    title = "# hoapexp: the papers reproduced" + ("" if robot == "hoap2" else
+                                                   f" on {robot} (the papers' numbers: HOAP-2's)")
+    lines = [title, "",
              f"Written by `python experiments/report.py` on {time.strftime('%Y-%m-%d %H:%M')} from {names}.",
              ""]
     lines += _run_time(out, used)
@@ -398,7 +404,8 @@ def write_report(out: Path, used: dict[str, Path | None]) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=str(REPO / "outputs" / "report"))
+    ap.add_argument("--robot", default="hoap2", help="the robot of every run the report starts")
+    ap.add_argument("--out", default=None, help="default: outputs/report (HOAP-2), outputs/report_ROBOT")
     ap.add_argument("--walk", default=None, help="a finished walk_opt run folder")
     ap.add_argument("--walk-paper", default=None, help="a finished walk_opt_paper run folder")
     ap.add_argument("--walk-plain", default=None, help="a finished walk_opt run without the stabiliser")
@@ -407,17 +414,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--shared", default=str(REPO.parent / "shared"))
     ap.add_argument("--no-run", action="store_true", help="use what exists, run nothing")
     a = ap.parse_args(argv)
-    out = Path(a.out).absolute()
+    from hoapexp.errors import ConfigError
+    from hoapexp.robot.registry import get_robot
+
+    try:
+        get_robot(a.robot)
+    except ConfigError as exc:
+        ap.error(f"--robot {a.robot}: {exc}")
+    default = REPO / "outputs" / ("report" if a.robot == "hoap2" else f"report_{a.robot}")
+    out = Path(a.out or default).absolute()
     out.mkdir(parents=True, exist_ok=True)
     given = {"walk": a.walk, "walk_paper": a.walk_paper, "walk_plain": a.walk_plain, "seg": a.seg,
              "recog": a.recognition}
     used = ensure_runs(out, {k: v and Path(v).absolute() for k, v in given.items()}, not a.no_run,
-                       Path(a.shared))
+                       Path(a.shared), a.robot)
     if not any(used[k] for k in ("walk", "walk_paper", "walk_plain", "seg")):
         print(f"error: no walk_opt, walk_opt_paper or soccer_seg run under {out} (run without --no-run, or "
               "give --walk, --walk-paper or --seg)", file=sys.stderr)
         return 2
-    print(f"written: {write_report(out, used)}")
+    print(f"written: {write_report(out, used, a.robot)}")
     return 0
 
 

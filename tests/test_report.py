@@ -159,14 +159,19 @@ def test_the_runs_it_makes_are_commands_that_compose(tmp_path, monkeypatch, scri
 
     monkeypatch.setattr(rep, "_run", run)
     used = rep.ensure_runs(tmp_path, {}, True, tmp_path / "no_shared")
-    assert [a[0] for a in made] == ["+experiment=walk_opt", "+experiment=walk_opt_paper",
+    assert [a[1] for a in made] == ["+experiment=walk_opt", "+experiment=walk_opt_paper",
                                     "+experiment=walk_opt", "+experiment=soccer_seg"]
+    assert {a[0] for a in made} == {"robot=hoap2"}
     seg = f"regen.segmentation_run={tmp_path / 'walk_opt' / 'segmentation'}"
     assert seg in made[1] and seg in made[2]
     assert {"stabiliser=none", "regen.stabilise_optimisers=false"} <= set(made[2])
     assert used["walk_plain"] == tmp_path / "walk_opt_plain" and used["recog"] is None
     times = json.loads((tmp_path / "run_times.json").read_text())
     assert times == {"walk": 60.0, "walk_paper": 60.0, "walk_plain": 60.0, "seg": 60.0}
+    # another robot's report: every run it makes is given that robot
+    made.clear()
+    rep.ensure_runs(tmp_path / "g1", {}, True, tmp_path / "no_shared", robot="g1")
+    assert len(made) == 4 and {a[0] for a in made} == {"robot=g1"}
 
 
 def test_the_latent_optimisers_own_walks_are_not_its_peers(script):
