@@ -245,7 +245,7 @@ class CurveSegmenter(Segmenter):
         ep, eq = p.model.point_errors(X), q.model.point_errors(X)
         if self.placement == "crossing":
             return int(np.argmin(np.r_[0.0, np.cumsum(ep)] + np.r_[np.cumsum(eq[::-1])[::-1], 0.0]))
-        return read_passage(X, ep, eq, 0.5 * (p.err + q.err) + self.noise_var_)["cut"]
+        return read_passage(X, ep, eq, 0.5 * (p.err + q.err) + self.noise_var_, order=1)["cut"]
 
     def _repeats(self, X: np.ndarray) -> bool:
         """Whether X (n, d) repeats itself at least ``min_cycles`` times (a clear autocorrelation peak)."""

@@ -19,6 +19,12 @@ The cut then sits at the middle of the pause (where neither behaviour is under w
 last of A and the first of B), or at the crossing when there is no pause. Annotators mark the switch
 inside the passage in the same way: the point where the subject has stopped doing one thing and not yet
 started the next.
+
+``order`` sets the pause's polynomial order (2 by default: ``PAUSE_ORDER``; 1, a straight line: a posture
+standing or drifting, 2 d parameters). The curve segmenter asks its transition test with the quadratic and
+places its cuts (``placement=passage``) at the middle of a straight-line pause: on the labelled human
+recordings the quadratic, which also absorbs the first or last moments of a behaviour into the pause, puts
+those cuts farther from the annotators' (``docs/recognition.md``).
 """
 
 from __future__ import annotations
@@ -33,14 +39,15 @@ def _cumsum0(v: np.ndarray) -> np.ndarray:
     return np.concatenate([np.zeros((1,) + v.shape[1:]), np.cumsum(v, 0)])
 
 
-def _pause_sse(X: np.ndarray) -> np.ndarray:
-    """(n + 1, n + 1) residual sum of squares of the least-squares quadratic over time through X[i:j]
-    (zero for j - i <= 3): per start i, cumulative sums of the normal equations in time local to i."""
+def _pause_sse(X: np.ndarray, order: int) -> np.ndarray:
+    """(n + 1, n + 1) residual sum of squares of the least-squares polynomial of ``order`` over time through
+    X[i:j] (zero for j - i <= order + 1): per start i, cumulative sums of the normal equations in time local
+    to i."""
     n = len(X)
     t = np.arange(n, dtype=float)
     u = (t[None, :] - np.arange(n + 1, dtype=float)[:, None]) / max(n, 1)  # (start, point), local time
     on = u >= 0
-    phi = np.stack([np.where(on, u**k, 0.0) for k in range(PAUSE_ORDER + 1)], -1)  # (n + 1, n, k)
+    phi = np.stack([np.where(on, u**k, 0.0) for k in range(order + 1)], -1)  # (n + 1, n, k)
     G = np.cumsum(phi[..., :, None] * phi[..., None, :], 1)  # sums over [i, j): index j - 1
     B = np.cumsum(phi[..., :, None] * X[None, :, None, :], 1)
     xx = np.cumsum(np.where(on, (X * X).sum(1)[None, :], 0.0), 1)
@@ -50,7 +57,7 @@ def _pause_sse(X: np.ndarray) -> np.ndarray:
     return out
 
 
-def _readings(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray
+def _readings(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray, order: int = PAUSE_ORDER
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(c1, c2, SSE) of every reading c1 <= c2 of X (n, d): e_before / e_after (n,) the squared errors of
     the two behaviours' models at each point."""
@@ -58,11 +65,11 @@ def _readings(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray
     ea = _cumsum0(e_before)
     eb = np.r_[np.cumsum(e_after[::-1])[::-1], 0.0]
     i, j = np.triu_indices(n + 1)  # c1 = i <= c2 = j
-    return i, j, ea[i] + _pause_sse(X)[i, j] + eb[j]
+    return i, j, ea[i] + _pause_sse(X, order)[i, j] + eb[j]
 
 
-def read_passage(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray, sigma2: float | None = None
-                 ) -> dict:
+def read_passage(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray, sigma2: float | None = None,
+                 order: int = PAUSE_ORDER) -> dict:
     """The reading of X (n, d) as the end of one behaviour, a pause and the start of the next (module doc).
 
     Returns {"mse": the best reading's squared error per point and coordinate (no penalty), "cut": the
@@ -72,13 +79,13 @@ def read_passage(X: np.ndarray, e_before: np.ndarray, e_after: np.ndarray, sigma
     """
     X = np.asarray(X, float)
     n, d = X.shape
-    i, j, sse = _readings(X, np.asarray(e_before, float), np.asarray(e_after, float))
+    i, j, sse = _readings(X, np.asarray(e_before, float), np.asarray(e_after, float), order)
     best = int(np.argmin(sse))
     out = {"mse": float(sse[best] / (n * d))}
     if sigma2 is None:
         c1, c2 = int(i[best]), int(j[best])
     else:
-        extra = ((PAUSE_ORDER + 1) * d + 1) * np.log(max(n, 2))
+        extra = ((order + 1) * d + 1) * np.log(max(n, 2))
         cost = sse / max(float(sigma2), 1e-300) + np.where(j > i, extra, 0.0)
         k = int(np.argmin(cost))
         c1, c2 = int(i[k]), int(j[k])
