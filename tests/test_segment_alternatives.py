@@ -60,8 +60,9 @@ def test_a_pause_that_sways_once_is_read_as_a_pause():
     e_b = np.r_[np.full(n1 + n2, 50.0), np.full(n3, 0.01)]
     r = read_passage(X, e_a, e_b, sigma2=0.01)
     assert r["pause"] and abs(r["c1"] - n1) <= 1 and abs(r["c2"] - (n1 + n2)) <= 1
-    # the sway is explained to its noise (a line through it leaves a residual of about 0.1 per coordinate)
+    # the sway is explained to its noise; a straight line through it (order 1) is not
     assert r["mse"] < 0.005
+    assert read_passage(X, e_a, e_b, sigma2=0.01, order=1)["mse"] > 10 * r["mse"]
 
 
 def test_segments_are_compared_without_the_transitions_shared_into_them():
