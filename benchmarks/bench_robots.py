@@ -25,6 +25,13 @@ Per robot (``hoap2``, ``g1``):
   cut precision and recall, types with an action of their own, frame accuracy, wall time (each in a
   process of its own, ``--skip-segmentation`` leaves them out).
 
+- with ``--walk-opt NAME=DIR`` (a finished ``python -m hoapexp robot=NAME +experiment=walk_opt
+  hydra.run.dir=DIR``, about 10 minutes a robot): the walk study at 1x, how each run sets off
+  (``regen.start``), the plain replay, the stabilised replay and each optimiser's final walk (fell, gyro
+  RMS per axis over the plain replay's), the 1x targets of ``benchmarks/bench_walk_opt.py`` (yaw ratio <=
+  0.71, roll and pitch lower, distance kept, no fall, angular momentum lower) and whether the optimiser is
+  at or below the stabilised replay on every axis.
+
 Written to ``--out`` (default ``outputs/bench_robots``): ``robots.json``.
 """
 
@@ -144,6 +151,32 @@ def segmentation(name: str, out: Path, noise: float) -> dict:
             "n_types": m["n_types"], "frame_accuracy": m["frame_accuracy"], "wall_s": wall}
 
 
+def walk_study(folder: Path) -> dict:
+    """The 1x figures of a finished walk study (its ``metrics.json``)."""
+    from bench_walk_opt import targets_1x
+
+    m = json.loads((Path(folder) / "metrics.json").read_text())
+    b, st = m["baseline"], m.get("stabilised")
+    out = {"folder": str(folder), "start": m["action"].get("start") or "-",
+           "baseline": {"fell": b["fell"], "gyro_rms": b["gyro_rms"]},
+           "stabilised": None if not st else {"fell": st["fell"], "ratio": st["gyro_rms_ratio"]},
+           "optimisers": {}}
+    for kind, v in m["optimisers"].items():
+        f = v["final"]
+        t = targets_1x(f, b)
+        under = None if not st else bool(np.all(np.asarray(f["gyro_rms_ratio"]) <= st["gyro_rms_ratio"]))
+        out["optimisers"][kind] = {"fell": f["fell"], "ratio": f["gyro_rms_ratio"], "targets": t,
+                                   "met": all(t.values()) and under is not False, "under_stabilised": under}
+    return out
+
+
+def _fmt_ratio(r: dict | None) -> str:
+    if r is None:
+        return "-"
+    x, y, z = r["ratio"]
+    return f"{'fell, ' if r['fell'] else ''}{x:.2f} {y:.2f} {z:.2f}"
+
+
 def _fmt_seg(m: dict) -> str:
     if "error" in m:
         return "error"
@@ -162,7 +195,16 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=8)
     p.add_argument("--out", default="outputs/bench_robots")
     p.add_argument("--skip-segmentation", action="store_true")
+    p.add_argument("--walk-opt", action="append", default=[], metavar="NAME=DIR",
+                   help="a finished walk_opt run folder of robot NAME (repeat for each robot)")
     a = p.parse_args(argv)
+    studies = {}
+    for item in a.walk_opt:
+        name, sep, folder = item.partition("=")
+        if not sep or name not in ROBOTS or not (Path(folder) / "metrics.json").is_file():
+            p.error(f"--walk-opt {item}: give NAME=DIR, NAME one of {', '.join(ROBOTS)}, DIR a finished "
+                    "walk_opt run folder (with metrics.json)")
+        studies[name] = walk_study(Path(folder))
     logging.disable(logging.WARNING)
     out = Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -200,6 +242,23 @@ def main(argv=None) -> int:
                           [_fmt_seg(r["segmentation"][n]) for r in rows]))
             table.append((f"{lab}: wall time, s (target G1 <= 90 without noise)",
                           [f"{r['segmentation'][n]['wall_s']:.0f}" for r in rows]))
+    if studies:
+        for r in rows:
+            r["walk_study"] = studies.get(r["robot"])
+        ws = [studies.get(n) for n in names]
+        table.append(("walk study: how a run sets off (regen.start)", [w["start"] if w else "-" for w in ws]))
+        table.append(("  plain replay: fell", [str(w["baseline"]["fell"]).lower() if w else "-" for w in ws]))
+        table.append(("  stabilised replay: gyro x y z / plain", [_fmt_ratio(w["stabilised"]) if w else "-"
+                                                                   for w in ws]))
+        for kind in sorted({k for w in ws if w for k in w["optimisers"]}):
+            got = [w["optimisers"].get(kind) if w else None for w in ws]
+            table.append((f"  {kind}: gyro x y z / plain (target z <= 0.71, x, y < 1, no fall)",
+                          [_fmt_ratio(g) for g in got]))
+            table.append((f"  {kind}: 1x targets met, at or below the stabilised replay",
+                          ["-" if g is None else f"{'yes' if g['met'] else 'no'} "
+                           f"({sum(g['targets'].values())} of {len(g['targets'])}, "
+                           f"{'-' if g['under_stabilised'] is None else str(g['under_stabilised']).lower()})"
+                           for g in got]))
     width = max(len(k) for k, _ in table)
     print(f"{'':{width}}  " + "  ".join(f"{n:>24}" for n in names))
     for k, vals in table:
