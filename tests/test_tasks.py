@@ -73,15 +73,20 @@ def test_soccer_seg_preset_writes_every_output(tmp_path):
     import torch
 
     assert on_disk["versions"]["torch"] == torch.__version__ and on_disk["versions"]["mujoco"]
-    # what regeneration reads back: the action models reproduce the latent curve they were fitted on
+    # what regeneration reads back: the action models reproduce the latent curve they were fitted on (each
+    # segment without the transitions shared into it)
     from hoapexp.models_io import load_models
 
     models = load_models(tmp_path / "models.npz")
     assert len(models.actions) == metrics["segmenter"]["n_actions"]
-    seg = models.segments[0]
-    act = models.actions[seg.action]
-    Zs = z["Z"][seg.start:seg.end]
-    assert np.sqrt(np.mean((act.reconstruct(Zs) - Zs) ** 2)) < 0.5 * Zs.std()
+    passage = np.zeros(n, bool)
+    for a, b in metrics["segmenter"]["transitions"]:
+        passage[a:b] = True
+    assert 0 < passage.sum() < n / 2
+    for seg in models.segments:
+        Zs = z["Z"][seg.start:seg.end][~passage[seg.start:seg.end]]
+        err = np.sqrt(np.mean((models.actions[seg.action].reconstruct(Zs) - Zs) ** 2))
+        assert err < 0.5 * Zs.std(), (seg, err, Zs.std())
 
 
 def test_segment_file_preset_on_cmu(tmp_path, shared_dir):

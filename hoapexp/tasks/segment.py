@@ -97,7 +97,8 @@ def run_segment(cfg: DictConfig, out: Path) -> dict:
                     "joint_rms_unit": pre.unit_, "seconds": t_reduce},
         "segmenter": {"name": type(seg).__name__, "seconds": t_segment, "n_before_merge": len(before),
                       "n_after_merge": len(after), "n_actions": len({s.action for s in after}),
-                      "kinds": list(seg.kinds_), "estimates": seg.estimates_},
+                      "kinds": list(seg.kinds_), "estimates": seg.estimates_,
+                      "transitions": [[int(a), int(b)] for a, b in getattr(seg, "transitions_", [])]},
     }
     peers: dict[str, list[Segment]] = {}
     if rec.labels is not None:

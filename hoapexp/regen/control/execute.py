@@ -195,6 +195,14 @@ def _first_history(sim: Simulator, policy: Policy, obs) -> tuple:
     return sensors, angmom, [state for _ in range(int(getattr(policy, "order", 2)))]
 
 
+def _start(replay: ActionReplay) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The curve's point at ``theta0``, the recorded setting-off ((0, J) without one) and the posture the
+    blend from home ends at (the setting-off's first command, else the curve's posture at ``theta0``)."""
+    z0 = replay.z_of_theta([replay.theta0])[0]
+    lead = np.empty((0, len(replay.home))) if replay.lead_in is None else np.asarray(replay.lead_in, float)
+    return z0, lead, lead[0] if len(lead) else replay.targets_from_z(z0[None])[0]
+
+
 def _check_finite(cmd: np.ndarray, name: str, k: int) -> None:
     if not np.isfinite(cmd).all():
         raise DataError(name, f"non-finite joint targets at control step {k}", "check the action's models")
@@ -227,9 +235,7 @@ def run_policy(
     d = sim.data
     vmax = (sim.robot.spec.max_joint_speed if max_joint_speed is None else max_joint_speed) * sim.sim_dt
     policy.reset(replay.theta0)
-    z0 = replay.z_of_theta([replay.theta0])[0]
-    lead = np.empty((0, len(replay.home))) if replay.lead_in is None else np.asarray(replay.lead_in, float)
-    q_first = lead[0] if len(lead) else replay.targets_from_z(z0[None])[0]
+    z0, lead, q_first = _start(replay)
     n_start = n_blend + len(lead)
     home = replay.home
     sensors, angmom, state_hist = _first_history(sim, policy, obs)
@@ -237,11 +243,10 @@ def run_policy(
     prev_cmd = home.copy()
     applied = home.copy()  # the rate-limited target the actuators hold
     for k in tqdm(range(T + len(lead)), disable=not progress, desc=name, unit="step", mininterval=2.0):
-        if k < n_blend:
-            w = 0.5 - 0.5 * np.cos(np.pi * (k + 1) / n_blend)
-            cmd, theta, z, info = (1 - w) * home + w * q_first, replay.theta0, z0, {}
-        elif k < n_start:
-            cmd, theta, z, info = lead[k - n_blend], replay.theta0, z0, {}
+        if k < n_start:  # the blend from home, then the recorded setting-off
+            w = 0.5 - 0.5 * np.cos(np.pi * min(k + 1, n_blend) / n_blend) if n_blend else 1.0
+            cmd = (1 - w) * home + w * q_first if k < n_blend else lead[k - n_blend]
+            theta, z, info = replay.theta0, z0, {}
         else:
             if k == n_start:
                 heading0 = float(yaw_from_quat(obs.base_quat)[0])
