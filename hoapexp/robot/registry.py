@@ -49,8 +49,8 @@ class RobotSpec:
     #: the pattern generator corrects the plan by its whole-body dynamics (hoapexp.gait.dynamics) by default,
     #: and the walk study's runs set off as the recording did (regen.start): off for HOAP-2, which walks its
     #: kinematic plan and whose session, segmentation and walk study are measured on it; on for the G1,
-    #: which falls within its first steps without the correction, and whose replayed cycle entered from
-    #: standing falls (benchmarks/bench_robots.py)
+    #: which falls within its first steps without the correction (benchmarks/bench_robots.py), and whose
+    #: replayed cycle entered from standing falls sooner (the walk study with regen.start=home)
     whole_body: bool = False
 
     @property
