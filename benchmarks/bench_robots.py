@@ -153,7 +153,7 @@ def segmentation(name: str, out: Path, noise: float) -> dict:
 
 def walk_study(folder: Path) -> dict:
     """The 1x figures of a finished walk study (its ``metrics.json``)."""
-    from bench_walk_opt import targets_1x
+    from bench_walk_opt import targets_1x, under_stabilised
 
     m = json.loads((Path(folder) / "metrics.json").read_text())
     b, st = m["baseline"], m.get("stabilised")
@@ -164,7 +164,7 @@ def walk_study(folder: Path) -> dict:
     for kind, v in m["optimisers"].items():
         f = v["final"]
         t = targets_1x(f, b)
-        under = None if not st else bool(np.all(np.asarray(f["gyro_rms_ratio"]) <= st["gyro_rms_ratio"]))
+        under = None if not st else under_stabilised(f, st)
         out["optimisers"][kind] = {"fell": f["fell"], "ratio": f["gyro_rms_ratio"], "targets": t,
                                    "met": all(t.values()) and under is not False, "under_stabilised": under}
     return out

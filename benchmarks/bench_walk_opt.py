@@ -163,6 +163,11 @@ def speed_targets(m: dict) -> dict[str, dict[str, dict[str, bool]]]:
     return out
 
 
+def under_stabilised(f: dict, st: dict) -> bool:
+    """Whether walk ``f`` stays up with each gyro axis's ratio at or below the stabilised replay ``st``'s."""
+    return bool(np.all(np.asarray(f["gyro_rms_ratio"]) <= np.asarray(st["gyro_rms_ratio"]))) and not f["fell"]
+
+
 def peer_lines(m: dict) -> list[str]:
     """The stabilised replay at 1x (the peer), and whether each optimiser's final walk is at or below its
     ratio on every axis, up; nothing where the run has no stabiliser."""
@@ -175,7 +180,7 @@ def peer_lines(m: dict) -> list[str]:
              f"{st['distance_m']:.3f} m; fell {st['fell']}"]
     for kind, v in m["optimisers"].items():
         f = v["final"]
-        ok = bool(np.all(np.asarray(f["gyro_rms_ratio"]) <= ref)) and not f["fell"]
+        ok = under_stabilised(f, st)
         lines.append(f"  {_mark(ok)} {kind} at or below the stabilised replay on every axis")
     return lines
 
@@ -296,9 +301,7 @@ def conditions_table(named: list[tuple[str, dict]], wall_s: float | None = None)
     if peer:
         ahead = []
         for _, m in peer:
-            ref = np.asarray(m["stabilised"]["gyro_rms_ratio"])
-            ahead.append(any(bool(np.all(np.asarray(v["final"]["gyro_rms_ratio"]) <= ref))
-                             and not v["final"]["fell"] for v in m["optimisers"].values()))
+            ahead.append(any(under_stabilised(v["final"], m["stabilised"]) for v in m["optimisers"].values()))
         share = sum(ahead) / len(ahead)
         lines.append(f"{_mark(share >= 0.75)} ahead of the stabilised replay on every axis on {sum(ahead)} "
                      f"of {len(ahead)} runs (target 75%)")

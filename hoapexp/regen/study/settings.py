@@ -316,8 +316,7 @@ def settings(cfg: DictConfig) -> Regen:
     ``regen.<key>``)."""
     node = cfg.get("regen")
     if node is None:
-        return Regen(max_joint_speed=_robot_joint_speed(cfg),
-                     start="recorded" if _robot(cfg).whole_body else "home")
+        return Regen(max_joint_speed=_robot_joint_speed(cfg), start=_robot_start(cfg))
     if not OmegaConf.is_config(node):
         node = OmegaConf.create(node)
     _unknown_keys(node, Regen, "regen")
@@ -334,7 +333,7 @@ def settings(cfg: DictConfig) -> Regen:
     if s.max_joint_speed is None:
         s.max_joint_speed = _robot_joint_speed(cfg)
     if s.start is None:
-        s.start = "recorded" if _robot(cfg).whole_body else "home"
+        s.start = _robot_start(cfg)
     return s
 
 
@@ -344,6 +343,11 @@ def _robot(cfg: DictConfig):
 
     robot = cfg.get("robot") or {}
     return get_robot(str(robot.get("name", "hoap2")))
+
+
+def _robot_start(cfg: DictConfig) -> str:
+    """The robot's ``regen.start``: recorded where its plan uses its whole-body dynamics, else home."""
+    return "recorded" if _robot(cfg).whole_body else "home"
 
 
 def _robot_joint_speed(cfg: DictConfig) -> float:
